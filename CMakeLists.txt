@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(avatar-mirror VERSION 0.1.0 DESCRIPTION "Kiosk avatar mirror firmware" LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(AM_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(AM_BUILD_TESTS "Build the unit and integration tests" ON)
+option(AM_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+include(GNUInstallDirs)
+include(cmake/Dependencies.cmake)
+
+add_compile_options(-Wall -Wextra -Wshadow)
+if(AM_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+# Where the bundled assets live when running from the build tree; the installed firmware
+# looks in ${CMAKE_INSTALL_FULL_DATADIR}/avatar-mirror instead.
+set(AM_SOURCE_ASSETS_DIR "${PROJECT_SOURCE_DIR}/assets")
+set(AM_INSTALL_ASSETS_DIR "${CMAKE_INSTALL_FULL_DATADIR}/avatar-mirror")
+set(AM_INSTALL_CONFIG "${CMAKE_INSTALL_FULL_SYSCONFDIR}/avatar-mirror/avatar-mirror.toml")
+
+add_subdirectory(core)
+add_subdirectory(vision)
+add_subdirectory(render)
+add_subdirectory(hal)
+add_subdirectory(app)
+add_subdirectory(tools)
+
+if(AM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(AM_BUILD_BENCH AND benchmark_FOUND)
+  add_subdirectory(bench)
+endif()
+
+install(FILES config/avatar-mirror.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/avatar-mirror)
+install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/avatar-mirror
+        PATTERN "*.md" EXCLUDE PATTERN "CMakeLists.txt" EXCLUDE)
+install(FILES systemd/avatar-mirror.service DESTINATION lib/systemd/system)
+install(FILES systemd/60-avatar-mirror.rules DESTINATION lib/udev/rules.d)
+
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_CONTACT "avatar-mirror developers")
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+include(CPack)

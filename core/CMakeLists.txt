@@ -1,0 +1,8 @@
+# core: the few value types every module shares (images, frames, pose, results, image files).
+add_library(am_core
+  src/frame.cpp
+  src/image_io.cpp
+  src/pose.cpp
+)
+target_include_directories(am_core PUBLIC include)
+target_link_libraries(am_core PUBLIC Eigen3::Eigen PRIVATE libyuv::libyuv PkgConfig::STB)

@@ -1,0 +1,35 @@
+# hal: camera, button and display behind small interfaces; one backend per folder in src/.
+add_library(am_hal
+  src/factory.cpp
+  src/frame_pool.cpp
+  src/uri.cpp
+  src/file/file_camera.cpp
+  src/file/clip_reader.cpp
+  src/headless/headless_display.cpp
+  src/headless/egl_context.cpp
+  src/script/script_button.cpp
+)
+target_include_directories(am_hal PUBLIC include PRIVATE src)
+target_link_libraries(am_hal
+  PUBLIC am_core
+  PRIVATE PkgConfig::FFMPEG PkgConfig::EGL PkgConfig::GLES libyuv::libyuv Threads::Threads)
+
+# Optional real-hardware backends: ON by default when the library was found. A URI whose
+# backend is off is refused at start, naming the option.
+option(AM_WITH_LIBCAMERA "libcamera camera backend" ${LIBCAMERA_FOUND})
+option(AM_WITH_V4L2 "V4L2 camera backend" ON)
+option(AM_WITH_GPIOD "libgpiod button backend" ${LIBGPIOD_FOUND})
+if(LIBDRM_FOUND AND GBM_FOUND)
+  set(AM_KMS_DEFAULT ON)
+else()
+  set(AM_KMS_DEFAULT OFF)
+endif()
+option(AM_WITH_KMS "DRM/KMS display backend" ${AM_KMS_DEFAULT})
+
+foreach(backend libcamera v4l2 gpiod kms)
+  string(TOUPPER ${backend} BACKEND)
+  if(AM_WITH_${BACKEND} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${backend}/CMakeLists.txt)
+    add_subdirectory(src/${backend})
+    target_compile_definitions(am_hal PRIVATE AM_HAVE_${BACKEND})
+  endif()
+endforeach()

@@ -1,0 +1,71 @@
+#include "hal/uri.h"
+
+#include <charconv>
+
+namespace am::hal {
+
+Result<Uri> Uri::parse(std::string_view text) {
+    Uri uri;
+    uri.text = std::string(text);
+    if (text.empty()) return fail("empty device URI");
+    const size_t colon = text.find(':');
+    uri.scheme = std::string(text.substr(0, colon));
+    if (uri.scheme.empty()) return fail("URI '" + uri.text + "': missing scheme before ':'");
+    if (colon == std::string_view::npos) return uri;
+    std::string_view rest = text.substr(colon + 1);
+    const size_t question = rest.find('?');
+    uri.path = std::string(rest.substr(0, question));
+    if (question == std::string_view::npos) return uri;
+    std::string_view query = rest.substr(question + 1);
+    while (!query.empty()) {
+        const size_t amp = query.find('&');
+        const std::string_view item = query.substr(0, amp);
+        const size_t eq = item.find('=');
+        if (eq == std::string_view::npos || eq == 0)
+            return fail("URI '" + uri.text + "': parameter '" + std::string(item) +
+                        "' is not key=value");
+        uri.params.emplace(std::string(item.substr(0, eq)), std::string(item.substr(eq + 1)));
+        if (amp == std::string_view::npos) break;
+        query.remove_prefix(amp + 1);
+    }
+    return uri;
+}
+
+Result<long> Uri::intParam(std::string_view key, long fallback, long min, long max) const {
+    const auto it = params.find(key);
+    if (it == params.end()) return fallback;
+    long value = 0;
+    const std::string& s = it->second;
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+    if (ec != std::errc() || end != s.data() + s.size())
+        return fail("URI '" + text + "': " + std::string(key) + "='" + s + "' is not an integer");
+    if (value < min || value > max)
+        return fail("URI '" + text + "': " + std::string(key) + "=" + s + " is out of range [" +
+                    std::to_string(min) + ", " + std::to_string(max) + "]");
+    return value;
+}
+
+Result<bool> Uri::boolParam(std::string_view key, bool fallback) const {
+    const auto it = params.find(key);
+    if (it == params.end()) return fallback;
+    if (it->second == "1" || it->second == "true" || it->second == "yes") return true;
+    if (it->second == "0" || it->second == "false" || it->second == "no") return false;
+    return fail("URI '" + text + "': " + std::string(key) + "='" + it->second +
+                "' is not a boolean (true/false)");
+}
+
+Status Uri::onlyParams(std::initializer_list<std::string_view> known) const {
+    for (const auto& [key, value] : params) {
+        bool found = false;
+        for (std::string_view k : known) found = found || k == key;
+        if (!found) {
+            std::string list;
+            for (std::string_view k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+            return fail("URI '" + text + "': unknown parameter '" + key + "' (known: " +
+                        (list.empty() ? "none" : list) + ")");
+        }
+    }
+    return {};
+}
+
+}  // namespace am::hal

@@ -1,0 +1,40 @@
+# One GoogleTest executable per module folder (tests/<module>/*.cpp), discovered by ctest.
+include(GoogleTest)
+set(AM_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+function(am_test_module name)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(test_${name} ${sources})
+  target_include_directories(test_${name} PRIVATE common)
+  target_link_libraries(test_${name} PRIVATE GTest::gtest_main GTest::gmock ${ARGN})
+  target_compile_definitions(test_${name} PRIVATE
+    AM_TEST_DATA_DIR="${AM_TEST_DATA_DIR}"
+    AM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    AM_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    AM_MIRROR_EXE="$<TARGET_FILE:avatar-mirror>"
+    AM_TOOL_EXE="$<TARGET_FILE:avatar-tool>")
+  if(OpenCV_FOUND)
+    target_compile_definitions(test_${name} PRIVATE AM_HAVE_OPENCV)
+  endif()
+  gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${name} TIMEOUT 600)
+endfunction()
+
+set(AM_TEST_OPENCV)
+if(OpenCV_FOUND)
+  foreach(module ${AM_OPENCV_MODULES})
+    list(APPEND AM_TEST_OPENCV opencv::${module})
+  endforeach()
+endif()
+
+am_test_module(core am_core)
+am_test_module(vision am_vision ${AM_TEST_OPENCV})
+am_test_module(render am_render am_hal)
+am_test_module(hal am_hal)
+am_test_module(app am_app)
+if(TARGET test_app)
+  add_dependencies(test_app avatar-mirror avatar-tool)
+endif()

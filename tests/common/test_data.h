@@ -1,0 +1,21 @@
+// Paths to the fixtures in tests/data (each folder carries its source and licence note).
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace am::test {
+
+inline std::string dataPath(const std::string& relative) {
+    return std::string(AM_TEST_DATA_DIR) + "/" + relative;
+}
+
+// A fresh, empty scratch directory under the build tree for one test.
+inline std::string scratchDir(const std::string& name) {
+    const std::filesystem::path dir = std::filesystem::path(AM_BINARY_DIR) / "test-scratch" / name;
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir.string();
+}
+
+}  // namespace am::test

@@ -1,0 +1,7 @@
+# avatar-tool: offline tools (training, detection on stills, evaluation). One binary,
+# one source file per sub-command in src/, each registered in src/main.cpp.
+file(GLOB AM_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_executable(avatar-tool ${AM_TOOL_SOURCES})
+target_include_directories(avatar-tool PRIVATE src)
+target_link_libraries(avatar-tool PRIVATE am_core am_vision)
+install(TARGETS avatar-tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
