@@ -52,3 +52,10 @@ foreach(module ${AM_OPENCV_MODULES})
 endforeach()
 find_file(AM_HAAR_CASCADE haarcascade_frontalface_default.xml
           PATHS /usr/share/opencv4/haarcascades /usr/share/opencv/haarcascades)
+# The OpenCV targets tests and benchmarks link, empty when OpenCV is absent.
+set(AM_TEST_OPENCV)
+if(OpenCV_FOUND)
+  foreach(module ${AM_OPENCV_MODULES})
+    list(APPEND AM_TEST_OPENCV opencv::${module})
+  endforeach()
+endif()

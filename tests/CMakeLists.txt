@@ -23,13 +23,6 @@ function(am_test_module name)
                        PROPERTIES LABELS ${name} TIMEOUT 600)
 endfunction()
 
-set(AM_TEST_OPENCV)
-if(OpenCV_FOUND)
-  foreach(module ${AM_OPENCV_MODULES})
-    list(APPEND AM_TEST_OPENCV opencv::${module})
-  endforeach()
-endif()
-
 am_test_module(core am_core)
 am_test_module(vision am_vision ${AM_TEST_OPENCV})
 am_test_module(render am_render am_hal)
