@@ -32,7 +32,11 @@ public:
     const T* operator->() const { return &value(); }
     T& operator*() & { return value(); }
 
-    const std::string& error() const { return std::get<1>(v_).message; }
+    // The message; empty when ok().
+    const std::string& error() const {
+        static const std::string none;
+        return ok() ? none : std::get<1>(v_).message;
+    }
 
 private:
     std::variant<T, Error> v_;

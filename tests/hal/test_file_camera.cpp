@@ -1,0 +1,255 @@
+// The file camera on the real BU clip, against ffprobe's own count, plus pacing, looping,
+// fault injection and malformed clips.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "core/clock.h"
+#include "hal/camera.h"
+#include "../../hal/src/file/clip_reader.h"
+#include "test_data.h"
+
+namespace am::hal {
+namespace {
+
+const std::string kClip = test::dataPath("bu_ssm9/ssm9.mpg");
+
+std::unique_ptr<Camera> open(const std::string& uri) {
+    auto camera = openCamera(uri, CameraConfig{});
+    EXPECT_TRUE(camera.ok()) << camera.error();
+    if (!camera) return nullptr;
+    auto s = (*camera)->start();
+    EXPECT_TRUE(s.ok()) << s.error();
+    return std::move(*camera);
+}
+
+// ffprobe's figures for a clip: "width,height,frames" (decoding every frame).
+std::string ffprobe(const std::string& path) {
+    const std::string cmd = "ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+                            "stream=width,height,nb_read_frames -of csv=p=0 '" + path + "'";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    if (!pipe) return {};
+    char buf[128] = {};
+    const size_t n = fread(buf, 1, sizeof buf - 1, pipe);
+    pclose(pipe);
+    std::string out(buf, n);
+    while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+    return out;
+}
+
+// Writes a small y4m clip of `frames` frames whose luma is the frame number everywhere.
+std::string writeY4m(const std::string& name, int w, int h, int frames, const std::string& header = "") {
+    const std::string path = test::scratchDir("file_camera") + "/" + name;
+    std::ofstream out(path, std::ios::binary);
+    out << (header.empty() ? "YUV4MPEG2 W" + std::to_string(w) + " H" + std::to_string(h) +
+                                 " F25:1 Ip A1:1 C420jpeg"
+                           : header)
+        << "\n";
+    const std::string luma(static_cast<size_t>(w) * h, '\0');
+    const std::string chroma(static_cast<size_t>((w + 1) / 2) * ((h + 1) / 2), '\x80');
+    for (int i = 0; i < frames; ++i) {
+        out << "FRAME\n" << std::string(luma.size(), static_cast<char>(i)) << chroma << chroma;
+    }
+    return path;
+}
+
+TEST(FileCamera, DecodesTheRealClipAsFfprobeCountsIt) {
+    const std::string probe = ffprobe(kClip);
+    ASSERT_FALSE(probe.empty()) << "ffprobe (Debian package ffmpeg) is needed for this test";
+    auto camera = open("file:" + kClip + "?pace=consumer");
+    ASSERT_TRUE(camera);
+    long frames = 0;
+    int width = 0, height = 0;
+    uint64_t lastSeq = 0;
+    double meanLuma = 0;
+    for (;;) {
+        FrameRef frame;
+        const CaptureStatus st = camera->capture(frame, 2000);
+        if (st == CaptureStatus::EndOfStream) break;
+        ASSERT_EQ(st, CaptureStatus::Ok) << camera->error();
+        width = frame->width;
+        height = frame->height;
+        EXPECT_EQ(frame->format, PixelFormat::I420);
+        if (frames > 0) EXPECT_EQ(frame->sequence, lastSeq + 1);
+        lastSeq = frame->sequence;
+        const GrayView y = frame->luma();
+        long sum = 0;
+        for (int r = 0; r < y.height(); ++r)
+            for (int c = 0; c < y.width(); ++c) sum += y(c, r);
+        meanLuma += static_cast<double>(sum) / (y.width() * y.height());
+        ++frames;
+    }
+    EXPECT_EQ(std::to_string(width) + "," + std::to_string(height) + "," + std::to_string(frames),
+              probe);
+    // A real picture, not a blank buffer: mean luma of an indoor face clip.
+    meanLuma /= static_cast<double>(frames);
+    EXPECT_GT(meanLuma, 40);
+    EXPECT_LT(meanLuma, 220);
+}
+
+TEST(FileCamera, RealtimePaceFollowsTheClipRate) {
+    const std::string clip = writeY4m("rate.y4m", 32, 24, 10);  // F25:1 -> 40 ms a frame
+    auto camera = open("file:" + clip);
+    ASSERT_TRUE(camera);
+    FrameRef frame;
+    ASSERT_EQ(camera->capture(frame, 1000), CaptureStatus::Ok);
+    const int64_t first = frame->timestampUs;
+    frame.reset();
+    int64_t lastTs = first;
+    for (int i = 1; i < 10; ++i) {
+        ASSERT_EQ(camera->capture(frame, 1000), CaptureStatus::Ok);
+        lastTs = frame->timestampUs;
+        frame.reset();
+    }
+    ASSERT_EQ(camera->capture(frame, 1000), CaptureStatus::EndOfStream);
+    // Nine intervals of 40 ms at least (a lower bound: a loaded machine only delays).
+    ASSERT_EQ(camera->capture(frame, 1000), CaptureStatus::EndOfStream);
+    EXPECT_GE(lastTs - first, 9 * 40000 - 2000);
+}
+
+TEST(FileCamera, Y4mFramesArriveInOrderAndLoop) {
+    const std::string clip = writeY4m("loop.y4m", 17, 9, 3);  // odd sizes on purpose
+    auto camera = open("file:" + clip + "?pace=consumer&loop=1");
+    ASSERT_TRUE(camera);
+    EXPECT_EQ(camera->info().frameCount, 3);
+    for (int i = 0; i < 7; ++i) {
+        FrameRef frame;
+        ASSERT_EQ(camera->capture(frame, 1000), CaptureStatus::Ok) << camera->error();
+        EXPECT_EQ(frame->width, 17);
+        EXPECT_EQ(frame->height, 9);
+        EXPECT_EQ(frame->luma()(16, 8), i % 3) << "frame " << i;
+        EXPECT_EQ(frame->sequence, static_cast<uint64_t>(i));
+    }
+}
+
+TEST(FileCamera, ConsumerPaceWaitsForTheReleaseOfEveryFrame) {
+    const std::string clip = writeY4m("hold.y4m", 16, 16, 5);
+    auto camera = open("file:" + clip + "?pace=consumer");
+    ASSERT_TRUE(camera);
+    FrameRef held;
+    ASSERT_EQ(camera->capture(held, 1000), CaptureStatus::Ok);
+    FrameRef next;
+    EXPECT_EQ(camera->capture(next, 50), CaptureStatus::Timeout);  // nothing is dropped
+    held.reset();
+    ASSERT_EQ(camera->capture(next, 1000), CaptureStatus::Ok);
+    EXPECT_EQ(next->luma()(0, 0), 1);
+}
+
+TEST(FileCamera, InjectedFaultsHappenOnceAtTheirFrame) {
+    const std::string clip = writeY4m("faults.y4m", 16, 16, 20);
+    auto camera = open("file:" + clip +
+                       "?pace=consumer&stall_at=2&stall_ms=150&corrupt_at=4&disconnect_at=6"
+                       "&reconnect_ms=200");
+    ASSERT_TRUE(camera);
+    FrameRef f;
+    for (int i = 0; i < 2; ++i) {
+        ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok);
+        EXPECT_FALSE(f->corrupt);
+    }
+    f.reset();
+    // The stall: nothing for 150 ms, then frames again.
+    const int64_t stallStart = monotonicUs();
+    EXPECT_EQ(camera->capture(f, 50), CaptureStatus::Timeout);
+    CaptureStatus st;
+    while ((st = camera->capture(f, 50)) == CaptureStatus::Timeout) {
+    }
+    ASSERT_EQ(st, CaptureStatus::Ok);
+    EXPECT_GE(monotonicUs() - stallStart, 140000);
+    EXPECT_EQ(f->sequence, 2u);
+    f.reset();
+    ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok);  // frame 3
+    f.reset();
+    ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok);  // frame 4: damaged
+    EXPECT_TRUE(f->corrupt);
+    f.reset();
+    ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok);  // frame 5
+    EXPECT_FALSE(f->corrupt);
+    f.reset();
+    // The disconnect: reported, the device is absent for 200 ms, then comes back.
+    EXPECT_EQ(camera->capture(f, 1000), CaptureStatus::Disconnected);
+    EXPECT_NE(camera->error().find("disconnected"), std::string::npos);
+    camera->stop();
+    auto s = camera->start();
+    EXPECT_FALSE(s.ok());
+    EXPECT_NE(s.error().find("not present"), std::string::npos) << s.error();
+    const int64_t until = monotonicUs() + 2000000;
+    while (!(s = camera->start()) && monotonicUs() < until) usleep(20000);
+    ASSERT_TRUE(s.ok()) << s.error();
+    ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok);
+    EXPECT_EQ(f->sequence, 6u);
+    EXPECT_EQ(f->luma()(0, 0), 6);
+}
+
+TEST(FileCamera, TruncatedY4mIsAnErrorNamingTheFrame) {
+    std::string clip = writeY4m("cut.y4m", 16, 16, 3);
+    std::filesystem::resize_file(clip, std::filesystem::file_size(clip) - 100);
+    auto camera = open("file:" + clip + "?pace=consumer");
+    ASSERT_TRUE(camera);
+    FrameRef f;
+    ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok);
+    f.reset();
+    ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok);
+    f.reset();
+    EXPECT_EQ(camera->capture(f, 1000), CaptureStatus::Error);
+    EXPECT_NE(camera->error().find("frame 2 is truncated"), std::string::npos) << camera->error();
+}
+
+TEST(FileCamera, BadClipsAndUrisFailAtOpenWithOneLine) {
+    struct Case {
+        std::string uri;
+        std::string expect;
+    };
+    const std::string dir = test::scratchDir("file_camera_bad");
+    {
+        std::ofstream(dir + "/junk.mp4") << "this is not a video";
+    }
+    const std::string bad422 = writeY4m("c422.y4m", 16, 16, 1, "YUV4MPEG2 W16 H16 F25:1 C422");
+    const Case cases[] = {
+        {"file:/nonexistent/clip.mp4", "no such file"},
+        {"file:" + dir + "/junk.mp4", "junk.mp4"},
+        {"file:" + bad422, "not supported"},
+        {"file:" + kClip + "?pace=warp", "pace='warp'"},
+        {"file:" + kClip + "?stall_at=x", "stall_at='x' is not an integer"},
+        {"file:" + kClip + "?colour=red", "unknown parameter 'colour'"},
+        {"file:", "missing path"},
+        {"file:" + dir, "no .png or .jpg images"},
+    };
+    for (const Case& c : cases) {
+        auto camera = openCamera(c.uri, CameraConfig{});
+        std::string error;
+        if (camera.ok()) {
+            auto s = (*camera)->start();
+            ASSERT_FALSE(s.ok()) << c.uri;
+            error = s.error();
+        } else {
+            error = camera.error();
+        }
+        EXPECT_NE(error.find(c.expect), std::string::npos) << c.uri << " -> " << error;
+        EXPECT_EQ(error.find('\n'), std::string::npos) << "one line: " << error;
+    }
+}
+
+TEST(Y4mHeader, ParsesTheFieldsAndRejectsNonsense) {
+    auto h = parseY4mHeader("YUV4MPEG2 W320 H240 F30000:1001 Ip A1:1 C420jpeg XYSCSS=420JPEG");
+    ASSERT_TRUE(h.ok()) << h.error();
+    EXPECT_EQ(h->width, 320);
+    EXPECT_EQ(h->height, 240);
+    EXPECT_EQ(h->fpsNum, 30000);
+    EXPECT_EQ(h->fpsDen, 1001);
+    EXPECT_FALSE(h->mono);
+    EXPECT_TRUE(parseY4mHeader("YUV4MPEG2 W8 H8 Cmono")->mono);
+    for (const char* bad : {"", "YUV4MPEG", "YUV4MPEG2 H240 F30:1", "YUV4MPEG2 W0 H240",
+                            "YUV4MPEG2 W320 H-1", "YUV4MPEG2 W99999 H2", "YUV4MPEG2 W2 H2 F30:0",
+                            "YUV4MPEG2 W2 H2 Fx", "YUV4MPEG2 W2x H2", "YUV4MPEG2 W2 H2 C444"}) {
+        auto r = parseY4mHeader(bad);
+        EXPECT_FALSE(r.ok()) << "accepted: '" << bad << "'";
+    }
+}
+
+}  // namespace
+}  // namespace am::hal
