@@ -1,6 +1,7 @@
 # app: the process. Configuration, stage threads and rings, state machine, command line.
 add_library(am_app
   src/config.cpp
+  src/log.cpp
   src/frame_adapter.cpp
   src/mirror.cpp
   src/options.cpp
@@ -13,7 +14,8 @@ target_link_libraries(am_app
 target_compile_definitions(am_app PRIVATE
   AM_INSTALL_CONFIG="${AM_INSTALL_CONFIG}"
   AM_SOURCE_ASSETS_DIR="${AM_SOURCE_ASSETS_DIR}"
-  AM_INSTALL_ASSETS_DIR="${AM_INSTALL_ASSETS_DIR}")
+  AM_INSTALL_ASSETS_DIR="${AM_INSTALL_ASSETS_DIR}"
+  AM_VERSION="${PROJECT_VERSION}")
 if(SYSTEMD_FOUND)
   target_link_libraries(am_app PRIVATE PkgConfig::SYSTEMD)
   target_compile_definitions(am_app PRIVATE AM_HAVE_SYSTEMD)
@@ -21,4 +23,6 @@ endif()
 
 add_executable(avatar-mirror src/main.cpp)
 target_link_libraries(avatar-mirror PRIVATE am_app)
+target_compile_definitions(avatar-mirror PRIVATE
+  AM_INSTALL_CONFIG="${AM_INSTALL_CONFIG}" AM_VERSION="${PROJECT_VERSION}")
 install(TARGETS avatar-mirror RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,1 +1,173 @@
-// placeholder: being written by the lead
+#include "app/config.h"
+
+// Debian's toml++ is a shared library built with exceptions; its parse_error is caught
+// here and becomes an error value, so nothing is thrown out of this file.
+#include <toml++/toml.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <sstream>
+
+namespace am::app {
+
+std::vector<ConfigField> configFields(Config& c) {
+    const std::vector<std::string> levels = {"error", "warn", "info", "debug"};
+    return {
+        {"camera", "uri", &c.camera.uri, 0, 0, {},
+         "libcamera[:ID], v4l2:/dev/videoN, file:PATH[?faults] or synthetic:SCENARIO.toml"},
+        {"camera", "width", &c.camera.device.width, 64, 4096, {}, "requested width (a clip has its own)"},
+        {"camera", "height", &c.camera.device.height, 48, 4096, {}, "requested height"},
+        {"camera", "fps", &c.camera.device.fps, 1, 120, {}, "requested frame rate"},
+        {"camera", "buffers", &c.camera.device.bufferCount, 2, 16, {},
+         "frame buffers in flight between camera, tracker and renderer"},
+        {"camera", "timeout_ms", &c.camera.timeoutMs, 100, 60000, {},
+         "no frame for this long is a stall: the camera is restarted"},
+        {"camera", "restart_delay_ms", &c.camera.restartDelayMs, 0, 60000, {},
+         "pause between attempts to reopen a lost camera"},
+        {"display", "uri", &c.display.uri, 0, 0, {}, "kms[:CONNECTOR], headless:DIR or none"},
+        {"display", "width", &c.display.device.width, 16, 4096, {}, "headless render width (KMS uses the mode)"},
+        {"display", "height", &c.display.device.height, 16, 4096, {}, "headless render height"},
+        {"display", "fps", &c.display.device.fps, 1, 240, {}, "headless: frame rate written in out.y4m"},
+        {"display", "snapshot_every", &c.display.device.snapshotEvery, 0, 1000000, {},
+         "headless: a PNG snapshot every N frames (0: none)"},
+        {"display", "samples", &c.display.device.samples, 0, 16, {},
+         "multisampling samples where offered (0: off)"},
+        {"display", "inset", &c.display.inset, 0, 0, {}, "show the mirrored camera image beside the avatar"},
+        {"display", "inset_scale", &c.display.insetScale, 0.1, 1.0, {}, "inset width as a share of the screen width"},
+        {"button", "uri", &c.button.uri, 0, 0, {}, "gpiod:CHIP:LINE, script:F1,F2,... or none"},
+        {"button", "debounce_ms", &c.button.device.debounceMs, 1, 500, {},
+         "edges closer than this to the last accepted one are bounces"},
+        {"button", "long_press_ms", &c.button.device.longPressMs, 200, 10000, {},
+         "held this long: a long press (restarts the camera)"},
+        {"log", "level", &c.log.level, 0, 0, levels, "error, warn, info or debug"},
+        {"log", "stats_every_s", &c.log.statsEveryS, 0, 3600, {},
+         "a line of per-stage timings every N seconds (0: never)"},
+    };
+}
+
+namespace {
+
+std::string typeName(const ConfigField& f) {
+    struct {
+        const char* operator()(std::string*) const { return "a string"; }
+        const char* operator()(int*) const { return "an integer"; }
+        const char* operator()(double*) const { return "a number"; }
+        const char* operator()(bool*) const { return "a boolean"; }
+    } visitor;
+    return std::visit(visitor, f.target);
+}
+
+std::string where(const std::string& source, const toml::node& node) {
+    const auto& src = node.source();
+    if (!src.begin) return source;
+    return source + ":" + std::to_string(src.begin.line);
+}
+
+std::string formatNumber(double v) {
+    std::ostringstream out;
+    out << v;
+    return out.str();
+}
+
+Status assign(const ConfigField& f, const toml::node& node, const std::string& source) {
+    const std::string name = std::string(f.table) + "." + f.key;
+    const std::string at = "config " + where(source, node) + ": " + name;
+    auto rangeError = [&](const std::string& value) {
+        return fail(at + " = " + value + " is out of range [" + formatNumber(f.min) + ", " +
+                    formatNumber(f.max) + "]");
+    };
+    if (auto* s = std::get_if<std::string*>(&f.target)) {
+        const auto v = node.value<std::string>();
+        if (!node.is_string() || !v) return fail(at + ": expected " + typeName(f));
+        if (!f.choices.empty()) {
+            bool ok = false;
+            for (const auto& choice : f.choices) ok = ok || choice == *v;
+            if (!ok) return fail(at + " = \"" + *v + "\" is not one of: " + f.doc);
+        }
+        **s = *v;
+    } else if (auto* i = std::get_if<int*>(&f.target)) {
+        const auto v = node.value<int64_t>();
+        if (!node.is_integer() || !v) return fail(at + ": expected " + typeName(f));
+        if (*v < f.min || *v > f.max) return rangeError(std::to_string(*v));
+        **i = static_cast<int>(*v);
+    } else if (auto* d = std::get_if<double*>(&f.target)) {
+        if (!node.is_number()) return fail(at + ": expected " + typeName(f));
+        const double v = node.is_integer() ? static_cast<double>(*node.value<int64_t>())
+                                           : *node.value<double>();
+        if (!std::isfinite(v) || v < f.min || v > f.max) return rangeError(formatNumber(v));
+        **d = v;
+    } else if (auto* b = std::get_if<bool*>(&f.target)) {
+        if (!node.is_boolean()) return fail(at + ": expected " + typeName(f));
+        **b = *node.value<bool>();
+    }
+    return {};
+}
+
+}  // namespace
+
+Status parseConfig(std::string_view text, const std::string& source, Config& config) {
+    toml::table root;
+    try {
+        root = toml::parse(text, source);
+    } catch (const toml::parse_error& err) {
+        return fail("config " + source + ":" + std::to_string(err.source().begin.line) + ": " +
+                    std::string(err.description()));
+    }
+    std::vector<ConfigField> fields = configFields(config);
+    for (const auto& [tableKey, tableNode] : root) {
+        const std::string tableName(tableKey.str());
+        bool knownTable = false;
+        for (const auto& f : fields) knownTable = knownTable || tableName == f.table;
+        if (!knownTable)
+            return fail("config " + where(source, tableNode) + ": unknown table or key '" +
+                        tableName + "'");
+        const toml::table* table = tableNode.as_table();
+        if (!table) return fail("config " + where(source, tableNode) + ": '" + tableName +
+                                "' must be a table ([" + tableName + "])");
+        for (const auto& [key, node] : *table) {
+            const ConfigField* field = nullptr;
+            for (const auto& f : fields)
+                if (tableName == f.table && key.str() == f.key) field = &f;
+            if (!field)
+                return fail("config " + where(source, node) + ": unknown key '" + tableName + "." +
+                            std::string(key.str()) + "'");
+            if (auto s = assign(*field, node, source); !s) return s;
+        }
+    }
+    return {};
+}
+
+Status loadConfigFile(const std::string& path, Config& config) {
+    FILE* file = std::fopen(path.c_str(), "rb");
+    if (!file) return fail("config " + path + ": cannot open: " + std::strerror(errno));
+    std::string text;
+    char buf[4096];
+    for (size_t n; (n = std::fread(buf, 1, sizeof buf, file)) > 0;) text.append(buf, n);
+    const bool readError = std::ferror(file);
+    std::fclose(file);
+    if (readError) return fail("config " + path + ": read error");
+    return parseConfig(text, path, config);
+}
+
+std::string printConfig(const Config& constConfig) {
+    Config config = constConfig;  // configFields() wants mutable targets
+    std::ostringstream out;
+    const char* table = "";
+    for (const ConfigField& f : configFields(config)) {
+        if (std::string_view(table) != f.table) {
+            out << (*table ? "\n" : "") << "[" << f.table << "]\n";
+            table = f.table;
+        }
+        out << f.key << " = ";
+        if (auto* s = std::get_if<std::string*>(&f.target)) out << toml::value<std::string>(**s);
+        if (auto* i = std::get_if<int*>(&f.target)) out << **i;
+        if (auto* d = std::get_if<double*>(&f.target)) out << toml::value<double>(**d);
+        if (auto* b = std::get_if<bool*>(&f.target)) out << (**b ? "true" : "false");
+        out << "\n";
+    }
+    return out.str();
+}
+
+}  // namespace am::app

@@ -1,1 +1,42 @@
-// placeholder: being written by the lead
+#include "app/frame_adapter.h"
+
+#include <libyuv.h>
+
+namespace am::app {
+
+vision::YuvView FrameAdapter::adapt(const Frame& f) {
+    const int cw = (f.width + 1) / 2, ch = (f.height + 1) / 2;
+    const auto stride = [&](int i) { return static_cast<int>(f.planes[i].stride); };
+    vision::YuvView view;
+    view.timestampUs = f.timestampUs;
+    switch (f.format) {
+        case PixelFormat::I420:
+            view.y = {f.planes[0].data, f.width, f.height, f.planes[0].stride};
+            view.u = {f.planes[1].data, cw, ch, f.planes[1].stride};
+            view.v = {f.planes[2].data, cw, ch, f.planes[2].stride};
+            break;
+        case PixelFormat::NV12:
+            u_.resize(cw, ch);
+            v_.resize(cw, ch);
+            libyuv::SplitUVPlane(f.planes[1].data, stride(1), u_.data(), static_cast<int>(u_.stride()),
+                                 v_.data(), static_cast<int>(v_.stride()), cw, ch);
+            view.y = {f.planes[0].data, f.width, f.height, f.planes[0].stride};
+            view.u = u_.view();
+            view.v = v_.view();
+            break;
+        case PixelFormat::YUYV:
+            y_.resize(f.width, f.height);
+            u_.resize(cw, ch);
+            v_.resize(cw, ch);
+            libyuv::YUY2ToI420(f.planes[0].data, stride(0), y_.data(), static_cast<int>(y_.stride()),
+                               u_.data(), static_cast<int>(u_.stride()), v_.data(),
+                               static_cast<int>(v_.stride()), f.width, f.height);
+            view.y = y_.view();
+            view.u = u_.view();
+            view.v = v_.view();
+            break;
+    }
+    return view;
+}
+
+}  // namespace am::app

@@ -1,1 +1,63 @@
-// placeholder: being written by the lead
+#include "app/track_csv.h"
+
+#include <cerrno>
+#include <cstring>
+
+namespace am::app {
+
+std::string TrackCsv::header() {
+    std::string h = "frame,t_us,state,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm";
+    for (std::string_view name : kFeatureNames) {
+        h += ",";
+        h += name;
+        h += "_x,";
+        h += name;
+        h += "_y";
+    }
+    return h;
+}
+
+Status TrackCsv::open(const std::string& path) {
+    path_ = path;
+    file_ = std::fopen(path.c_str(), "w");
+    if (!file_) return fail("track csv " + path + ": cannot write: " + std::strerror(errno));
+    std::fprintf(file_, "%s\n", header().c_str());
+    return {};
+}
+
+Status TrackCsv::write(const vision::TrackResult& r) {
+    if (!file_) return {};
+    if (firstUs_ < 0) firstUs_ = r.captureUs;
+    char row[2048];
+    int n = std::snprintf(row, sizeof row, "%llu,%lld,%s",
+                          static_cast<unsigned long long>(r.sequence),
+                          static_cast<long long>(r.captureUs - firstUs_), vision::toString(r.state));
+    const bool tracked = r.state == vision::TrackState::Track;
+    if (tracked) {
+        const EulerDeg e = r.pose.euler();
+        n += std::snprintf(row + n, sizeof row - n, ",%.3f,%.3f,%.3f,%.2f,%.2f,%.2f", e.yaw,
+                           e.pitch, e.roll, r.pose.T.x(), r.pose.T.y(), r.pose.T.z());
+    } else {
+        n += std::snprintf(row + n, sizeof row - n, ",,,,,,");
+    }
+    for (const vision::FeaturePoint& p : r.features) {
+        if (tracked && p.confidence > 0)
+            n += std::snprintf(row + n, sizeof row - n, ",%.2f,%.2f", p.x, p.y);
+        else
+            n += std::snprintf(row + n, sizeof row - n, ",,");
+    }
+    row[n++] = '\n';
+    if (std::fwrite(row, 1, static_cast<size_t>(n), file_) != static_cast<size_t>(n))
+        return fail("track csv " + path_ + ": write failed: " + std::strerror(errno));
+    return {};
+}
+
+Status TrackCsv::close() {
+    if (!file_) return {};
+    const int rc = std::fclose(file_);
+    file_ = nullptr;
+    if (rc != 0) return fail("track csv " + path_ + ": write failed: " + std::strerror(errno));
+    return {};
+}
+
+}  // namespace am::app

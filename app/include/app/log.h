@@ -1,0 +1,14 @@
+// One line per event on stderr: "avatar-mirror: LEVEL: message". journald adds the time.
+#pragma once
+
+#include <cstdarg>
+
+namespace am::app {
+
+enum class LogLevel { Error = 0, Warn = 1, Info = 2, Debug = 3 };
+
+void setLogLevel(LogLevel level);
+bool parseLogLevel(const char* name, LogLevel& level);
+void log(LogLevel level, const char* format, ...) __attribute__((format(printf, 2, 3)));
+
+}  // namespace am::app
