@@ -75,7 +75,9 @@ TEST(FileCamera, DecodesTheRealClipAsFfprobeCountsIt) {
         width = frame->width;
         height = frame->height;
         EXPECT_EQ(frame->format, PixelFormat::I420);
-        if (frames > 0) EXPECT_EQ(frame->sequence, lastSeq + 1);
+        if (frames > 0) {
+            EXPECT_EQ(frame->sequence, lastSeq + 1);
+        }
         lastSeq = frame->sequence;
         const GrayView y = frame->luma();
         long sum = 0;

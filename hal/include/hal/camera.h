@@ -18,7 +18,7 @@ struct CameraConfig {
     int width = 640;        // requested size; a clip has its own
     int height = 480;
     int fps = 30;           // requested rate; a clip is paced at its own unless told otherwise
-    int bufferCount = 4;    // frames in flight between camera, tracker and renderer
+    int bufferCount = 6;    // frames in flight: 2 per ring, 1 per stage, 1 being filled
 };
 
 struct CameraInfo {

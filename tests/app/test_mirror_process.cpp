@@ -1,0 +1,188 @@
+// The avatar-mirror process end to end, as a user runs it: a real clip through the
+// simulated camera, the stage threads and the headless display; and bad input of every
+// kind giving one clear line and a non-zero exit.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/frame.h"
+#include "core/image_io.h"
+#include "hal/camera.h"
+#include "process.h"
+#include "test_data.h"
+
+namespace am {
+namespace {
+
+const std::string kClip = test::dataPath("bu_ssm9/ssm9.mpg");
+constexpr long kClipFrames = 199;  // ffprobe -count_frames; checked in test_hal
+
+test::ProcessResult mirror(std::vector<std::string> args, int timeoutS = 300) {
+    args.insert(args.begin(), AM_MIRROR_EXE);
+    return test::runProcess(args, timeoutS);
+}
+
+std::string writeFile(const std::string& dir, const std::string& name, const std::string& text) {
+    const std::string path = dir + "/" + name;
+    std::ofstream(path) << text;
+    return path;
+}
+
+// Lines of `text` that are not empty.
+std::vector<std::string> lines(const std::string& text) {
+    std::vector<std::string> out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);)
+        if (!line.empty()) out.push_back(line);
+    return out;
+}
+
+long y4mFrames(const std::string& path, int w, int h) {
+    std::ifstream in(path, std::ios::binary);
+    std::string header;
+    std::getline(in, header);
+    EXPECT_NE(header.find(" W" + std::to_string(w) + " H" + std::to_string(h) + " "),
+              std::string::npos) << header;
+    const auto size = std::filesystem::file_size(path);
+    const size_t frame = 6 + static_cast<size_t>(w) * h * 3 / 2;
+    EXPECT_EQ((size - header.size() - 1) % frame, 0u);
+    return static_cast<long>((size - header.size() - 1) / frame);
+}
+
+TEST(MirrorProcess, PlaysTheWholeClipIntoTheHeadlessDisplay) {
+    const std::string dir = test::scratchDir("mirror_e2e");
+    const std::string csv = dir + "/track.csv";
+    const auto r = mirror({"--camera", "file:" + kClip + "?pace=consumer", "--display",
+                           "headless:" + dir + "/out", "--button", "none", "--track-csv", csv});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find("captured 199, processed 199, rendered 199, dropped 0"),
+              std::string::npos) << r.err;
+    EXPECT_EQ(y4mFrames(dir + "/out/out.y4m", 640, 480), kClipFrames);
+    for (int f = 0; f < kClipFrames; f += 30) {
+        char name[32];
+        std::snprintf(name, sizeof name, "/out/frame_%06d.png", f);
+        EXPECT_TRUE(std::filesystem::exists(dir + name)) << name;
+    }
+    // One CSV row per processed frame under the documented header.
+    std::ifstream in(csv);
+    std::string header;
+    std::getline(in, header);
+    EXPECT_EQ(header.rfind("frame,t_us,state,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm,"
+                           "r_eye_outer_x,r_eye_outer_y,", 0), 0u);
+    EXPECT_NE(header.find(",nose_tip_x,nose_tip_y"), std::string::npos);
+    long rows = 0;
+    for (std::string line; std::getline(in, line);) ++rows;
+    EXPECT_EQ(rows, kClipFrames);
+}
+
+// The picture on the display is the camera image mirrored left-right: rendered at the
+// clip's own size, frame 60 of out.y4m against frame 60 of the clip, flipped.
+TEST(MirrorProcess, ShowsTheCameraImageMirrored) {
+    const std::string dir = test::scratchDir("mirror_psnr");
+    const std::string config = writeFile(dir, "c.toml",
+        "[display]\nwidth = 320\nheight = 240\nsamples = 0\nsnapshot_every = 60\n");
+    const auto r = mirror({"--config", config, "--camera", "file:" + kClip + "?pace=consumer",
+                           "--display", "headless:" + dir, "--frames", "61"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    auto shown = loadRgb(dir + "/frame_000060.png");
+    ASSERT_TRUE(shown.ok()) << shown.error();
+
+    auto camera = hal::openCamera("file:" + kClip + "?pace=consumer", hal::CameraConfig{});
+    ASSERT_TRUE(camera.ok() && (*camera)->start().ok());
+    RgbImage source;
+    for (int i = 0; i <= 60; ++i) {
+        FrameRef frame;
+        ASSERT_EQ((*camera)->capture(frame, 2000), hal::CaptureStatus::Ok);
+        if (i == 60) frameToRgb(*frame, source);
+    }
+    RgbImage mirrored = source;
+    for (int y = 0; y < source.height; ++y)
+        for (int x = 0; x < source.width; ++x)
+            for (int c = 0; c < 3; ++c)
+                mirrored.row(y)[3 * x + c] = source.row(y)[3 * (source.width - 1 - x) + c];
+    const double mirroredPsnr = psnr(*shown, mirrored);
+    const double unmirroredPsnr = psnr(*shown, source);
+    EXPECT_GT(mirroredPsnr, 40.0);
+    EXPECT_LT(unmirroredPsnr, mirroredPsnr - 10.0) << "the image must be flipped";
+    std::printf("display vs mirrored source: %.1f dB (unflipped: %.1f dB)\n", mirroredPsnr,
+                unmirroredPsnr);
+}
+
+TEST(MirrorProcess, StopsAfterFramesAndPrintsTheEffectiveConfig) {
+    const std::string dir = test::scratchDir("mirror_frames");
+    auto r = mirror({"--camera", "file:" + kClip + "?pace=consumer", "--display", "none",
+                     "--frames", "25", "--track-csv", dir + "/t.csv"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find("processed 25,"), std::string::npos) << r.err;
+
+    r = mirror({"--camera", "file:clip.y4m", "--button", "script:3", "--print-config"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.out.find("[camera]\nuri = 'file:clip.y4m'"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("[button]\nuri = 'script:3'"), std::string::npos) << r.out;
+}
+
+TEST(MirrorProcess, SurvivesInjectedCameraFaults) {
+    const std::string dir = test::scratchDir("mirror_faults");
+    const std::string config = writeFile(dir, "c.toml",
+        "[camera]\ntimeout_ms = 300\nrestart_delay_ms = 100\n[log]\nstats_every_s = 0\n");
+    const auto r = mirror({"--config", config, "--camera",
+                           "file:" + kClip + "?pace=consumer&corrupt_at=20&stall_at=40&stall_ms=800"
+                           "&disconnect_at=60&reconnect_ms=400",
+                           "--display", "headless:" + dir + "/out", "--button", "script:10,L50"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    // One damaged frame dropped; the rest of the clip arrives despite stall and unplug.
+    EXPECT_NE(r.err.find("captured 198, processed 198, rendered 198"), std::string::npos) << r.err;
+    // The stall outlasts timeout_ms at least once: the camera is restarted (again while
+    // it still stalls); the unplug is reconnected once.
+    const size_t at = r.err.find("corrupt 1, stalls ");
+    ASSERT_NE(at, std::string::npos) << r.err;
+    EXPECT_GE(std::atoi(r.err.c_str() + at + 18), 1) << r.err;
+    EXPECT_NE(r.err.find("reconnects 1"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("dropped damaged frame 20"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("button: re-initialising the face template"), std::string::npos);
+    EXPECT_NE(r.err.find("button: long press, restarting the camera"), std::string::npos);
+    EXPECT_EQ(y4mFrames(dir + "/out/out.y4m", 640, 480), 198);
+}
+
+TEST(MirrorProcess, BadInputIsOneLineAndANonZeroExit) {
+    const std::string dir = test::scratchDir("mirror_bad");
+    const std::string badConfig = writeFile(dir, "bad.toml", "[camera]\nwidht = 3\n");
+    struct Case {
+        std::vector<std::string> args;
+        const char* expect;
+        int code;
+    };
+    const Case cases[] = {
+        {{"--bogus"}, "unknown option '--bogus'", 2},
+        {{"--camera"}, "option --camera needs a value", 2},
+        {{"--frames", "ten"}, "'ten' is not a positive integer", 2},
+        {{"--frames", "-3"}, "'-3' is not a positive integer", 2},
+        {{"--config", dir + "/missing.toml"}, "cannot open: No such file or directory", 2},
+        {{"--config", badConfig}, "unknown key 'camera.widht'", 2},
+        {{"--camera", "webcam", "--display", "none"}, "unknown scheme 'webcam'", 1},
+        {{"--camera", "file:" + dir + "/nope.mp4", "--display", "none"}, "nope.mp4", 1},
+        {{"--camera", "file:" + kClip + "?speed=2", "--display", "none"}, "unknown parameter 'speed'", 1},
+        {{"--camera", "file:" + kClip, "--display", "hdmi"}, "unknown scheme 'hdmi'", 1},
+        {{"--camera", "file:" + kClip, "--display", "headless:"}, "missing output folder", 1},
+        {{"--camera", "file:" + kClip, "--display", "none", "--button", "script:x"},
+         "'x' is not a frame number", 1},
+        {{"--camera", "file:" + kClip, "--display", "none", "--button", "knob"},
+         "unknown scheme 'knob'", 1},
+        {{"--camera", "file:" + kClip, "--display", "none", "--track-csv", "/nonexistent/t.csv"},
+         "track csv /nonexistent/t.csv: cannot write", 1},
+    };
+    for (const Case& c : cases) {
+        const auto r = mirror(c.args, 60);
+        std::string joined;
+        for (const auto& a : c.args) joined += a + " ";
+        EXPECT_EQ(r.exitCode, c.code) << joined << "\n" << r.err;
+        const auto errLines = lines(r.err);
+        ASSERT_EQ(errLines.size(), 1u) << joined << "\n" << r.err;
+        EXPECT_NE(errLines[0].find(c.expect), std::string::npos) << joined << "\n" << r.err;
+    }
+}
+
+}  // namespace
+}  // namespace am
