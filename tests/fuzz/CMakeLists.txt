@@ -1,0 +1,20 @@
+# Fuzz targets: libFuzzer programs with clang (-DAM_FUZZ=ON), otherwise the deterministic
+# driver, run by ctest on the seed corpus plus seeded mutations.
+option(AM_FUZZ "Build the fuzz targets as libFuzzer programs (clang)" OFF)
+set(AM_FUZZ_TARGETS config y4m uri)
+set(AM_FUZZ_LIBS_config am_app)
+set(AM_FUZZ_LIBS_y4m am_hal)
+set(AM_FUZZ_LIBS_uri am_hal)
+foreach(target ${AM_FUZZ_TARGETS})
+  if(AM_FUZZ)
+    add_executable(fuzz_${target} fuzz_${target}.cpp)
+    target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  else()
+    add_executable(fuzz_${target} fuzz_${target}.cpp driver.cpp)
+    add_test(NAME fuzz_${target}
+             COMMAND fuzz_${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target} 20000)
+    set_tests_properties(fuzz_${target} PROPERTIES LABELS fuzz TIMEOUT 600)
+  endif()
+  target_link_libraries(fuzz_${target} PRIVATE ${AM_FUZZ_LIBS_${target}})
+endforeach()
