@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/clock.h"
+#include "core/image_io.h"
 #include "hal/camera.h"
 #include "../../hal/src/file/clip_reader.h"
 #include "test_data.h"
@@ -251,6 +252,37 @@ TEST(Y4mHeader, ParsesTheFieldsAndRejectsNonsense) {
         auto r = parseY4mHeader(bad);
         EXPECT_FALSE(r.ok()) << "accepted: '" << bad << "'";
     }
+}
+
+}  // namespace
+}  // namespace am::hal
+
+namespace am::hal {
+namespace {
+
+TEST(FileCamera, AFolderOfImagesPlaysInNameOrder) {
+    const std::string dir = test::scratchDir("file_camera_folder");
+    for (int i = 0; i < 3; ++i) {
+        RgbImage image;
+        image.width = 24;
+        image.height = 16;
+        image.pixels.assign(24 * 16 * 3, static_cast<uint8_t>(60 + 60 * i));
+        ASSERT_TRUE(savePng(dir + "/img_" + std::to_string(2 - i) + ".png", image).ok());
+    }
+    auto camera = open("file:" + dir + "?pace=consumer");
+    ASSERT_TRUE(camera);
+    EXPECT_EQ(camera->info().frameCount, 3);
+    int previous = 1000;
+    for (int i = 0; i < 3; ++i) {
+        FrameRef frame;
+        ASSERT_EQ(camera->capture(frame, 1000), CaptureStatus::Ok) << camera->error();
+        EXPECT_EQ(frame->width, 24);
+        const int luma = frame->luma()(5, 5);
+        EXPECT_LT(luma, previous) << "img_0 (brightest) first, then img_1, img_2";
+        previous = luma;
+    }
+    FrameRef frame;
+    EXPECT_EQ(camera->capture(frame, 1000), CaptureStatus::EndOfStream);
 }
 
 }  // namespace
