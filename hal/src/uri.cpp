@@ -8,11 +8,12 @@ Result<Uri> Uri::parse(std::string_view text) {
     Uri uri;
     uri.text = std::string(text);
     if (text.empty()) return fail("empty device URI");
-    const size_t colon = text.find(':');
+    // "kms?mode=1280x720" has parameters but no path: the scheme ends at ':' or '?'.
+    const size_t colon = text.find_first_of(":?");
     uri.scheme = std::string(text.substr(0, colon));
     if (uri.scheme.empty()) return fail("URI '" + uri.text + "': missing scheme before ':'");
     if (colon == std::string_view::npos) return uri;
-    std::string_view rest = text.substr(colon + 1);
+    std::string_view rest = text.substr(text[colon] == ':' ? colon + 1 : colon);
     const size_t question = rest.find('?');
     uri.path = std::string(rest.substr(0, question));
     if (question == std::string_view::npos) return uri;
