@@ -65,6 +65,18 @@ std::string where(const std::string& source, const toml::node& node) {
     return source + ":" + std::to_string(src.begin.line);
 }
 
+// toml++'s messages quote the offending text, which may hold a newline: keep one line.
+std::string oneLine(std::string_view text) {
+    std::string out;
+    for (const char c : text) {
+        if (c == '\n') out += "\\n";
+        else if (c == '\r') out += "\\r";
+        else if (static_cast<unsigned char>(c) < 0x20) out += '?';
+        else out += c;
+    }
+    return out;
+}
+
 std::string formatNumber(double v) {
     std::ostringstream out;
     out << v;
@@ -113,7 +125,7 @@ Status parseConfig(std::string_view text, const std::string& source, Config& con
         root = toml::parse(text, source);
     } catch (const toml::parse_error& err) {
         return fail("config " + source + ":" + std::to_string(err.source().begin.line) + ": " +
-                    std::string(err.description()));
+                    oneLine(err.description()));
     }
     std::vector<ConfigField> fields = configFields(config);
     for (const auto& [tableKey, tableNode] : root) {

@@ -109,3 +109,18 @@ TEST(Config, ShippedConfigurationsLoad) {
 
 }  // namespace
 }  // namespace am::app
+
+namespace am::app {
+namespace {
+
+// Found by fuzz_config: toml++ quotes the bad text, newline included.
+TEST(Config, ParserMessagesStayOnOneLine) {
+    Config c;
+    const Status s = parseConfig("[display]\ninset = tru\n\n", "test.toml", c);
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.error().find('\n'), std::string::npos) << s.error();
+    EXPECT_NE(s.error().find("test.toml:2:"), std::string::npos) << s.error();
+}
+
+}  // namespace
+}  // namespace am::app

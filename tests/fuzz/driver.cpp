@@ -11,7 +11,35 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
+#include <signal.h>
+#include <unistd.h>
+
 #include "fuzz.h"
+
+namespace {
+
+// The input being run, for the crash handler to save.
+const std::string* gCurrent = nullptr;
+
+void onCrash(int sig) {
+    const int fd = open("fuzz-crash.bin", O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0 && gCurrent) {
+        (void)!write(fd, gCurrent->data(), gCurrent->size());
+        close(fd);
+    }
+    static const char msg[] = "fuzz: the crashing input is in ./fuzz-crash.bin\n";
+    (void)!write(2, msg, sizeof msg - 1);
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+void run(const std::string& input) {
+    gCurrent = &input;
+    LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(input.data()), input.size());
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
     if (argc < 2) {
@@ -28,8 +56,8 @@ int main(int argc, char** argv) {
         return 2;
     }
     const long iterations = argc > 2 ? std::atol(argv[2]) : 20000;
-    for (const std::string& s : seeds)
-        LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(s.data()), s.size());
+    for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) signal(sig, onCrash);
+    for (const std::string& s : seeds) run(s);
 
     std::mt19937_64 rng(1);
     auto pick = [&](size_t n) { return n ? static_cast<size_t>(rng() % n) : 0; };
@@ -59,7 +87,7 @@ int main(int argc, char** argv) {
                 }
             }
         }
-        LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(s.data()), s.size());
+        run(s);
     }
     std::printf("%s: %zu seeds and %ld mutations ran without a fault\n", argv[0], seeds.size(),
                 iterations);
