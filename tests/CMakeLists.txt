@@ -19,8 +19,23 @@ function(am_test_module name)
   if(OpenCV_FOUND)
     target_compile_definitions(test_${name} PRIVATE AM_HAVE_OPENCV)
   endif()
-  gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS ${name} TIMEOUT 600)
+  # Tests that draw with Mesa carry the label "gl" too: llvmpipe leaks 112 bytes in its
+  # shader JIT at the first draw, so the ASan run checks them with leak detection off.
+  if(name STREQUAL "render")
+    set(labels "${name};gl")
+  else()
+    set(labels "${name}")
+  endif()
+  if(name STREQUAL "app")
+    gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         TEST_FILTER "-MirrorProcess.*" PROPERTIES LABELS "${labels}" TIMEOUT 600)
+    gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         TEST_FILTER "MirrorProcess.*" TEST_SUFFIX ".process"
+                         PROPERTIES LABELS "${name};gl" TIMEOUT 600)
+  else()
+    gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS "${labels}" TIMEOUT 600)
+  endif()
 endfunction()
 
 am_test_module(core am_core)

@@ -352,9 +352,15 @@ private:
             started.set_value(s);
             return;
         }
+        // GL objects live in this scope and are deleted while the context is current.
+        drawFrames(started);
+        display_->stop();
+        renderDone_ = true;
+    }
+
+    void drawFrames(std::promise<Status>& started) {
         render::CameraQuad quad;
         if (auto s = quad.initGl(); !s) {
-            display_->stop();
             started.set_value(s);
             return;
         }
@@ -387,8 +393,6 @@ private:
             counters_.latency.add(t2 - captureUs);
             counters_.rendered.fetch_add(1);
         }
-        display_->stop();
-        renderDone_ = true;
     }
 
     // Until the avatar is drawn, the mirrored camera image fills the screen, letterboxed

@@ -70,6 +70,7 @@ void SurfacelessEgl::destroy() {
     eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     if (context_ != EGL_NO_CONTEXT) eglDestroyContext(display_, context_);
     eglTerminate(display_);
+    eglReleaseThread();  // frees this thread's EGL state, which eglTerminate leaves
     context_ = EGL_NO_CONTEXT;
     display_ = EGL_NO_DISPLAY;
 }
