@@ -1,0 +1,68 @@
+// Fixed-point bilinear sampling shared by the sparse LK tracker and the cylinder head tracker.
+//
+// Conventions (every flow function uses them):
+// - Positions are quantised to 1/256 pixel (kSubpixelBits = 8), rounding to nearest.
+// - Bilinear weights are four uint16 that sum to exactly 256 (each w_ij = round(256 * area),
+//   the rounding remainder added to the largest), so 256 * 255 fits in 16 bits and the
+//   interpolation of uint8 pixels runs in 16-bit lanes.
+// - A sampled intensity is int16 in 1/32 grey level: I32 = round(32 * I) (<= 8160).
+// - A gradient is int16 Scharr (pyramid.h): G = 32 * dI/dx, so I32 and G share one scale.
+// Pixel centres are at integer coordinates; pixel (x, y) covers [x - 0.5, x + 0.5).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include <Eigen/Core>
+
+#include "core/image.h"
+#include "vision/pyramid.h"
+
+namespace am::vision {
+
+using Vec2f = Eigen::Vector2f;
+
+inline constexpr int kSubpixelBits = 8;
+inline constexpr int kSubpixelOne = 1 << kSubpixelBits;  // 256
+inline constexpr int kIntensityBits = 5;                 // I32 = 32 * grey
+
+struct BilinearTap {
+    int x = 0, y = 0;  // top-left pixel of the 2x2 neighbourhood
+    uint16_t w00 = 256, w01 = 0, w10 = 0, w11 = 0;  // (x,y) (x+1,y) (x,y+1) (x+1,y+1)
+};
+
+// The tap of position (x, y) in pixels (|x|, |y| < 2^22).
+BilinearTap bilinearTap(double x, double y);
+// The tap of a position already in fixed point: (fx, fy) in 1/256 pixel.
+BilinearTap bilinearTapFixed(int64_t fx, int64_t fy);
+
+// Samples `image` at n positions: outI[i] = I32 at pts[i]. A position whose 2x2 neighbourhood
+// is not inside the image is sampled with the border replicated and gets valid[i] = 0 (else 1).
+// Returns the number of valid samples. All spans hold at least pts.size() elements; the
+// caller owns them (no allocation).
+int sampleIntensity(GrayView image, std::span<const Vec2f> pts, std::span<int16_t> outI,
+                    std::span<uint8_t> valid);
+
+// As sampleIntensity, plus the bilinearly interpolated gradients (int16 Scharr scale) from
+// a pyramid level's gradX / gradY (same size as image).
+int sampleIntensityGradients(GrayView image, GradView gx, GradView gy, std::span<const Vec2f> pts,
+                             std::span<int16_t> outI, std::span<int16_t> outGx, std::span<int16_t> outGy,
+                             std::span<uint8_t> valid);
+
+// Unchecked kernel: samples the w x h grid whose top-left tap is `tap`, reading from `src`,
+// which points at pixel (tap.x, tap.y) and must have (w + 1) x (h + 1) readable pixels.
+// out[y * outStride + x] = I32. 16-bit lanes; GCC vectorises it.
+void sampleGrid(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& tap, int w, int h, int16_t* out,
+                std::ptrdiff_t outStride);
+
+// Copies the w x h block with top-left (x, y) of `image` into `out`, replicating the border
+// for the part outside the image (for windows that overlap the image edge).
+void copyClamped(GrayView image, int x, int y, int w, int h, uint8_t* out, std::ptrdiff_t outStride);
+
+// Samples the regular w x h grid with top-left at sub-pixel (x0, y0), one pixel apart:
+// out[y * outStride + x] = I32 at (x0 + x, y0 + y). The border is replicated outside the
+// image. Returns false (and samples nothing) if the grid lies wholly outside the image.
+bool samplePatch(GrayView image, double x0, double y0, int w, int h, int16_t* out, std::ptrdiff_t outStride);
+
+}  // namespace am::vision

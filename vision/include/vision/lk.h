@@ -1,0 +1,119 @@
+// Sparse pyramidal Lucas-Kanade (Bouguet's formulation, as OpenCV's calcOpticalFlowPyrLK),
+// in fixed point.
+//
+// For each point, coarse to fine over the pyramid levels: the window around the point in the
+// previous frame is sampled bilinearly (flow_sample.h conventions), its Scharr gradients are
+// taken on the sampled window (equal to sampling the gradient image: interpolation and
+// convolution commute), G = sum [gx^2 gxgy; gxgy gy^2] is accumulated in integers; then
+// Gauss-Newton iterations sample the next frame at the current estimate, accumulate
+// b = sum (J - I) [gx gy] in integers and step by -G^-1 b (the 2x2 solve in double from
+// exact 128-bit integer numerators, so x86-64 and aarch64 give bit-identical results).
+//
+// The window model is a translation (as OpenCV's): under rotation or affine change of the
+// window the estimate is biased, measured on an analytic texture at about 0.05 px mean per
+// degree of rotation and 0.03 px per 1 % of scale, for OpenCV and for us alike
+// (tests/vision/test_lk.cpp). LkParams::affine adds an affine refinement at level 0
+// (lk_affine.cpp) that removes it (3 or 8 degrees: max error about 0.02 px), at about 4x the
+// time per point.
+//
+// Accuracy: positions are quantised to 1/256 pixel in the sampling (flow_sample.h), which puts
+// a floor of about 0.003 px under the error; agreement with OpenCV on a real face clip is
+// 0.002 px median.
+//
+// The tracker owns all its buffers: after the first call with the largest point count it
+// does not allocate. One tracker per thread.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/result.h"
+#include "vision/flow_sample.h"
+#include "vision/pyramid.h"
+
+namespace am::vision {
+
+struct LkParams {
+    // Window side in pixels at every level. Default 21 (OpenCV's default), range 5..63.
+    int windowSize = 21;
+    // Coarsest pyramid level used (OpenCV's maxLevel; 3 means 4 levels). Default 3, range 0..7;
+    // also limited by the levels the pyramids have.
+    int maxLevel = 3;
+    // Gauss-Newton iterations per level at most. Default 30 (OpenCV's), range 1..100.
+    int maxIterations = 30;
+    // Stop iterating when the step is shorter than this, in pixels of the level.
+    // Default 0.01 (OpenCV's), range 0.001..0.5.
+    float epsilon = 0.01f;
+    // A window whose smaller eigenvalue of G / N (N window pixels), in (grey levels / pixel)^2,
+    // is below this is untextured (LkStatus::Untextured). Default 0.1 (OpenCV's minEigThreshold
+    // 1e-4 is 0.1024 in these units), range 0..1000; raise it to drop weakly textured points.
+    float minEigen = 0.1f;
+    // Track each point back from the next frame and reject it if it does not return within
+    // fbThreshold pixels (LkStatus::FailedBackward). Default off (it doubles the cost).
+    bool forwardBackward = false;
+    // Forward-backward tolerance in level-0 pixels. Default 0.5, range 0.05..5.
+    float fbThreshold = 0.5f;
+    // After the translation converges at level 0, refine each point with an affine window
+    // model (6 parameters, inverse compositional): removes the bias of rotating or scaling
+    // windows (tilting heads) at about 4x the time per point. Default off (OpenCV's model).
+    // The residual is still that of the translated window.
+    bool affine = false;
+    // A point whose mean absolute residual (grey levels per pixel) at level 0 exceeds this is
+    // rejected (LkStatus::LargeResidual). Default 0 = no limit, range 0..255 (20..40 typical).
+    float maxResidual = 0.f;
+};
+
+enum class LkStatus : uint8_t {
+    Ok,
+    OutOfImage,      // the point left the image (or its window left it by a window side)
+    Untextured,      // G too weak or singular (flat patch or a single straight edge)
+    FailedBackward,  // forward-backward check failed
+    LargeResidual,   // residual above LkParams::maxResidual
+};
+
+const char* toString(LkStatus status);
+
+class LkTracker {
+public:
+    // Invalid parameters fall back to the defaults; call setParams() to see why they fail.
+    explicit LkTracker(const LkParams& params = {});
+
+    // Validates and takes new parameters (resizes the window buffers, the only allocation
+    // besides the first track() call with a new largest point count).
+    Status setParams(const LkParams& params);
+    const LkParams& params() const { return params_; }
+
+    // Tracks prevPts from `prev` to `next` (pyramids of two frames of one size).
+    // nextPts: output positions; with useInitialGuess it holds on input a prediction of
+    // each point's position in `next` (e.g. from head motion), else it is ignored.
+    // status: per point. residual (optional, may be empty): mean absolute difference of the
+    // window between the frames at the result, in grey levels (as OpenCV's err).
+    // All spans have prevPts.size() elements. Fails only on bad arguments.
+    Status track(const Pyramid& prev, const Pyramid& next, std::span<const Vec2f> prevPts, std::span<Vec2f> nextPts,
+                 std::span<LkStatus> status, std::span<float> residual = {}, bool useInitialGuess = false);
+
+private:
+    LkStatus trackPoint(const Pyramid& prev, const Pyramid& next, int topLevel, Vec2f p, Vec2f& q, bool guess,
+                        float* residual);
+
+    // Affine refinement at level 0 around the converged window centre (cx, cy), in
+    // lk_affine.cpp; uses the level-0 template in ival_ / gx_ / gy_. False (centre unchanged)
+    // if it does not converge to a plausible warp.
+    bool refineAffine(GrayView next, double& cx, double& cy);
+
+    LkParams params_;
+    int wp_ = 0;  // window width rounded up to 8 (vector lanes); padding columns have zero gradient
+    int ts_ = 0;  // sampled template width (window + 2 for the gradient stencil, rounded up to 8)
+    int tw_ = 0;  // template row stride (wp_ + 8)
+    std::vector<int16_t> tmpl_;  // (h + 2) x tw_: template samples incl. a 1-pixel ring
+    std::vector<int16_t> ival_;  // h x wp_: template intensities
+    std::vector<int16_t> gx_;    // h x wp_
+    std::vector<int16_t> gy_;    // h x wp_
+    std::vector<int16_t> jval_;  // h x wp_: scratch for the residual
+    std::vector<uint8_t> patch_; // border patch (window + 3 pixels square, padded)
+    std::vector<Vec2f> back_;    // forward-backward scratch
+    std::vector<LkStatus> backStatus_;
+};
+
+}  // namespace am::vision

@@ -1,0 +1,152 @@
+// Fixed-point bilinear sampling (conventions in flow_sample.h).
+#include "vision/flow_sample.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace am::vision {
+
+BilinearTap bilinearTap(double x, double y) {
+    // x * 256 is exact, so a fused multiply-add gives the same result: bit-identical on
+    // every target.
+    const int64_t fx = static_cast<int64_t>(std::floor(x * kSubpixelOne + 0.5));
+    const int64_t fy = static_cast<int64_t>(std::floor(y * kSubpixelOne + 0.5));
+    return bilinearTapFixed(fx, fy);
+}
+
+BilinearTap bilinearTapFixed(int64_t fx, int64_t fy) {
+    BilinearTap t;
+    t.x = static_cast<int>(fx >> kSubpixelBits);
+    t.y = static_cast<int>(fy >> kSubpixelBits);
+    const int ax = static_cast<int>(fx & (kSubpixelOne - 1));
+    const int ay = static_cast<int>(fy & (kSubpixelOne - 1));
+    const int bx = kSubpixelOne - ax, by = kSubpixelOne - ay;
+    int w[4] = {(bx * by + 128) >> 8, (ax * by + 128) >> 8, (bx * ay + 128) >> 8, (ax * ay + 128) >> 8};
+    const int rest = kSubpixelOne - (w[0] + w[1] + w[2] + w[3]);
+    int* largest = std::max_element(w, w + 4);
+    *largest += rest;
+    t.w00 = static_cast<uint16_t>(w[0]);
+    t.w01 = static_cast<uint16_t>(w[1]);
+    t.w10 = static_cast<uint16_t>(w[2]);
+    t.w11 = static_cast<uint16_t>(w[3]);
+    return t;
+}
+
+namespace {
+
+// One output row: 16-bit arithmetic is exact (weights sum to 256, pixels <= 255).
+inline void sampleRow(const uint8_t* __restrict a, const uint8_t* __restrict b, uint16_t w00, uint16_t w01,
+                      uint16_t w10, uint16_t w11, int16_t* __restrict out, int n) {
+    for (int x = 0; x < n; ++x) {
+        const uint16_t s = static_cast<uint16_t>(w00 * a[x] + w01 * a[x + 1] + w10 * b[x] + w11 * b[x + 1] + 4);
+        out[x] = static_cast<int16_t>(s >> 3);
+    }
+}
+
+inline int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+}  // namespace
+
+void sampleGrid(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& tap, int w, int h, int16_t* out,
+                std::ptrdiff_t outStride) {
+    for (int y = 0; y < h; ++y)
+        sampleRow(src + y * stride, src + (y + 1) * stride, tap.w00, tap.w01, tap.w10, tap.w11, out + y * outStride,
+                  w);
+}
+
+void copyClamped(GrayView image, int x, int y, int w, int h, uint8_t* out, std::ptrdiff_t outStride) {
+    const int cols = image.width(), rows = image.height();
+    // Columns [0, left) replicate column 0, [right, w) replicate the last one.
+    const int left = std::clamp(-x, 0, w), right = std::clamp(cols - x, left, w);
+    for (int r = 0; r < h; ++r) {
+        const uint8_t* src = image.row(clampi(y + r, 0, rows - 1));
+        uint8_t* dst = out + r * outStride;
+        std::fill_n(dst, left, src[0]);
+        if (right > left) std::copy_n(src + x + left, right - left, dst + left);
+        std::fill_n(dst + right, w - right, src[cols - 1]);
+    }
+}
+
+namespace {
+
+struct Corners {
+    int x0, x1, y0, y1;
+    bool inside;
+};
+
+inline Corners corners(const BilinearTap& t, int cols, int rows) {
+    Corners c;
+    c.inside = t.x >= 0 && t.y >= 0 && t.x + 1 < cols && t.y + 1 < rows;
+    c.x0 = clampi(t.x, 0, cols - 1);
+    c.x1 = clampi(t.x + 1, 0, cols - 1);
+    c.y0 = clampi(t.y, 0, rows - 1);
+    c.y1 = clampi(t.y + 1, 0, rows - 1);
+    return c;
+}
+
+template <class T>
+inline int interp(const ImageView<const T>& img, const Corners& c, const BilinearTap& t) {
+    const T* r0 = img.row(c.y0);
+    const T* r1 = img.row(c.y1);
+    return t.w00 * r0[c.x0] + t.w01 * r0[c.x1] + t.w10 * r1[c.x0] + t.w11 * r1[c.x1];
+}
+
+}  // namespace
+
+int sampleIntensity(GrayView image, std::span<const Vec2f> pts, std::span<int16_t> outI, std::span<uint8_t> valid) {
+    if (image.empty() || outI.size() < pts.size() || valid.size() < pts.size()) return 0;
+    int count = 0;
+    for (size_t i = 0; i < pts.size(); ++i) {
+        const BilinearTap t = bilinearTap(pts[i].x(), pts[i].y());
+        const Corners c = corners(t, image.width(), image.height());
+        outI[i] = static_cast<int16_t>((interp(image, c, t) + 4) >> 3);
+        valid[i] = c.inside ? 1 : 0;
+        count += c.inside;
+    }
+    return count;
+}
+
+int sampleIntensityGradients(GrayView image, GradView gx, GradView gy, std::span<const Vec2f> pts,
+                             std::span<int16_t> outI, std::span<int16_t> outGx, std::span<int16_t> outGy,
+                             std::span<uint8_t> valid) {
+    const size_t n = pts.size();
+    if (image.empty() || gx.width() != image.width() || gx.height() != image.height() ||
+        gy.width() != image.width() || gy.height() != image.height() || outI.size() < n || outGx.size() < n ||
+        outGy.size() < n || valid.size() < n)
+        return 0;
+    int count = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const BilinearTap t = bilinearTap(pts[i].x(), pts[i].y());
+        const Corners c = corners(t, image.width(), image.height());
+        outI[i] = static_cast<int16_t>((interp(image, c, t) + 4) >> 3);
+        outGx[i] = static_cast<int16_t>((interp(gx, c, t) + 128) >> 8);
+        outGy[i] = static_cast<int16_t>((interp(gy, c, t) + 128) >> 8);
+        valid[i] = c.inside ? 1 : 0;
+        count += c.inside;
+    }
+    return count;
+}
+
+bool samplePatch(GrayView image, double x0, double y0, int w, int h, int16_t* out, std::ptrdiff_t outStride) {
+    if (image.empty() || w <= 0 || h <= 0) return false;
+    const BilinearTap t = bilinearTap(x0, y0);
+    const int cols = image.width(), rows = image.height();
+    if (t.x + w < 0 || t.y + h < 0 || t.x >= cols || t.y >= rows) return false;
+    if (t.x >= 0 && t.y >= 0 && t.x + w < cols && t.y + h < rows) {
+        sampleGrid(image.row(t.y) + t.x, image.stride(), t, w, h, out, outStride);
+        return true;
+    }
+    // Border: one clamped source row pair at a time, no allocation.
+    for (int y = 0; y < h; ++y) {
+        const uint8_t* r0 = image.row(clampi(t.y + y, 0, rows - 1));
+        const uint8_t* r1 = image.row(clampi(t.y + y + 1, 0, rows - 1));
+        for (int x = 0; x < w; ++x) {
+            const int xa = clampi(t.x + x, 0, cols - 1), xb = clampi(t.x + x + 1, 0, cols - 1);
+            const int s = t.w00 * r0[xa] + t.w01 * r0[xb] + t.w10 * r1[xa] + t.w11 * r1[xb];
+            out[y * outStride + x] = static_cast<int16_t>((s + 4) >> 3);
+        }
+    }
+    return true;
+}
+
+}  // namespace am::vision
