@@ -1,0 +1,162 @@
+// Face detector for the tracker's SEARCH state: HT skin blobs, then eigenface verification
+// of a multi-scale set of boxes around each blob (METHOD.md section 1).
+//
+//   auto det = FaceDetector::load("assets/skin_ht.bin", "assets/eigenfaces.bin", {});
+//   std::array<Detection, 4> found;
+//   int n = det->detect(frame, found);          // best first
+//   std::optional<Detection> best = det->detectBest(frame);
+//
+// The skin map is computed on a reduced grid (chroma resolution, further decimated so it is
+// at most maskMaxWidth wide); verification reads the luma plane through an integral image
+// (decimated to at most lumaMaxWidth wide). All scratch memory belongs to the detector: after
+// the first call on a given frame size, detect() does not allocate. One detector is used by
+// one thread at a time.
+//
+// Boxes are in the frame's luma pixels and follow the convention of the training data: the
+// bounding box of the 68 iBUG landmarks (jaw width, brow top to chin).
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/image.h"
+#include "core/result.h"
+#include "vision/eigenface.h"
+#include "vision/skin.h"
+#include "vision/track_result.h"
+#include "vision/yuv.h"
+
+namespace am::vision {
+
+struct DetectorParams {
+    // Skin mask width at most this many cells (chroma decimated by an integer step). 40..640.
+    int maskMaxWidth = 160;
+    // A mask cell is skin when its mean P(skin) * 255 is at least this. 1..255.
+    int skinThreshold = 80;
+    // Radius of the square structuring element of the open then close on the mask. 0..3.
+    int morphRadius = 1;
+    // Smallest skin blob kept, in mask cells. 1..10000.
+    int minBlobArea = 6;
+    // Blob bounding boxes with height / width outside [1 / maxBlobAspect, maxBlobAspect] are
+    // dropped (a face with neck is up to about 3). 1..10.
+    float maxBlobAspect = 4.0f;
+    // Most blobs verified per frame (largest first). 1..64.
+    int maxBlobs = 12;
+    // Smallest face searched, in frame pixels (width); a visitor 2 m from a 60-degree VGA
+    // camera is about 45 px. 16..1000.
+    int minFaceWidth = 40;
+    // Face box height / width of the searched boxes. 0.8..1.4.
+    float faceAspect = 1.05f;
+    // Face widths searched in a blob: from minFaceFraction to maxFaceFraction of the blob's
+    // smaller side (its width, or its height / faceAspect). 0.2..1 and 1..2.
+    float minFaceFraction = 0.8f;
+    float maxFaceFraction = 1.05f;
+    // Windows start at most this many face widths below the blob's top (a face sits at the
+    // top of its blob: neck, shoulders and hands come below it). 0..4.
+    float maxDrop = 0.5f;
+    // Ratio between successive face sizes in the multi-scale search around a blob. 1.05..1.5.
+    float scaleStep = 1.15f;
+    // Window step as a fraction of the face width. 0.05..0.5.
+    float positionStep = 0.06f;
+    // Most windows scored per blob (steps grow when a blob would need more). 10..5000.
+    int maxWindowsPerBlob = 400;
+    // Verification reads the luma decimated to at most this width. 160..4096.
+    int lumaMaxWidth = 640;
+    // Eigenfaces used, at most what the basis holds (the shipped basis has 70). 1..70.
+    // Default 10, not the slides' 70: on the annotated photos K = 70 gave the same recall
+    // with more false detections (13 against 9, see assets/README-vision.md).
+    int eigenCount = 10;
+    // Accept a window when DFFS (unexplained energy share) <= maxDffs ... 0..1.
+    float maxDffs = 0.55f;
+    // ... and its distance to the nearest template weights <= maxTemplateDistance. 0..2.
+    float maxTemplateDistance = 0.70f;
+    // Patches with a grey-level standard deviation below this are not faces. 0..64.
+    float minContrast = 8.0f;
+    // A frame without colour (mono or IR camera, grey still: fewer than 1% of chroma samples
+    // off grey) has no skin; with grayFallback = 1 the whole frame is then searched as one
+    // blob, with at most grayMaxWindows windows. 0 or 1; 100..20000.
+    int grayFallback = 0;
+    int grayMaxWindows = 3000;
+    // Faces kept per skin blob (the best windows; a blob rarely holds two faces). 1..8.
+    int maxFacesPerBlob = 1;
+    // Detections overlapping a better one by more than this IoU are dropped. 0..1.
+    float nmsIou = 0.3f;
+};
+
+// Sets one parameter by its field name (e.g. "skinThreshold", "maxDffs") from text, for
+// config files and the tools; fails naming the key when it is unknown or the value is
+// not a number.
+Status setDetectorParam(DetectorParams& params, std::string_view key, std::string_view value);
+
+struct Detection {
+    Box box;
+    float score = 0;  // 0..1, higher is more face-like
+};
+
+class FaceDetector {
+public:
+    FaceDetector() = default;
+
+    static Result<FaceDetector> load(const std::string& skinPath, const std::string& eigenPath,
+                                     const DetectorParams& params);
+    static Result<FaceDetector> create(SkinModel skin, Eigenfaces eigen, const DetectorParams& params);
+
+    // Writes up to out.size() faces, best first; returns how many.
+    int detect(const YuvView& frame, std::span<Detection> out);
+    std::optional<Detection> detectBest(const YuvView& frame);
+
+    // Scores one box of a frame (for tests and tools): the same resampling and distances
+    // the detector uses.
+    EigenScore verify(const YuvView& frame, const Box& box);
+
+    const DetectorParams& params() const { return params_; }
+    const SkinModel& skin() const { return skin_; }
+    const Eigenfaces& eigenfaces() const { return eigen_; }
+    // Inspection of the last detect(): skin probability map, cleaned mask, blob boxes
+    // (frame pixels) and the number of windows scored.
+    const GrayImage& skinMap() const { return prob_; }
+    const GrayImage& skinMask() const { return mask_; }
+    std::span<const Box> blobs() const { return blobBoxes_; }
+    int windowsScored() const { return windowsScored_; }
+
+private:
+    struct Blob {
+        int minX, minY, maxX, maxY, area;
+    };
+    struct Candidate {
+        BoxF box;  // luma pixels of the (decimated) verification image
+        float score;
+    };
+
+    void prepareLuma(const YuvView& frame);
+    void buildMask();
+    void findBlobs();
+    bool achromatic(const YuvView& frame) const;
+    void searchBlob(const BoxF& b, float minW, int maxWindows, bool wholeFrame);
+    bool scoreWindow(const BoxF& box, float& score);
+    static float iou(const BoxF& a, const BoxF& b);
+    // c's centre inside k, or IoU above nmsIou.
+    bool overlaps(const BoxF& c, const BoxF& k) const;
+    bool overlapsKept(const BoxF& c, size_t from) const;
+
+    DetectorParams params_;
+    SkinModel skin_;
+    Eigenfaces eigen_;
+
+    // Scratch, reused across calls.
+    GrayImage prob_, mask_, tmp_, luma_;
+    IntegralImage integral_;
+    std::vector<int> labels_, parent_;
+    std::vector<Blob> blobList_;
+    std::vector<Box> blobBoxes_;
+    std::vector<Candidate> candidates_, kept_;
+    std::vector<float> patch_, weights_;
+    int maskStep_ = 1;   // chroma pixels per mask cell
+    int lumaScale_ = 1;  // frame luma pixels per verification pixel
+    int windowsScored_ = 0;
+};
+
+}  // namespace am::vision

@@ -1,0 +1,186 @@
+#include "vision/skin_labels.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+namespace am::vision {
+namespace {
+
+using Pt = std::array<float, 2>;
+
+bool readText(const std::string& path, std::string& out) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) return false;
+    std::ostringstream ss;
+    ss << f.rdbuf();
+    out = ss.str();
+    return true;
+}
+
+std::string attr(const std::string& tag, const std::string& name) {
+    const std::regex re(name + "\\s*=\\s*'([^']*)'|" + name + "\\s*=\\s*\"([^\"]*)\"");
+    std::smatch m;
+    if (!std::regex_search(tag, m, re)) return {};
+    return m[1].matched ? m[1].str() : m[2].str();
+}
+
+bool inside(const std::vector<Pt>& poly, float x, float y) {
+    bool in = false;
+    for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+        const Pt& a = poly[i];
+        const Pt& b = poly[j];
+        if ((a[1] > y) != (b[1] > y) && x < (b[0] - a[0]) * (y - a[1]) / (b[1] - a[1]) + a[0])
+            in = !in;
+    }
+    return in;
+}
+
+std::vector<Pt> scaled(const std::vector<Pt>& poly, float s) {
+    Pt c{0, 0};
+    for (const Pt& p : poly) {
+        c[0] += p[0];
+        c[1] += p[1];
+    }
+    c[0] /= static_cast<float>(poly.size());
+    c[1] /= static_cast<float>(poly.size());
+    std::vector<Pt> out;
+    for (const Pt& p : poly) out.push_back({c[0] + s * (p[0] - c[0]), c[1] + s * (p[1] - c[1])});
+    return out;
+}
+
+}  // namespace
+
+Box LabelledFace::landmarkBox() const {
+    if (points.empty()) return labelledBox;
+    float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;
+    for (const Pt& p : points) {
+        x0 = std::min(x0, p[0]);
+        y0 = std::min(y0, p[1]);
+        x1 = std::max(x1, p[0]);
+        y1 = std::max(y1, p[1]);
+    }
+    return Box{static_cast<int>(std::lround(x0)), static_cast<int>(std::lround(y0)),
+               static_cast<int>(std::lround(x1 - x0)), static_cast<int>(std::lround(y1 - y0))};
+}
+
+Result<std::vector<LabelledImage>> loadDlibXml(const std::string& xmlPath) {
+    std::string text;
+    if (!readText(xmlPath, text)) return fail(xmlPath + ": cannot open");
+    const std::filesystem::path dir = std::filesystem::path(xmlPath).parent_path();
+    std::vector<LabelledImage> images;
+    const std::regex imageRe("<image\\b([^>]*)>([\\s\\S]*?)</image>");
+    const std::regex boxRe("<box\\b([^>]*?)(/>|>([\\s\\S]*?)</box>)");
+    const std::regex partRe("<part\\b([^>]*)/>");
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), imageRe); it != std::sregex_iterator(); ++it) {
+        LabelledImage img;
+        img.path = (dir / attr((*it)[1].str(), "file")).string();
+        const std::string body = (*it)[2].str();
+        for (auto b = std::sregex_iterator(body.begin(), body.end(), boxRe); b != std::sregex_iterator(); ++b) {
+            const std::string head = (*b)[1].str();
+            LabelledFace face;
+            face.labelledBox = Box{std::atoi(attr(head, "left").c_str()), std::atoi(attr(head, "top").c_str()),
+                                   std::atoi(attr(head, "width").c_str()), std::atoi(attr(head, "height").c_str())};
+            const std::string parts = (*b)[3].str();
+            std::vector<Pt> pts(68, Pt{0, 0});
+            int found = 0;
+            for (auto p = std::sregex_iterator(parts.begin(), parts.end(), partRe); p != std::sregex_iterator(); ++p) {
+                const int idx = std::atoi(attr((*p)[1].str(), "name").c_str());
+                if (idx < 0 || idx >= 68) continue;
+                pts[idx] = {static_cast<float>(std::atof(attr((*p)[1].str(), "x").c_str())),
+                            static_cast<float>(std::atof(attr((*p)[1].str(), "y").c_str()))};
+                ++found;
+            }
+            if (found == 68) face.points = std::move(pts);
+            img.faces.push_back(std::move(face));
+        }
+        images.push_back(std::move(img));
+    }
+    if (images.empty()) return fail(xmlPath + ": no <image> entries");
+    return images;
+}
+
+Result<LabelledImage> loadPts(const std::string& ptsPath) {
+    std::string text;
+    if (!readText(ptsPath, text)) return fail(ptsPath + ": cannot open");
+    const size_t open = text.find('{'), close = text.find('}');
+    if (open == std::string::npos || close == std::string::npos || close < open)
+        return fail(ptsPath + ": not an IBUG .pts file (no { ... } block)");
+    std::istringstream ss(text.substr(open + 1, close - open - 1));
+    LabelledFace face;
+    float x = 0, y = 0;
+    while (ss >> x >> y) face.points.push_back({x, y});
+    if (face.points.size() != 68)
+        return fail(ptsPath + ": expected 68 points, found " + std::to_string(face.points.size()));
+    face.labelledBox = face.landmarkBox();
+    LabelledImage img;
+    std::filesystem::path p(ptsPath);
+    for (const char* ext : {".jpg", ".png", ".jpeg"}) {
+        std::filesystem::path c = p;
+        c.replace_extension(ext);
+        if (std::filesystem::exists(c)) {
+            img.path = c.string();
+            break;
+        }
+    }
+    if (img.path.empty()) return fail(ptsPath + ": no .jpg or .png image next to it");
+    img.faces.push_back(std::move(face));
+    return img;
+}
+
+Result<std::vector<LabelledImage>> loadLabels(const std::string& path) {
+    const std::string ext = std::filesystem::path(path).extension().string();
+    if (ext == ".xml") return loadDlibXml(path);
+    if (ext == ".pts") {
+        auto one = loadPts(path);
+        if (!one) return fail(one.error());
+        return std::vector<LabelledImage>{std::move(*one)};
+    }
+    return fail(path + ": unknown label format (expected .xml or .pts)");
+}
+
+void rasteriseSkin(const LabelledFace& face, float scale, GrayImage& mask) {
+    if (face.points.size() != 68) return;
+    auto range = [&](int a, int b) {
+        std::vector<Pt> out;
+        for (int i = a; i <= b; ++i) out.push_back({face.points[i][0] / scale, face.points[i][1] / scale});
+        return out;
+    };
+    // Hull: jaw 0..16, then the brows back from 26 to 17.
+    std::vector<Pt> hull = range(0, 16);
+    for (int i = 26; i >= 17; --i) hull.push_back({face.points[i][0] / scale, face.points[i][1] / scale});
+    hull = scaled(hull, 0.85f);
+    const std::vector<Pt> rEye = scaled(range(36, 41), 1.8f), lEye = scaled(range(42, 47), 1.8f);
+    const std::vector<Pt> mouth = scaled(range(48, 59), 1.25f);
+    // Brows as bands: each brow line and the same line moved down to the eyes' top.
+    std::vector<Pt> rBrow = range(17, 21), lBrow = range(22, 26);
+    for (int i = 21; i >= 17; --i) rBrow.push_back({face.points[i][0] / scale, face.points[i][1] / scale + 0.08f * face.landmarkBox().h / scale});
+    for (int i = 26; i >= 22; --i) lBrow.push_back({face.points[i][0] / scale, face.points[i][1] / scale + 0.08f * face.landmarkBox().h / scale});
+    rBrow = scaled(rBrow, 1.3f);
+    lBrow = scaled(lBrow, 1.3f);
+    float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;
+    for (const Pt& p : hull) {
+        x0 = std::min(x0, p[0]);
+        y0 = std::min(y0, p[1]);
+        x1 = std::max(x1, p[0]);
+        y1 = std::max(y1, p[1]);
+    }
+    const int ix0 = std::max(0, static_cast<int>(x0)), iy0 = std::max(0, static_cast<int>(y0));
+    const int ix1 = std::min(mask.width() - 1, static_cast<int>(x1) + 1);
+    const int iy1 = std::min(mask.height() - 1, static_cast<int>(y1) + 1);
+    for (int y = iy0; y <= iy1; ++y)
+        for (int x = ix0; x <= ix1; ++x) {
+            const float px = static_cast<float>(x) + 0.5f, py = static_cast<float>(y) + 0.5f;
+            if (!inside(hull, px, py)) continue;
+            if (inside(rEye, px, py) || inside(lEye, px, py) || inside(mouth, px, py) ||
+                inside(rBrow, px, py) || inside(lBrow, px, py))
+                continue;
+            mask(x, y) = 255;
+        }
+}
+
+}  // namespace am::vision
