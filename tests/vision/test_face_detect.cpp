@@ -255,7 +255,9 @@ TEST_F(FaceDetect, OddTinyAndLargeFramesAreSafe) {
             EXPECT_LE(out[i].box.y, img.yuv.y.height());
             EXPECT_GT(out[i].score, 0.0f);
             EXPECT_LE(out[i].score, 1.0f);
-            if (i > 0) EXPECT_GE(out[i - 1].score, out[i].score);
+            if (i > 0) {
+                EXPECT_GE(out[i - 1].score, out[i].score);
+            }
         }
     }
 }
