@@ -3,3 +3,7 @@ file(GLOB AM_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.
 add_library(am_render ${AM_RENDER_SOURCES})
 target_include_directories(am_render PUBLIC include)
 target_link_libraries(am_render PUBLIC am_core Eigen3::Eigen PkgConfig::GLES)
+
+# --- avatar mesh loader (render engineer): Debian libtinyobjloader-dev ships a CMake config.
+find_package(tinyobjloader CONFIG REQUIRED)
+target_link_libraries(am_render PRIVATE tinyobjloader::tinyobjloader)

@@ -1,0 +1,197 @@
+#include "render/rbf.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <queue>
+
+#include <Eigen/LU>
+
+namespace am::render {
+
+namespace {
+
+// Shortest-path distances over the mesh edges from `source` to every vertex (infinity where
+// unreachable).
+std::vector<double> edgeDistances(std::span<const Vec3f> pos,
+                                  const std::vector<std::vector<std::pair<int, double>>>& adj,
+                                  int source) {
+    std::vector<double> dist(pos.size(), std::numeric_limits<double>::infinity());
+    using Item = std::pair<double, int>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    dist[source] = 0;
+    queue.push({0.0, source});
+    while (!queue.empty()) {
+        auto [d, v] = queue.top();
+        queue.pop();
+        if (d > dist[v]) continue;
+        for (auto [u, len] : adj[v])
+            if (d + len < dist[u]) {
+                dist[u] = d + len;
+                queue.push({dist[u], u});
+            }
+    }
+    return dist;
+}
+
+}  // namespace
+
+Result<RbfDeformer> RbfDeformer::build(std::span<const Vec3f> rest, std::span<const uint32_t> triangles,
+                                       const FeatureMap& controls, const KMeansResult& regions,
+                                       const RbfParams& params) {
+    const int n = static_cast<int>(rest.size());
+    if (n == 0) return fail("rbf: empty mesh");
+    if (static_cast<int>(regions.centroids.size()) != kGroupCount ||
+        static_cast<int>(regions.labels.size()) != n)
+        return fail("rbf: regions do not match the mesh (need one centroid per feature group)");
+    if (!(params.sigmaWeight > 0)) return fail("rbf: sigma weight must be > 0");
+    if (params.blendMm < 0) return fail("rbf: blend width must be >= 0");
+    for (int f = 0; f < kFeatureCount; ++f)
+        if (controls.vertex[f] < 0 || controls.vertex[f] >= n)
+            return fail("rbf: control vertex of " + std::string(kFeatureNames[f]) + " out of range");
+
+    RbfDeformer d;
+    d.rest_.assign(rest.begin(), rest.end());
+    d.labels_ = regions.labels;
+    auto x = [&](int f) { return rest[controls.vertex[f]].cast<double>(); };
+    // dist(f, v): from feature f's control vertex to vertex v.
+    std::vector<std::vector<double>> geo;
+    if (params.geodesic) {
+        if (triangles.empty()) return fail("rbf: geodesic distances need the mesh triangles");
+        std::vector<std::vector<std::pair<int, double>>> adj(n);
+        for (auto [a, b] : uniqueEdges(triangles)) {
+            const double len = (rest[a] - rest[b]).norm();
+            adj[a].push_back({b, len});
+            adj[b].push_back({a, len});
+        }
+        for (int f = 0; f < kFeatureCount; ++f) geo.push_back(edgeDistances(rest, adj, controls.vertex[f]));
+    }
+    auto dist = [&](int f, int v) {
+        return params.geodesic ? geo[f][v] : (rest[v].cast<double>() - x(f)).norm();
+    };
+
+    // Region members and sigma_i.
+    std::array<std::vector<int>, kGroupCount> members;
+    for (int f = 0; f < kFeatureCount; ++f) members[kFeatureGroup[f]].push_back(f);
+    for (int f = 0; f < kFeatureCount; ++f) {
+        const auto& m = members[kFeatureGroup[f]];
+        double far = 0, nearestOther = std::numeric_limits<double>::max();
+        for (int g : m)
+            if (g != f) far = std::max(far, dist(f, controls.vertex[g]));
+        for (int g = 0; g < kFeatureCount; ++g)
+            if (g != f) nearestOther = std::min(nearestOther, dist(f, controls.vertex[g]));
+        const double s = m.size() > 1 ? params.sigmaWeight * far : nearestOther;
+        if (!(s > 1e-6) || !std::isfinite(s)) return fail("rbf: control points of " + std::string(kFeatureNames[f]) +
+                                     " coincide or are not connected (sigma " + std::to_string(s) + ")");
+        d.sigma_[f] = static_cast<float>(s);
+    }
+
+    // Per region: H^-1 (H_ji = h_i(||x_j - x_i||)).
+    std::array<Eigen::MatrixXd, kGroupCount> hInv;
+    for (int r = 0; r < kGroupCount; ++r) {
+        const auto& m = members[r];
+        const int k = static_cast<int>(m.size());
+        Eigen::MatrixXd h(k, k);
+        for (int j = 0; j < k; ++j)
+            for (int i = 0; i < k; ++i) {
+                const double s = d.sigma_[m[i]];
+                const double dji = dist(m[i], controls.vertex[m[j]]);
+                h(j, i) = std::exp(-dji * dji / (s * s));
+            }
+        Eigen::FullPivLU<Eigen::MatrixXd> lu(h);
+        if (!lu.isInvertible()) return fail("rbf: kernel matrix of region " + std::to_string(r) +
+                                            " is singular (raise or lower the sigma weight)");
+        hInv[r] = lu.inverse();
+    }
+
+    // Hard-region weights: W(x, f) = (k_r(x) H_r^-1)_f for the features f of x's region r.
+    Eigen::MatrixXd w = Eigen::MatrixXd::Zero(n, kFeatureCount);
+    for (int v = 0; v < n; ++v) {
+        const int r = regions.labels[v];
+        if (r < 0 || r >= kGroupCount) return fail("rbf: vertex " + std::to_string(v) + " has no region");
+        const auto& m = members[r];
+        const int k = static_cast<int>(m.size());
+        Eigen::RowVectorXd kr(k);
+        for (int i = 0; i < k; ++i) {
+            const double s = d.sigma_[m[i]];
+            const double dr = dist(m[i], v);
+            kr(i) = std::isfinite(dr) ? std::exp(-dr * dr / (s * s)) : 0.0;
+        }
+        const Eigen::RowVectorXd wr = kr * hInv[r];
+        for (int i = 0; i < k; ++i) w(v, m[i]) = wr(i);
+    }
+    // The control vertices take exactly their own feature: k_r(x_i) H^-1 = e_i up to
+    // rounding, which the residual records (a wrong kernel matrix would show here).
+    double residual = 0;
+    for (int f = 0; f < kFeatureCount; ++f)
+        for (int g = 0; g < kFeatureCount; ++g)
+            residual = std::max(residual, std::abs(w(controls.vertex[f], g) - (f == g ? 1.0 : 0.0)));
+    d.crossTalk_ = static_cast<float>(residual);
+    std::vector<bool> fixed(n, false);
+    for (int f = 0; f < kFeatureCount; ++f) {
+        w.row(controls.vertex[f]).setZero();
+        w(controls.vertex[f], f) = 1.0;
+        fixed[controls.vertex[f]] = true;
+    }
+
+    // Blending across borders: the vertices within blendMm of a region border (by the
+    // Voronoi margin ||x - c_r|| - min_k ||x - c_k|| to the second-nearest centroid) are
+    // replaced by the harmonic interpolation (umbrella operator over mesh edges) of the
+    // weights around them, with the control vertices and every vertex outside the band held.
+    if (params.blendMm > 0 && !triangles.empty()) {
+        std::vector<bool> band(n, false);
+        for (int v = 0; v < n; ++v) {
+            double first = std::numeric_limits<double>::max(), second = first;
+            for (int r = 0; r < kGroupCount; ++r) {
+                const double dr = (rest[v] - regions.centroids[r]).norm();
+                if (dr < first) {
+                    second = first;
+                    first = dr;
+                } else if (dr < second) {
+                    second = dr;
+                }
+            }
+            band[v] = !fixed[v] && second - first < params.blendMm;
+        }
+        std::vector<std::vector<int>> nbr(n);
+        for (auto [a, b] : uniqueEdges(triangles)) {
+            nbr[a].push_back(b);
+            nbr[b].push_back(a);
+        }
+        Eigen::MatrixXd next = w;
+        for (int it = 0; it < params.blendIterations; ++it) {
+            for (int v = 0; v < n; ++v) {
+                if (!band[v] || nbr[v].empty()) continue;
+                Eigen::RowVectorXd sum = Eigen::RowVectorXd::Zero(kFeatureCount);
+                for (int u : nbr[v]) sum += w.row(u);
+                next.row(v) = sum / static_cast<double>(nbr[v].size());
+            }
+            w.swap(next);
+            next = w;
+        }
+    }
+    d.w_ = w.cast<float>();
+    for (int v = 0; v < n; ++v)
+        d.amplification_ = std::max(d.amplification_, d.w_.row(v).cwiseAbs().sum());
+    if (params.maxAmplification > 0 && d.amplification_ > params.maxAmplification)
+        return fail("rbf: sigma weight " + std::to_string(params.sigmaWeight) +
+                    " makes the interpolation overshoot (weights sum to " +
+                    std::to_string(d.amplification_) + " > " +
+                    std::to_string(params.maxAmplification) + " at a vertex); use 0.5 or 0.3");
+    return d;
+}
+
+void RbfDeformer::displacements(const FeatureDisplacements& dv, std::span<Vec3f> out) const {
+    const int n = std::min<int>(static_cast<int>(out.size()), vertexCount());
+    const Eigen::Matrix<float, 3, kFeatureCount> dvT = dv.transpose();
+    for (int v = 0; v < n; ++v) out[v].noalias() = dvT * w_.row(v).transpose();
+}
+
+void RbfDeformer::deform(const FeatureDisplacements& dv, std::span<Vec3f> out) const {
+    const int n = std::min<int>(static_cast<int>(out.size()), vertexCount());
+    const Eigen::Matrix<float, 3, kFeatureCount> dvT = dv.transpose();
+    for (int v = 0; v < n; ++v) out[v].noalias() = rest_[v] + dvT * w_.row(v).transpose();
+}
+
+}  // namespace am::render

@@ -1,0 +1,182 @@
+// CPU tests of the avatar (no GL): loading, the mirror convention, the generated head,
+// idle motion, presence fades and the demo script.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "render/avatar.h"
+#include "render/avatar_demo.h"
+
+// Counts heap allocations, to check that a frame's CPU work allocates nothing.
+static std::atomic<long> gAllocations{0};
+void* operator new(std::size_t n) {
+    ++gAllocations;
+    if (void* p = std::malloc(n ? n : 1)) return p;
+    throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace am::render {
+namespace {
+
+const std::string kAssets = std::string(AM_SOURCE_DIR) + "/assets/avatar";
+
+std::unique_ptr<Avatar> load(const RetargetParams& rp = {}, const AvatarOptions& options = {}) {
+    auto a = Avatar::load(kAssets, AvatarLook{}, rp, options);
+    EXPECT_TRUE(a.ok()) << a.error();
+    return a.ok() ? std::move(a.value()) : nullptr;
+}
+
+// Normalised device x of a head-frame point after the frame's head transform.
+float ndcX(const Avatar& avatar, const AvatarFrame& frame, const Vec3f& p) {
+    const AvatarMatrices m = avatar.matrices(frame, 1.f);
+    const Eigen::Vector4f clip = m.projection * m.headModelView * Eigen::Vector4f(p.x(), p.y(), p.z(), 1);
+    return clip.x() / clip.w();
+}
+
+TEST(Avatar, LoadErrorNamesTheFile) {
+    auto a = Avatar::load("/nonexistent/assets", AvatarLook{}, RetargetParams{});
+    ASSERT_FALSE(a.ok());
+    EXPECT_NE(a.error().find("/nonexistent/assets/canonical_face_model.obj"), std::string::npos) << a.error();
+}
+
+TEST(Avatar, MirrorConvention) {
+    auto avatar = load();
+    ASSERT_TRUE(avatar);
+    const Vec3f nose = avatar->faceMesh().positions[1];
+    const Vec3f rightBrow = avatar->faceMesh().positions[avatar->features().vertex[static_cast<int>(Feature::RBrowOuter)]];
+    AvatarFrame frontal;
+    // Mirrored: the visitor's right brow (head x < 0) shows on the screen's right...
+    EXPECT_GT(ndcX(*avatar, frontal, rightBrow), 0.1f);
+    // ...and turning to their right (yaw > 0) turns the avatar's nose toward the screen's right.
+    AvatarFrame turned;
+    turned.R = Pose::fromEuler({30, 0, 0}, Vec3::Zero()).R;
+    EXPECT_NEAR(ndcX(*avatar, frontal, nose), 0.f, 1e-3f);
+    EXPECT_GT(ndcX(*avatar, turned, nose), 0.1f);
+    // Unmirrored (as the camera sees the visitor) both go to the screen's left.
+    RetargetParams camera;
+    camera.mirror = false;
+    avatar->setRetarget(camera);
+    EXPECT_LT(ndcX(*avatar, frontal, rightBrow), -0.1f);
+    EXPECT_LT(ndcX(*avatar, turned, nose), -0.1f);
+    EXPECT_FALSE(avatar->matrices(frontal, 1.f).mirrored);
+}
+
+TEST(Avatar, HeadShellMeetsTheFaceEdgeAndFacesOutward) {
+    auto avatar = load();
+    ASSERT_TRUE(avatar);
+    const HeadParts& h = avatar->headParts();
+    const auto& face = avatar->faceMesh().positions;
+    std::vector<Vec3f> pos(face.begin(), face.end());
+    pos.insert(pos.end(), h.shellRest.begin(), h.shellRest.end());
+    // Every outer-edge vertex of the face is a corner of the shell (no gap).
+    int edgeCorners = 0;
+    for (uint32_t i : h.shellIndices) edgeCorners += i < face.size();
+    EXPECT_GT(edgeCorners, 36);
+    int outward = 0, total = 0;
+    for (size_t t = 0; t + 2 < h.shellIndices.size(); t += 3) {
+        const Vec3f& a = pos[h.shellIndices[t]];
+        const Vec3f& b = pos[h.shellIndices[t + 1]];
+        const Vec3f& c = pos[h.shellIndices[t + 2]];
+        const Vec3f n = (b - a).cross(c - a);
+        if (n.squaredNorm() < 1e-8f) continue;
+        outward += n.dot((a + b + c) / 3.f - h.skullCentre) > 0;
+        ++total;
+    }
+    EXPECT_GT(total, 500);
+    EXPECT_GE(outward, total * 98 / 100);
+    // The back of the head is a head's depth behind the nose tip.
+    float back = -1e9f;
+    for (const Vec3f& p : h.shellRest) back = std::max(back, p.z());
+    EXPECT_GT(back - face[1].z(), 170.f);
+    EXPECT_LT(back - face[1].z(), 230.f);
+}
+
+TEST(Avatar, EyeOpennessFollowsTheLids) {
+    auto avatar = load();
+    ASSERT_TRUE(avatar);
+    std::vector<Vec3f> out(avatar->faceMesh().positions.size());
+    auto dv = AvatarInput::zeroDv();
+    avatar->deform(dv, out);
+    EXPECT_NEAR(avatar->eyeOpenness(out, 0), 1.f, 1e-4f);
+    dv[static_cast<int>(Feature::REyeTop)] = Vec3(0, 7, 0);  // down by more than the opening
+    avatar->deform(dv, out);
+    EXPECT_LT(avatar->eyeOpenness(out, 0), 0.15f);
+    EXPECT_NEAR(avatar->eyeOpenness(out, 1), 1.f, 1e-4f);
+}
+
+TEST(Avatar, IdleBreathesAndBlinks) {
+    AvatarOptions options;
+    options.motion.blinkIntervalS = 4;
+    auto avatar = load({}, options);
+    ASSERT_TRUE(avatar);
+    AvatarInput idle;
+    std::vector<Vec3f> out(avatar->faceMesh().positions.size());
+    float minOpen = 1, maxAngle = 0;
+    for (double t = 0; t < 12; t += 0.02) {
+        idle.timeS = t;
+        const AvatarFrame f = avatar->animate(idle);
+        avatar->deformAvatar(f.dv, out);
+        minOpen = std::min(minOpen, avatar->eyeOpenness(out, 0));
+        maxAngle = std::max(maxAngle, static_cast<float>(Eigen::AngleAxisd(f.R).angle()));
+    }
+    EXPECT_LT(minOpen, 0.3f);               // blinked
+    EXPECT_GT(maxAngle, 2.0f * 3.14159f / 180);  // swayed
+}
+
+TEST(Avatar, PresenceFadesBetweenIdleAndTracking) {
+    AvatarOptions options;
+    options.motion.presenceFadeS = 0.4f;
+    auto avatar = load({}, options);
+    ASSERT_TRUE(avatar);
+    AvatarInput in;
+    in.head = Pose::fromEuler({30, 0, 0}, Vec3(0, 0, 600));
+    in.dv[static_cast<int>(Feature::LipBottom)] = Vec3(0, 10, 0);
+    in.timeS = 10.0;
+    in.visitorPresent = false;
+    avatar->animate(in);
+    in.visitorPresent = true;
+    in.timeS = 10.2;  // half-way through the fade
+    const AvatarFrame half = avatar->animate(in);
+    in.timeS = 10.6;
+    const AvatarFrame full = avatar->animate(in);
+    const float lip = full.dv(static_cast<int>(Feature::LipBottom), 1);
+    EXPECT_NEAR(lip, 10.f * avatar->retargeter().mouthScale(), 1e-4f);  // fully tracking
+    EXPECT_GT(half.dv(static_cast<int>(Feature::LipBottom), 1), 0.2f * lip);
+    EXPECT_LT(half.dv(static_cast<int>(Feature::LipBottom), 1), 0.8f * lip);
+    EXPECT_TRUE(full.R.isApprox(in.head.R, 1e-9));
+}
+
+TEST(Avatar, FrameCpuWorkAllocatesNothing) {
+    auto avatar = load();
+    ASSERT_TRUE(avatar);
+    std::vector<Vec3f> out(avatar->faceMesh().positions.size());
+    AvatarInput in = avatarDemoInput(2.5);
+    avatar->animate(in);
+    const long before = gAllocations.load();
+    for (int i = 0; i < 100; ++i) {
+        in = avatarDemoInput(0.1 * i);
+        const AvatarFrame f = avatar->animate(in);
+        avatar->deformAvatar(f.dv, out);
+        avatar->deform(in.dv, out);
+    }
+    EXPECT_EQ(gAllocations.load() - before, 0);
+}
+
+TEST(AvatarDemo, ScriptShowsEveryExpressionAndIdles) {
+    EXPECT_FALSE(avatarDemoInput(0.5).visitorPresent);
+    EXPECT_FALSE(avatarDemoInput(14.0).visitorPresent);
+    EXPECT_TRUE(avatarDemoInput(2.5).visitorPresent);
+    EXPECT_LT(avatarDemoInput(2.5).dv[static_cast<int>(Feature::MouthLeft)].y(), -4.0);   // smile
+    EXPECT_GT(avatarDemoInput(4.4).dv[static_cast<int>(Feature::LipBottom)].y(), 14.0);   // open
+    EXPECT_LT(avatarDemoInput(6.0).dv[static_cast<int>(Feature::LBrowInner)].y(), -7.0);  // brows
+    EXPECT_NEAR(avatarDemoInput(8.8).head.euler().yaw, 30.0, 0.5);
+    EXPECT_NEAR(avatarDemoInput(10.8).head.euler().yaw, -30.0, 0.5);
+    EXPECT_NEAR(avatarDemoInput(2.5 + kAvatarDemoLoopS).dv[12].x(), avatarDemoInput(2.5).dv[12].x(), 1e-9);
+}
+
+}  // namespace
+}  // namespace am::render

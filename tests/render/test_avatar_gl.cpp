@@ -1,0 +1,330 @@
+// The avatar drawn headless (hal's surfaceless EGL display, Mesa llvmpipe on the host):
+// golden images of the expressions and pose, compared by PSNR, and GL state checks.
+//
+// Regenerate the goldens (after a deliberate change of the look), from the build folder:
+//     AM_UPDATE_GOLDEN=1 ./tests/test_render --gtest_filter='AvatarGolden.*'
+// which writes tests/render/golden/avatar_*.png in the source tree; review them and commit.
+// Every run also writes its renders to <build>/test-scratch/avatar_golden/ for inspection.
+#include <gtest/gtest.h>
+
+#include <GLES3/gl3.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+#include "core/image_io.h"
+#include "hal/display.h"
+#include "render/avatar.h"
+#include "render/avatar_demo.h"
+#include "test_data.h"
+
+namespace am::render {
+namespace {
+
+constexpr int kW = 320, kH = 320;
+// Goldens match when the PSNR over the face (faceCrop()) is at least this. llvmpipe runs
+// give identical pictures here (any thread count); even Mesa's softpipe, without
+// multisampling, stays above 42 dB; while a missing expression or pose drops below 30 dB
+// (GoldenRendersDifferFromEachOther holds every golden to kGoldenPsnrDb - 5 against the
+// neutral one).
+constexpr double kGoldenPsnrDb = 36.0;
+
+// The face part of a render (where expressions show), averaged over 2 x 2 pixel blocks so
+// that a platform's anti-aliasing (or none) hardly matters while shapes still do.
+RgbImage faceCrop(const RgbImage& img) {
+    const int x0 = 90, y0 = 90, w = 140, h = 170, b = 2;
+    RgbImage out;
+    out.width = w / b;
+    out.height = h / b;
+    out.pixels.resize(static_cast<size_t>(out.width) * out.height * 3);
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x)
+            for (int c = 0; c < 3; ++c) {
+                int sum = 0;
+                for (int dy = 0; dy < b; ++dy)
+                    for (int dx = 0; dx < b; ++dx)
+                        sum += img.row(y0 + b * y + dy)[3 * (x0 + b * x + dx) + c];
+                out.row(y)[3 * x + c] = static_cast<uint8_t>((sum + b * b / 2) / (b * b));
+            }
+    return out;
+}
+
+const std::string kAssets = std::string(AM_SOURCE_DIR) + "/assets/avatar";
+const std::string kGoldenDir = std::string(AM_SOURCE_DIR) + "/tests/render/golden";
+
+class Headless {
+public:
+    // Empty reason: ready.
+    std::string open(const std::string& name) {
+        hal::DisplayConfig config;
+        config.width = kW;
+        config.height = kH;
+        config.snapshotEvery = 4;
+        config.samples = 4;
+        auto d = hal::openDisplay("headless:" + test::scratchDir(name), config);
+        if (!d) return d.error();
+        display_ = std::move(d.value());
+        if (auto s = display_->start(); !s) {
+            display_.reset();
+            return s.error();
+        }
+        // A single-sampled target to resolve into before reading back.
+        glGenRenderbuffers(1, &rb_);
+        glBindRenderbuffer(GL_RENDERBUFFER, rb_);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, kW, kH);
+        glGenFramebuffers(1, &fbo_);
+        glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_);
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            return "resolve framebuffer incomplete";
+        glBindFramebuffer(GL_FRAMEBUFFER, display_->framebuffer());
+        return "";
+    }
+    ~Headless() {
+        if (display_) {
+            glDeleteFramebuffers(1, &fbo_);
+            glDeleteRenderbuffers(1, &rb_);
+            display_->stop();
+        }
+    }
+    hal::Display& display() { return *display_; }
+
+    RgbImage draw(Avatar& avatar, const AvatarInput& input) {
+        glBindFramebuffer(GL_FRAMEBUFFER, display_->framebuffer());
+        avatar.draw(input, 0, 0, kW, kH);
+        return readBack();
+    }
+
+    // The display's framebuffer, resolved, top row first.
+    RgbImage readBack() {
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, display_->framebuffer());
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_);
+        glBlitFramebuffer(0, 0, kW, kH, 0, 0, kW, kH, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
+        std::vector<uint8_t> rgba(static_cast<size_t>(kW) * kH * 4);
+        glPixelStorei(GL_PACK_ALIGNMENT, 1);
+        glReadPixels(0, 0, kW, kH, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+        glBindFramebuffer(GL_FRAMEBUFFER, display_->framebuffer());
+        RgbImage img;
+        img.width = kW;
+        img.height = kH;
+        img.pixels.resize(static_cast<size_t>(kW) * kH * 3);
+        for (int y = 0; y < kH; ++y)  // GL rows run bottom-up
+            for (int x = 0; x < kW; ++x)
+                for (int c = 0; c < 3; ++c)
+                    img.row(kH - 1 - y)[3 * x + c] = rgba[(static_cast<size_t>(y) * kW + x) * 4 + c];
+        return img;
+    }
+
+private:
+    std::unique_ptr<hal::Display> display_;
+    GLuint fbo_ = 0, rb_ = 0;
+};
+
+#define OPEN_HEADLESS_OR_SKIP(h, name)                                                      \
+    do {                                                                                    \
+        const std::string why = (h).open(name);                                             \
+        if (!why.empty()) GTEST_SKIP() << "no headless EGL display here: " << why;           \
+    } while (0)
+
+// The named test inputs: visitor dv in mm, head frame (y down), as the tracker gives them.
+AvatarInput neutral() {
+    AvatarInput in;
+    in.visitorPresent = true;
+    in.timeS = 1.0;
+    return in;
+}
+AvatarInput expression(const std::string& name) {
+    AvatarInput in = neutral();
+    auto set = [&](Feature f, Vec3 v) { in.dv[static_cast<int>(f)] = v; };
+    if (name == "smile") {
+        set(Feature::MouthRight, {-5, -5, 1});
+        set(Feature::MouthLeft, {5, -5, 1});
+        set(Feature::LipBottom, {0, 1, 0});
+    } else if (name == "mouth_open") {
+        set(Feature::LipBottom, {0, 15, 2});
+        set(Feature::LipTop, {0, -2, 0});
+        set(Feature::MouthRight, {1.5, 1, 0});
+        set(Feature::MouthLeft, {-1.5, 1, 0});
+    } else if (name == "brows_raised") {
+        for (Feature f : {Feature::RBrowOuter, Feature::RBrowInner, Feature::LBrowOuter, Feature::LBrowInner})
+            set(f, {0, -8, 0});
+        set(Feature::REyeTop, {0, -1.5, 0});
+        set(Feature::LEyeTop, {0, -1.5, 0});
+    } else if (name == "eyes_closed") {
+        set(Feature::REyeTop, {0, 7, 0});
+        set(Feature::LEyeTop, {0, 7, 0});
+        set(Feature::REyeBottom, {0, -0.5, 0});
+        set(Feature::LEyeBottom, {0, -0.5, 0});
+    } else if (name == "head_turned_30") {
+        // The visitor turns to their right (yaw > 0, METHOD.md section 0); mirrored, the
+        // avatar turns toward the screen's right.
+        in.head = Pose::fromEuler({30, 0, 0}, Vec3(0, 0, 600));
+    }
+    return in;
+}
+const std::vector<std::string> kGoldens = {"neutral", "smile", "mouth_open", "brows_raised",
+                                           "eyes_closed", "head_turned_30"};
+
+TEST(AvatarGolden, MatchesGoldenImages) {
+    Headless h;
+    OPEN_HEADLESS_OR_SKIP(h, "avatar_golden");
+    auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{});
+    ASSERT_TRUE(avatar.ok()) << avatar.error();
+    ASSERT_TRUE((*avatar)->initGl().ok());
+    const bool update = std::getenv("AM_UPDATE_GOLDEN") && std::string(std::getenv("AM_UPDATE_GOLDEN")) == "1";
+    const std::string outDir = std::string(AM_BINARY_DIR) + "/test-scratch/avatar_golden";
+    for (const std::string& name : kGoldens) {
+        const RgbImage img = h.draw(**avatar, expression(name));
+        ASSERT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR)) << name;
+        ASSERT_TRUE(savePng(outDir + "/avatar_" + name + ".png", img).ok());
+        const std::string golden = kGoldenDir + "/avatar_" + name + ".png";
+        if (update) {
+            ASSERT_TRUE(savePng(golden, img).ok()) << golden;
+            continue;
+        }
+        auto expected = loadRgb(golden);
+        ASSERT_TRUE(expected.ok()) << expected.error()
+                                   << " (regenerate with AM_UPDATE_GOLDEN=1, see this file)";
+        ASSERT_EQ(expected->width, img.width);
+        ASSERT_EQ(expected->height, img.height);
+        const double db = psnr(faceCrop(*expected), faceCrop(img));
+        std::printf("golden %-16s PSNR %.1f dB (whole picture %.1f dB)\n", name.c_str(), db,
+                    psnr(*expected, img));
+        EXPECT_GE(db, kGoldenPsnrDb) << name << ": render differs from " << golden << ", see "
+                                     << outDir;
+    }
+}
+
+TEST(AvatarGolden, GoldenRendersDifferFromEachOther) {
+    // The tolerance would not hide a broken expression: every golden differs from the
+    // neutral one by much more than it.
+    auto neutralImg = loadRgb(kGoldenDir + "/avatar_neutral.png");
+    if (!neutralImg) GTEST_SKIP() << "no goldens yet: " << neutralImg.error();
+    for (const std::string& name : kGoldens) {
+        if (name == "neutral") continue;
+        auto img = loadRgb(kGoldenDir + "/avatar_" + name + ".png");
+        ASSERT_TRUE(img.ok()) << img.error();
+        const double db = psnr(faceCrop(*neutralImg), faceCrop(*img));
+        std::printf("golden %-16s vs neutral PSNR %.1f dB\n", name.c_str(), db);
+        EXPECT_LT(db, kGoldenPsnrDb - 5) << name;
+    }
+}
+
+// Mean colour distance to the background over the picture: how much avatar there is.
+double coverage(const RgbImage& img, const Rgb& bg) {
+    long covered = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const uint8_t* p = img.row(y) + 3 * x;
+            const double d = std::abs(p[0] - bg.r * 255) + std::abs(p[1] - bg.g * 255) + std::abs(p[2] - bg.b * 255);
+            covered += d > 12;
+        }
+    return static_cast<double>(covered) / (img.width * img.height);
+}
+
+TEST(AvatarGl, DrawsAHeadAndLeavesNoGlError) {
+    Headless h;
+    OPEN_HEADLESS_OR_SKIP(h, "avatar_gl");
+    auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{});
+    ASSERT_TRUE(avatar.ok()) << avatar.error();
+    ASSERT_TRUE((*avatar)->initGl().ok());
+    const RgbImage img = h.draw(**avatar, neutral());
+    EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+    const double c = coverage(img, AvatarLook{}.background);
+    EXPECT_GT(c, 0.25);  // a head fills a good part of the picture...
+    EXPECT_LT(c, 0.85);  // ...with background around it
+    // Lit, not flat: the face's brightness varies.
+    int minL = 255, maxL = 0;
+    for (int y = kH / 3; y < 2 * kH / 3; ++y) {
+        const uint8_t* p = img.row(y) + 3 * (kW / 2);
+        const int l = (p[0] + p[1] + p[2]) / 3;
+        minL = std::min(minL, l);
+        maxL = std::max(maxL, l);
+    }
+    EXPECT_GT(maxL - minL, 30);
+    EXPECT_TRUE(h.display().present().ok());
+
+    // The look is live: a green skin makes the cheek green, a red background the corner red.
+    AvatarLook green;
+    green.skin = {0.2f, 0.8f, 0.2f};
+    green.background = {0.8f, 0.1f, 0.1f};
+    (*avatar)->setLook(green);
+    const RgbImage recoloured = h.draw(**avatar, neutral());
+    const uint8_t* cheek = recoloured.row(kH / 2) + 3 * (kW / 2 - 40);
+    EXPECT_GT(cheek[1], cheek[0] + 40);
+    EXPECT_GT(cheek[1], cheek[2] + 40);
+    const uint8_t* corner = recoloured.row(2) + 3 * 2;
+    EXPECT_NEAR(corner[0], 204, 2);
+    EXPECT_NEAR(corner[1], 26, 2);
+}
+
+TEST(AvatarGl, DrawsOnlyIntoItsViewport) {
+    Headless h;
+    OPEN_HEADLESS_OR_SKIP(h, "avatar_viewport");
+    auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{});
+    ASSERT_TRUE(avatar.ok()) << avatar.error();
+    ASSERT_TRUE((*avatar)->initGl().ok());
+    glBindFramebuffer(GL_FRAMEBUFFER, h.display().framebuffer());
+    glViewport(0, 0, kW, kH);
+    glClearColor(0.f, 1.f, 0.f, 1.f);
+    glClear(GL_COLOR_BUFFER_BIT);
+    // The left half only.
+    (*avatar)->draw(neutral(), 0, 0, kW / 2, kH);
+    EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+    GLboolean scissor = GL_TRUE, depth = GL_TRUE;
+    glGetBooleanv(GL_SCISSOR_TEST, &scissor);
+    glGetBooleanv(GL_DEPTH_TEST, &depth);
+    EXPECT_FALSE(scissor);
+    EXPECT_FALSE(depth);
+    const RgbImage img = h.readBack();
+    const uint8_t* right = img.row(kH / 2) + 3 * (3 * kW / 4);
+    EXPECT_EQ(right[0], 0);
+    EXPECT_EQ(right[1], 255);
+    const uint8_t* corner = img.row(2) + 3 * 2;  // the avatar's own background, left half
+    EXPECT_NEAR(corner[2], AvatarLook{}.background.b * 255, 2);
+}
+
+TEST(AvatarGl, IdleAvatarBreathesAndBlinks) {
+    Headless h;
+    OPEN_HEADLESS_OR_SKIP(h, "avatar_idle");
+    AvatarOptions options;
+    options.motion.blinkIntervalS = 4;
+    auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{}, options);
+    ASSERT_TRUE(avatar.ok()) << avatar.error();
+    ASSERT_TRUE((*avatar)->initGl().ok());
+    AvatarInput idle;
+    idle.visitorPresent = false;
+    std::vector<RgbImage> frames;
+    for (double t : {0.0, 1.0, 2.0}) {
+        idle.timeS = t;
+        frames.push_back(h.draw(**avatar, idle));
+    }
+    EXPECT_LT(psnr(frames[0], frames[1]), 45.0);  // not frozen
+    EXPECT_LT(psnr(frames[1], frames[2]), 45.0);
+}
+
+TEST(AvatarDemo, RendersTheScriptHeadless) {
+    // The demo clip: test-scratch/avatar_demo/out.y4m (and a PNG every 4th frame), 2 fps of
+    // the scripted loop.
+    Headless h;
+    OPEN_HEADLESS_OR_SKIP(h, "avatar_demo");
+    auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{});
+    ASSERT_TRUE(avatar.ok()) << avatar.error();
+    ASSERT_TRUE((*avatar)->initGl().ok());
+    RgbImage previous;
+    int changed = 0, frames = 0;
+    for (double t = 0; t < kAvatarDemoLoopS; t += 0.5, ++frames) {
+        const RgbImage img = h.draw(**avatar, avatarDemoInput(t));
+        ASSERT_TRUE(h.display().present().ok());
+        if (!previous.pixels.empty()) changed += psnr(previous, img) < 50.0;
+        previous = img;
+    }
+    EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+    EXPECT_GE(changed, frames * 3 / 4);  // it moves (a still visitor gives still frames)
+}
+
+}  // namespace
+}  // namespace am::render
