@@ -13,6 +13,11 @@ option(AM_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(AM_BUILD_TESTS "Build the unit and integration tests" ON)
 option(AM_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
+# Firmware installs under /usr with its configuration in /etc (what the .deb and the
+# systemd unit expect), unless a prefix is given.
+if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT)
+  set(CMAKE_INSTALL_PREFIX /usr CACHE PATH "Install prefix" FORCE)
+endif()
 include(GNUInstallDirs)
 include(cmake/Dependencies.cmake)
 

@@ -5,9 +5,11 @@
 #include <toml++/toml.h>
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <sstream>
 
 namespace am::app {
@@ -41,9 +43,32 @@ std::vector<ConfigField> configFields(Config& c) {
          "edges closer than this to the last accepted one are bounces"},
         {"button", "long_press_ms", &c.button.device.longPressMs, 200, 10000, {},
          "held this long: a long press (restarts the camera)"},
+        {"tracker", "detect_every", &c.tracker.detectEvery, 1, 30, {},
+         "in SEARCH, the face detector runs on every Nth frame"},
+        {"tracker", "focal_px", &c.tracker.focalPx, 50, 10000, {}, "camera focal length in pixels"},
+        {"tracker", "head_radius_mm", &c.tracker.headRadiusMm, 40, 150, {},
+         "cylinder radius of the head model"},
+        {"tracker", "eigen_count", &c.tracker.eigenCount, 1, 70, {},
+         "eigenfaces used to verify a face candidate"},
+        {"avatar", "scene", &c.avatar.scene, 0, 0, {"avatar", "camera"},
+         "avatar, or camera (the mirrored camera image alone, e.g. to aim the camera)"},
+        {"avatar", "skin", &c.avatar.skin, 0, 1, {}, "skin colour [r, g, b]"},
+        {"avatar", "hair", &c.avatar.hair, 0, 1, {}, "hair colour [r, g, b]"},
+        {"avatar", "eyes", &c.avatar.eyes, 0, 1, {}, "iris colour [r, g, b]"},
+        {"avatar", "lips", &c.avatar.lips, 0, 1, {}, "lip colour [r, g, b]"},
+        {"avatar", "background", &c.avatar.background, 0, 1, {}, "background colour [r, g, b]"},
+        {"avatar", "mirror", &c.avatar.mirror, 0, 0, {}, "move as the visitor's mirror image"},
+        {"avatar", "expression_gain", &c.avatar.expressionGain, 0, 3, {},
+         "scales every feature's displacement"},
+        {"avatar", "blink_interval_s", &c.avatar.blinkIntervalS, 0, 10, {},
+         "idle: mean time between blinks (0: none)"},
+        {"avatar", "breath_period_s", &c.avatar.breathPeriodS, 0, 10, {},
+         "idle: breathing period (0: none)"},
         {"log", "level", &c.log.level, 0, 0, levels, "error, warn, info or debug"},
         {"log", "stats_every_s", &c.log.statsEveryS, 0, 3600, {},
          "a line of per-stage timings every N seconds (0: never)"},
+        {"assets", "dir", &c.assetsDir, 0, 0, {},
+         "folder of the trained assets and the avatar (empty: the installed ones)"},
     };
 }
 
@@ -55,6 +80,7 @@ std::string typeName(const ConfigField& f) {
         const char* operator()(int*) const { return "an integer"; }
         const char* operator()(double*) const { return "a number"; }
         const char* operator()(bool*) const { return "a boolean"; }
+        const char* operator()(Colour*) const { return "an array of 3 numbers [r, g, b]"; }
     } visitor;
     return std::visit(visitor, f.target);
 }
@@ -96,7 +122,9 @@ Status assign(const ConfigField& f, const toml::node& node, const std::string& s
         if (!f.choices.empty()) {
             bool ok = false;
             for (const auto& choice : f.choices) ok = ok || choice == *v;
-            if (!ok) return fail(at + " = \"" + *v + "\" is not one of: " + f.doc);
+            std::string list;
+            for (const auto& choice : f.choices) list += (list.empty() ? "" : ", ") + choice;
+            if (!ok) return fail(at + " = \"" + *v + "\" is not one of: " + list);
         }
         **s = *v;
     } else if (auto* i = std::get_if<int*>(&f.target)) {
@@ -113,6 +141,19 @@ Status assign(const ConfigField& f, const toml::node& node, const std::string& s
     } else if (auto* b = std::get_if<bool*>(&f.target)) {
         if (!node.is_boolean()) return fail(at + ": expected " + typeName(f));
         **b = *node.value<bool>();
+    } else if (auto* colour = std::get_if<Colour*>(&f.target)) {
+        const toml::array* array = node.as_array();
+        if (!array || array->size() != 3) return fail(at + ": expected " + typeName(f));
+        Colour value{};
+        for (size_t k = 0; k < 3; ++k) {
+            const toml::node& item = *array->get(k);
+            if (!item.is_number()) return fail(at + ": expected " + typeName(f));
+            value[k] = item.is_integer() ? static_cast<double>(*item.value<int64_t>())
+                                         : *item.value<double>();
+            if (!std::isfinite(value[k]) || value[k] < f.min || value[k] > f.max)
+                return rangeError(formatNumber(value[k]));
+        }
+        **colour = value;
     }
     return {};
 }
@@ -163,6 +204,15 @@ Status loadConfigFile(const std::string& path, Config& config) {
     return parseConfig(text, path, config);
 }
 
+// The shortest text that reads back to the same double, always with a decimal point.
+static std::string printDouble(double v) {
+    char buf[64];
+    const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+    std::string text(buf, ec == std::errc() ? end : buf);
+    if (text.find_first_of(".eEn") == std::string::npos) text += ".0";
+    return text;
+}
+
 std::string printConfig(const Config& constConfig) {
     Config config = constConfig;  // configFields() wants mutable targets
     std::ostringstream out;
@@ -175,11 +225,26 @@ std::string printConfig(const Config& constConfig) {
         out << f.key << " = ";
         if (auto* s = std::get_if<std::string*>(&f.target)) out << toml::value<std::string>(**s);
         if (auto* i = std::get_if<int*>(&f.target)) out << **i;
-        if (auto* d = std::get_if<double*>(&f.target)) out << toml::value<double>(**d);
+        if (auto* d = std::get_if<double*>(&f.target)) out << printDouble(**d);
         if (auto* b = std::get_if<bool*>(&f.target)) out << (**b ? "true" : "false");
+        if (auto* colour = std::get_if<Colour*>(&f.target))
+            out << "[" << printDouble((**colour)[0]) << ", " << printDouble((**colour)[1]) << ", "
+                << printDouble((**colour)[2]) << "]";
         out << "\n";
     }
     return out.str();
+}
+
+}  // namespace am::app
+
+namespace am::app {
+
+std::string resolveAssetsDir(const Config& config) {
+    if (!config.assetsDir.empty()) return config.assetsDir;
+    std::error_code ec;
+    if (std::filesystem::exists(AM_INSTALL_ASSETS_DIR "/eigenfaces.bin", ec))
+        return AM_INSTALL_ASSETS_DIR;
+    return AM_SOURCE_ASSETS_DIR;
 }
 
 }  // namespace am::app

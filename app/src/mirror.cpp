@@ -13,6 +13,7 @@
 #include "app/log.h"
 #include "app/track_csv.h"
 #include "core/clock.h"
+#include "render/avatar.h"
 #include "render/camera_quad.h"
 #include "vision/tracker.h"
 
@@ -97,10 +98,19 @@ enum class CaptureEnd { Running, EndOfClip, Failed, Stopped };
 class Pipeline {
 public:
     Pipeline(const Config& config, const RunLimits& limits, const std::atomic<bool>& stop)
-        : config_(config), limits_(limits), externalStop_(stop),
-          tracker_(vision::TrackerParams{}) {}
+        : config_(config), limits_(limits), externalStop_(stop) {}
 
     int run() {
+        const std::string assets = resolveAssetsDir(config_);
+        vision::TrackerParams trackerParams;
+        trackerParams.detectEvery = config_.tracker.detectEvery;
+        trackerParams.focalPx = config_.tracker.focalPx;
+        trackerParams.headRadiusMm = config_.tracker.headRadiusMm;
+        trackerParams.detector.eigenCount = config_.tracker.eigenCount;
+        auto tracker = vision::Tracker::create(assets, trackerParams);
+        if (!tracker) return failWith(tracker.error());
+        tracker_ = std::move(*tracker);
+
         auto camera = hal::openCamera(config_.camera.uri, config_.camera.device);
         if (!camera) return failWith(camera.error());
         camera_ = std::move(*camera);
@@ -119,6 +129,11 @@ public:
             ci.width, ci.height, std::string(toString(ci.format)).c_str(), ci.fps);
         if (auto s = button_->start(); !s) return failWith(s.error());
 
+        if (display_->drawable() && config_.avatar.scene == "avatar") {
+            auto avatar = loadAvatar(assets + "/avatar");
+            if (!avatar) return failWith(avatar.error());
+            avatar_ = std::move(*avatar);
+        }
         if (display_->drawable()) {
             std::promise<Status> started;
             auto ready = started.get_future();
@@ -155,6 +170,27 @@ public:
     }
 
 private:
+    Result<std::unique_ptr<render::Avatar>> loadAvatar(const std::string& dir) const {
+        const AvatarSection& a = config_.avatar;
+        const auto rgb = [](const Colour& c) {
+            return render::Rgb{static_cast<float>(c[0]), static_cast<float>(c[1]),
+                               static_cast<float>(c[2])};
+        };
+        render::AvatarLook look;
+        look.skin = rgb(a.skin);
+        look.hair = rgb(a.hair);
+        look.eye = rgb(a.eyes);
+        look.lips = rgb(a.lips);
+        look.background = rgb(a.background);
+        render::RetargetParams retarget;
+        retarget.mirror = a.mirror;
+        retarget.gain = render::RetargetParams::filled(static_cast<float>(a.expressionGain));
+        render::AvatarOptions options;
+        options.motion.blinkIntervalS = static_cast<float>(a.blinkIntervalS);
+        options.motion.breathPeriodS = static_cast<float>(a.breathPeriodS);
+        return render::Avatar::load(dir, look, retarget, options);
+    }
+
     int failWith(const std::string& message) {
         log(LogLevel::Error, "%s", message.c_str());
         return kExitFailure;
@@ -317,11 +353,12 @@ private:
                 if (!captureRing_.consume()) break;  // drained: the camera has ended
             }
             FrameRef frame = std::move(captureRing_.front().frame);
-            if (reinitRequested_.exchange(false)) tracker_.requestReinit();
+            if (reinitRequested_.exchange(false)) tracker_->requestReinit();
             const int64_t t0 = monotonicUs();
             const vision::YuvView yuv = adapter.adapt(*frame);
-            const vision::TrackResult& result = tracker_.process(yuv, frame->sequence);
+            const vision::TrackResult& result = tracker_->process(yuv, frame->sequence);
             counters_.track.add(monotonicUs() - t0);
+            reportFace(result);
             if (auto s = csv_.write(result); !s) {
                 log(LogLevel::Error, "%s", s.error().c_str());
                 fatal_ = true;
@@ -345,6 +382,18 @@ private:
         resultRing_.wake();
     }
 
+    // One log line when a face appears or goes, not one per frame.
+    void reportFace(const vision::TrackResult& r) {
+        const bool found = r.face.w > 0;
+        if (found == faceShown_) return;
+        faceShown_ = found;
+        if (found)
+            log(LogLevel::Info, "tracker: face at %d,%d %dx%d (score %.2f)", r.face.x, r.face.y,
+                r.face.w, r.face.h, static_cast<double>(r.confidence));
+        else
+            log(LogLevel::Info, "tracker: no face");
+    }
+
     // --- render thread ------------------------------------------------------------------
 
     void renderLoop(std::promise<Status>& started) {
@@ -364,23 +413,39 @@ private:
             started.set_value(s);
             return;
         }
+        if (avatar_)
+            if (auto s = avatar_->initGl(); !s) {
+                started.set_value(s);
+                return;
+            }
         started.set_value(Status{});
         FrameAdapter adapter;
+        // On a display with vsync the avatar keeps moving (breathing, blinking) between
+        // camera frames; a headless display draws once per tracked frame.
+        const bool redrawIdle = avatar_ && display_->vsync();
+        vision::TrackResult last;
+        int imageW = 0, imageH = 0;
+        int64_t captureUs = 0;
         for (;;) {
-            if (!resultRing_.waitConsume(50)) {
+            bool fresh = resultRing_.waitConsume(redrawIdle ? 5 : 50);
+            if (!fresh) {
                 if (stop_) break;
-                if (!processDone_) continue;
-                if (!resultRing_.consume()) break;
+                if (processDone_ && !(fresh = resultRing_.consume())) break;
+                if (!fresh && !(redrawIdle && imageW > 0)) continue;
             }
-            ResultSlot& in = resultRing_.front();
-            if (!in.frame) continue;
             const int64_t t0 = monotonicUs();
-            const vision::YuvView yuv = adapter.adapt(*in.frame);
-            quad.upload(yuv.y, yuv.u, yuv.v);
-            const int64_t captureUs = in.frame->timestampUs;
-            const int imageW = in.frame->width, imageH = in.frame->height;
-            in.frame.reset();  // uploaded: the camera may have its buffer back
-            drawScene(quad, imageW, imageH);
+            if (fresh) {
+                ResultSlot& in = resultRing_.front();
+                if (!in.frame) continue;
+                const vision::YuvView yuv = adapter.adapt(*in.frame);
+                quad.upload(yuv.y, yuv.u, yuv.v);
+                captureUs = in.frame->timestampUs;
+                imageW = in.frame->width;
+                imageH = in.frame->height;
+                last = in.result;
+                in.frame.reset();  // uploaded: the camera may have its buffer back
+            }
+            drawScene(quad, last, imageW, imageH, t0);
             const int64_t t1 = monotonicUs();
             counters_.draw.add(t1 - t0);
             if (auto s = display_->present(); !s) {
@@ -390,24 +455,44 @@ private:
             }
             const int64_t t2 = monotonicUs();
             counters_.present.add(t2 - t1);
-            counters_.latency.add(t2 - captureUs);
-            counters_.rendered.fetch_add(1);
+            if (fresh) {
+                counters_.latency.add(t2 - captureUs);
+                counters_.rendered.fetch_add(1);
+            }
         }
+        if (avatar_) avatar_->releaseGl();
     }
 
-    // Until the avatar is drawn, the mirrored camera image fills the screen, letterboxed
-    // to keep its aspect ratio.
-    void drawScene(const render::CameraQuad& quad, int imageW, int imageH) {
+    // The avatar fills the screen with the mirrored camera image as an inset in the lower
+    // right corner; with scene = "camera" the camera image alone fills it, letterboxed.
+    void drawScene(const render::CameraQuad& quad, const vision::TrackResult& result, int imageW,
+                   int imageH, int64_t nowUs) {
         const int w = display_->width(), h = display_->height();
         glBindFramebuffer(GL_FRAMEBUFFER, display_->framebuffer());
         glViewport(0, 0, w, h);
         glClearColor(0, 0, 0, 1);
         glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-        const double scale = std::min(static_cast<double>(w) / imageW,
-                                      static_cast<double>(h) / imageH);
-        const int qw = static_cast<int>(imageW * scale + 0.5);
-        const int qh = static_cast<int>(imageH * scale + 0.5);
-        quad.draw((w - qw) / 2, (h - qh) / 2, qw, qh, /*mirror=*/true);
+        if (imageW <= 0 || imageH <= 0) return;
+        if (!avatar_) {
+            const double scale = std::min(static_cast<double>(w) / imageW,
+                                          static_cast<double>(h) / imageH);
+            const int qw = static_cast<int>(imageW * scale + 0.5);
+            const int qh = static_cast<int>(imageH * scale + 0.5);
+            quad.draw((w - qw) / 2, (h - qh) / 2, qw, qh, /*mirror=*/true);
+            return;
+        }
+        render::AvatarInput input;
+        input.visitorPresent = result.state == vision::TrackState::Track;
+        input.head = result.pose;
+        for (int i = 0; i < kFeatureCount; ++i) input.dv[i] = result.features[i].dv;
+        input.timeS = static_cast<double>(nowUs) * 1e-6;
+        avatar_->draw(input, 0, 0, w, h);
+        if (config_.display.inset) {
+            const int iw = static_cast<int>(w * config_.display.insetScale);
+            const int ih = iw * imageH / imageW;
+            const int margin = std::max(4, w / 80);
+            quad.draw(w - iw - margin, margin, iw, ih, /*mirror=*/true);
+        }
     }
 
     const Config& config_;
@@ -417,7 +502,9 @@ private:
     std::unique_ptr<hal::Camera> camera_;
     std::unique_ptr<hal::Display> display_;
     std::unique_ptr<hal::Button> button_;
-    vision::Tracker tracker_;
+    std::unique_ptr<vision::Tracker> tracker_;
+    std::unique_ptr<render::Avatar> avatar_;  // GL objects made and freed on the render thread
+    bool faceShown_ = false;
     TrackCsv csv_;
     Notifier notifier_;
     Counters counters_;

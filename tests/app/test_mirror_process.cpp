@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -82,7 +83,8 @@ TEST(MirrorProcess, PlaysTheWholeClipIntoTheHeadlessDisplay) {
 TEST(MirrorProcess, ShowsTheCameraImageMirrored) {
     const std::string dir = test::scratchDir("mirror_psnr");
     const std::string config = writeFile(dir, "c.toml",
-        "[display]\nwidth = 320\nheight = 240\nsamples = 0\nsnapshot_every = 60\n");
+        "[display]\nwidth = 320\nheight = 240\nsamples = 0\nsnapshot_every = 60\n"
+        "[avatar]\nscene = \"camera\"\n");
     const auto r = mirror({"--config", config, "--camera", "file:" + kClip + "?pace=consumer",
                            "--display", "headless:" + dir, "--frames", "61"});
     ASSERT_EQ(r.exitCode, 0) << r.err;
@@ -108,6 +110,54 @@ TEST(MirrorProcess, ShowsTheCameraImageMirrored) {
     EXPECT_LT(unmirroredPsnr, mirroredPsnr - 10.0) << "the image must be flipped";
     std::printf("display vs mirrored source: %.1f dB (unflipped: %.1f dB)\n", mirroredPsnr,
                 unmirroredPsnr);
+}
+
+// The avatar fills the screen in the configured look, the mirrored camera image in the
+// lower right corner.
+TEST(MirrorProcess, DrawsTheAvatarWithTheCameraInset) {
+    const std::string dir = test::scratchDir("mirror_avatar");
+    const std::string config = writeFile(dir, "c.toml",
+        "[display]\nwidth = 320\nheight = 240\nsnapshot_every = 5\ninset_scale = 0.25\n"
+        "[avatar]\nbackground = [1.0, 0.0, 0.0]\n");
+    const auto r = mirror({"--config", config, "--camera", "file:" + kClip + "?pace=consumer",
+                           "--display", "headless:" + dir, "--frames", "6"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    auto shown = loadRgb(dir + "/frame_000005.png");
+    ASSERT_TRUE(shown.ok()) << shown.error();
+    const uint8_t* corner = shown->row(2) + 3 * 2;  // top left: background
+    EXPECT_GT(corner[0], 240);
+    EXPECT_LT(corner[1], 15);
+    EXPECT_LT(corner[2], 15);
+    // The centre shows the face, not the background.
+    const uint8_t* centre = shown->row(120) + 3 * 160;
+    EXPECT_LT(std::abs(centre[0] - centre[1]), 200);
+    EXPECT_GT(centre[1], 60) << "skin, not the red background";
+
+    // The inset: 80x60 at the lower right with a 4 px margin, the camera image mirrored.
+    auto camera = hal::openCamera("file:" + kClip + "?pace=consumer", hal::CameraConfig{});
+    ASSERT_TRUE(camera.ok() && (*camera)->start().ok());
+    RgbImage source;
+    for (int i = 0; i <= 5; ++i) {
+        FrameRef frame;
+        ASSERT_EQ((*camera)->capture(frame, 2000), hal::CaptureStatus::Ok);
+        if (i == 5) frameToRgb(*frame, source);
+    }
+    double err = 0, errUnmirrored = 0;
+    int n = 0;
+    for (int y = 4; y < 56; ++y)
+        for (int x = 4; x < 76; ++x) {
+            const uint8_t* p = shown->row(240 - 4 - 60 + y) + 3 * (320 - 4 - 80 + x);
+            const int sy = y * 4 + 2, sx = x * 4 + 2;
+            const uint8_t* m = source.row(sy) + 3 * (319 - sx);
+            const uint8_t* u = source.row(sy) + 3 * sx;
+            for (int c = 0; c < 3; ++c) {
+                err += std::abs(p[c] - m[c]);
+                errUnmirrored += std::abs(p[c] - u[c]);
+            }
+            n += 3;
+        }
+    EXPECT_LT(err / n, 20.0) << "mean abs difference of the inset against the mirrored frame";
+    EXPECT_LT(err, errUnmirrored * 0.7);
 }
 
 TEST(MirrorProcess, StopsAfterFramesAndPrintsTheEffectiveConfig) {

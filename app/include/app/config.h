@@ -2,6 +2,7 @@
 // read into plain structs. Modules never see the parser: app hands each its struct.
 #pragma once
 
+#include <array>
 #include <string>
 #include <variant>
 #include <vector>
@@ -32,6 +33,28 @@ struct ButtonSection {
     hal::ButtonConfig device;
 };
 
+struct TrackerSection {
+    int detectEvery = 3;      // in SEARCH, the detector runs on every Nth frame
+    double focalPx = 500;     // camera focal length in pixels
+    double headRadiusMm = 80; // cylinder radius of the head model
+    int eigenCount = 10;      // eigenfaces used to verify a face candidate
+};
+
+using Colour = std::array<double, 3>;  // r, g, b in 0..1
+
+struct AvatarSection {
+    std::string scene = "avatar";  // "avatar", or "camera": the mirrored camera image only
+    Colour skin{0.86, 0.67, 0.55};
+    Colour hair{0.23, 0.14, 0.08};
+    Colour eyes{0.25, 0.42, 0.55};
+    Colour lips{0.72, 0.38, 0.38};
+    Colour background{0.10, 0.12, 0.16};
+    bool mirror = true;             // the avatar moves as the visitor's mirror image
+    double expressionGain = 1.0;    // scales every feature's displacement
+    double blinkIntervalS = 4.0;    // idle blinking (0: none)
+    double breathPeriodS = 4.5;     // idle breathing (0: none)
+};
+
 struct LogSection {
     std::string level = "info";  // error, warn, info, debug
     int statsEveryS = 5;         // a line of per-stage timings every N seconds (0: never)
@@ -41,7 +64,10 @@ struct Config {
     CameraSection camera;
     DisplaySection display;
     ButtonSection button;
+    TrackerSection tracker;
+    AvatarSection avatar;
     LogSection log;
+    std::string assetsDir;  // empty: the installed assets, else the source tree's
 };
 
 // One configuration key: where it lives, its type and range, and what it means. The loader,
@@ -49,7 +75,7 @@ struct Config {
 struct ConfigField {
     const char* table;
     const char* key;
-    std::variant<std::string*, int*, double*, bool*> target;
+    std::variant<std::string*, int*, double*, bool*, Colour*> target;
     double min = 0;
     double max = 0;
     std::vector<std::string> choices;  // for strings with a fixed set of values
@@ -64,5 +90,9 @@ Status parseConfig(std::string_view text, const std::string& sourceName, Config&
 
 // The effective configuration as TOML, every key, in the order of configFields().
 std::string printConfig(const Config& config);
+
+// The folder of the trained assets and the avatar: config's assets_dir, else the installed
+// one if it exists, else the source tree's (running from a build tree).
+std::string resolveAssetsDir(const Config& config);
 
 }  // namespace am::app

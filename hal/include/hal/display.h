@@ -31,6 +31,10 @@ public:
     // Shows (or writes) the frame drawn since the last present(). Blocks for vsync where the
     // display has one.
     virtual Status present() = 0;
+    // True where present() waits for the display's refresh (KMS): the renderer then keeps
+    // drawing (the idle avatar breathes) between camera frames. Headless displays draw
+    // exactly one picture per tracked frame.
+    virtual bool vsync() const { return false; }
     // False for `none`: nothing is drawn.
     virtual bool drawable() const { return true; }
 };
