@@ -15,7 +15,8 @@ function(am_test_module name)
     AM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     AM_BINARY_DIR="${PROJECT_BINARY_DIR}"
     AM_MIRROR_EXE="$<TARGET_FILE:avatar-mirror>"
-    AM_TOOL_EXE="$<TARGET_FILE:avatar-tool>")
+    AM_TOOL_EXE="$<TARGET_FILE:avatar-tool>"
+    AM_HAAR_CASCADE="${AM_HAAR_CASCADE}")
   if(OpenCV_FOUND)
     target_compile_definitions(test_${name} PRIVATE AM_HAVE_OPENCV)
   endif()

@@ -17,7 +17,7 @@
 
 #ifdef AM_HAVE_OPENCV
 #include <opencv2/objdetect.hpp>
-// tests/CMakeLists.txt does not pass AM_HAAR_CASCADE to the tests (bench/ gets it).
+// The cascade path comes from CMake (AM_HAAR_CASCADE); Debian's path is the fallback.
 #ifdef AM_HAAR_CASCADE
 #define AM_HAAR_CASCADE_PATH AM_HAAR_CASCADE
 #else
