@@ -1,0 +1,129 @@
+// Head pose from one camera: the cylindrical head model tracker (METHOD.md section 3).
+//
+// The head is a vertical cylinder of radius r in the head frame (axis along y through the
+// origin, the face looking toward -z). At initialisation R = I and T follows from the face
+// box and the focal length. Each frame, the template (points on the cylinder surface with
+// their intensities) is registered to the new image by Gauss-Newton over the twist
+// mu = [wx, wy, wz, tx, ty, tz], coarse to fine on the shared pyramid, with robust (Huber
+// IRLS) and geometric (surface angle, self-occlusion) weights; the pose is composed with
+// the exponential map. The template is then taken again from the new frame at its pose
+// (the dynamic template), and, when the pose is near a stored key frame (the initial
+// frontal one first, more as the head turns), the frame is registered against that key
+// frame too, so that error does not accumulate.
+//
+// Intensities and gradients are the fixed-point ones of flow_sample.h (I32 = 32 * grey,
+// Scharr = 32 * dI/dx); only the 6x6 normal equations are solved in floating point. All
+// buffers are allocated by the constructor: track() allocates nothing.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/pose.h"
+#include "core/result.h"
+#include "vision/pyramid.h"
+#include "vision/track_result.h"
+
+namespace am::vision {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat26 = Eigen::Matrix<double, 2, 6>;
+using Mat66 = Eigen::Matrix<double, 6, 6>;
+
+struct HeadPoseParams {
+    double focalPx = 500;          // focal length at pyramid level 0       [50, 10000]
+    double cx = -1, cy = -1;       // principal point; -1: the image centre
+    double radiusMm = 80;          // cylinder radius                        [40, 150]
+    int gridStep = 3;              // template spacing in level-0 pixels      [1, 8]
+    int maxPoints = 2500;          // template points at most                 [100, 20000]
+    int levels = 3;                // pyramid levels used, coarse to fine     [1, 5]
+    int iterations = 10;           // Gauss-Newton iterations per level       [1, 50]
+    double huberSigmas = 1.5;      // Huber threshold in robust sigmas        [0.5, 5]
+    double maxNormalAngleDeg = 70; // points seen more obliquely are dropped  [30, 89]
+    double minInlierShare = 0.4;   // fewer inliers (|r| < 12 grey) than this: LOST [0, 1]
+    double maxResidualGrey = 28;   // mean |residual| above this: LOST        [1, 255]
+    double minVisibleShare = 0.5;  // fewer template points in view: LOST     [0, 1]
+    double minCorrelation = 0.6;   // template/image correlation below: LOST  [0, 1]
+    double keyframeNearDeg = 12;   // register against a key frame this near  [0, 45]
+    double keyframeSpacingDeg = 15;  // a new key frame this far from the others [5, 90]
+    int maxKeyframes = 7;          // key frames kept                         [1, 32]
+};
+
+// Why a frame was not tracked.
+enum class LostReason : uint8_t { None, TooFewPoints, FewInliers, LargeResidual, Implausible, NoLikeness };
+const char* toString(LostReason reason);
+
+struct PoseUpdate {
+    bool tracked = false;
+    LostReason reason = LostReason::None;
+    double inlierShare = 0;     // of the template points visible in the image
+    double meanResidualGrey = 0;
+    double correlation = 0;     // of template and image over the points, -1..1
+    int points = 0;             // template points used at level 0
+    bool keyframeUsed = false;
+};
+
+class HeadPoseTracker {
+public:
+    explicit HeadPoseTracker(const HeadPoseParams& params);
+
+    // Takes the face in `box` (level-0 pixels) of this frame as frontal: R = I, the depth
+    // from the box width, and samples the template and the first key frame. The pyramid
+    // must have gradients (PyramidParams::gradients).
+    Status init(const Pyramid& frame, const Box& box);
+
+    // Registers the template to the next frame and updates the pose.
+    PoseUpdate track(const Pyramid& frame);
+
+    bool initialised() const { return initialised_; }
+    const Pose& pose() const { return pose_; }
+    const HeadPoseParams& params() const { return params_; }
+    int keyframes() const { return keyframeCount_; }
+
+    // The projection of a camera-frame point X at focal f: u = f * (x, y) / z + c, and its
+    // Jacobian with respect to mu at mu = 0 (METHOD.md: F_mu). Public for tests.
+    static Eigen::Vector2d project(const Vec3& X, double f, double cx, double cy);
+    static Mat26 projectionJacobian(const Vec3& X, double f);
+    // The point X moved by the twist mu, exactly as the pose update applies it.
+    static Vec3 applyTwist(const Vec6& mu, const Vec3& X);
+    // Pose after the twist mu in camera coordinates: R' = exp(w) R, T' = exp(w) T + t.
+    static Pose compose(const Vec6& mu, const Pose& pose);
+
+private:
+    // Template points on the cylinder and their intensities at every pyramid level.
+    struct Template {
+        std::vector<Eigen::Vector3f> points;                  // head frame, mm
+        std::array<std::vector<int16_t>, 5> intensity;         // I32 per level
+        int count = 0;
+        Pose pose;                                             // pose it was taken at
+    };
+
+    void allocate(Template& t) const;
+    // Ray-casts a grid over the visible face part of the cylinder at pose_ and samples it.
+    void sampleTemplate(const Pyramid& frame, Template& t);
+    // Gauss-Newton of template `t` against `frame`, starting at and updating `pose`.
+    // Returns the level-0 statistics.
+    PoseUpdate registerTemplate(const Pyramid& frame, const Template& t, Pose& pose);
+    double principalX(int width) const { return params_.cx >= 0 ? params_.cx : (width - 1) * 0.5; }
+    double principalY(int height) const { return params_.cy >= 0 ? params_.cy : (height - 1) * 0.5; }
+
+    HeadPoseParams params_;
+    Pose pose_;
+    bool initialised_ = false;
+    float yMinMm_ = 0, yMaxMm_ = 0;  // the face's extent along the cylinder axis
+
+    Template current_;
+    std::vector<Template> keyframes_;
+    int keyframeCount_ = 0;
+
+    // Per-point scratch for one pass (maxPoints long).
+    std::vector<Eigen::Vector2f> uv_;
+    std::vector<int16_t> sampled_, gx_, gy_;
+    std::vector<uint8_t> valid_;
+    std::vector<float> residual_, weight_, sortScratch_;
+    std::vector<Eigen::Vector3f> cam_;
+};
+
+}  // namespace am::vision

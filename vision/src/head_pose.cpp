@@ -1,0 +1,339 @@
+#include "vision/head_pose.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+
+#include "vision/flow_sample.h"
+
+namespace am::vision {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+constexpr double kI32 = 1 << kIntensityBits;  // fixed-point intensity scale (32)
+// The share of the cylinder's diameter that a face box (the 68 landmarks' bounding box)
+// spans: cheek to cheek is about 140 mm on a head of 160 mm.
+constexpr double kFaceWidthShare = 0.875;
+// Half the angular extent of the face on the cylinder, measured from its front.
+constexpr double kFaceHalfAngleDeg = 75;
+// A residual below this many grey levels (after brightness matching) is an inlier.
+constexpr double kInlierGrey = 12;
+
+double rotationAngleDeg(const Mat3& a, const Mat3& b) {
+    const double c = std::clamp(((a.transpose() * b).trace() - 1.0) * 0.5, -1.0, 1.0);
+    return std::acos(c) / kDeg;
+}
+
+}  // namespace
+
+const char* toString(LostReason reason) {
+    switch (reason) {
+        case LostReason::None: return "none";
+        case LostReason::TooFewPoints: return "too few face points in view";
+        case LostReason::FewInliers: return "too few inlier pixels";
+        case LostReason::LargeResidual: return "large residual";
+        case LostReason::Implausible: return "implausible pose";
+        case LostReason::NoLikeness: return "the face no longer looks like the template";
+    }
+    return "?";
+}
+
+HeadPoseTracker::HeadPoseTracker(const HeadPoseParams& params) : params_(params) {
+    params_.levels = std::clamp(params_.levels, 1, 5);
+    params_.maxKeyframes = std::clamp(params_.maxKeyframes, 1, 32);
+    const size_t n = static_cast<size_t>(std::max(params_.maxPoints, 1));
+    allocate(current_);
+    keyframes_.resize(static_cast<size_t>(params_.maxKeyframes));
+    for (Template& k : keyframes_) allocate(k);
+    uv_.resize(n);
+    sampled_.resize(n);
+    gx_.resize(n);
+    gy_.resize(n);
+    valid_.resize(n);
+    residual_.resize(n);
+    weight_.resize(n);
+    sortScratch_.resize(n);
+    cam_.resize(n);
+}
+
+void HeadPoseTracker::allocate(Template& t) const {
+    const size_t n = static_cast<size_t>(std::max(params_.maxPoints, 1));
+    t.points.resize(n);
+    for (auto& level : t.intensity) level.resize(n);
+    t.count = 0;
+}
+
+Eigen::Vector2d HeadPoseTracker::project(const Vec3& X, double f, double cx, double cy) {
+    return {f * X.x() / X.z() + cx, f * X.y() / X.z() + cy};
+}
+
+Mat26 HeadPoseTracker::projectionJacobian(const Vec3& X, double f) {
+    const double x = X.x(), y = X.y(), z = X.z();
+    const double s = f / (z * z);
+    Mat26 J;
+    J << -x * y, x * x + z * z, -y * z, z, 0, -x,  //
+        -(y * y + z * z), x * y, x * z, 0, z, -y;
+    return s * J;
+}
+
+Vec3 HeadPoseTracker::applyTwist(const Vec6& mu, const Vec3& X) {
+    return expSO3(mu.head<3>()) * X + mu.tail<3>();
+}
+
+Pose HeadPoseTracker::compose(const Vec6& mu, const Pose& pose) {
+    const Mat3 dR = expSO3(mu.head<3>());
+    return {orthonormalize(dR * pose.R), dR * pose.T + mu.tail<3>()};
+}
+
+Status HeadPoseTracker::init(const Pyramid& frame, const Box& box) {
+    if (frame.empty() || !frame.hasGradients())
+        return fail("head pose: the pyramid needs gradients (PyramidParams::gradients)");
+    if (box.w < 8 || box.h < 8) return fail("head pose: face box too small");
+    const GrayView image = frame.level(0);
+    const double f = params_.focalPx, r = params_.radiusMm;
+    const double cx = principalX(image.width()), cy = principalY(image.height());
+    // Depth of the cylinder axis from the box width, then the axis through the box centre.
+    const double z = f * kFaceWidthShare * 2.0 * r / box.w;
+    const double u = box.x + box.w * 0.5, v = box.y + box.h * 0.5;
+    pose_.R = Mat3::Identity();
+    pose_.T = Vec3((u - cx) * z / f, (v - cy) * z / f, z);
+    // The face's extent along the axis, measured at the front of the cylinder.
+    const double frontZ = z - r;
+    yMinMm_ = static_cast<float>(-0.5 * box.h * frontZ / f);
+    yMaxMm_ = static_cast<float>(0.5 * box.h * frontZ / f);
+
+    current_.pose = pose_;
+    sampleTemplate(frame, current_);
+    if (current_.count < 50) return fail("head pose: too few template points on the face");
+    keyframes_[0].pose = pose_;
+    sampleTemplate(frame, keyframes_[0]);
+    keyframeCount_ = 1;
+    initialised_ = true;
+    return {};
+}
+
+void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
+    const GrayView image = frame.level(0);
+    const double f = params_.focalPx, r = params_.radiusMm;
+    const double cx = principalX(image.width()), cy = principalY(image.height());
+    const Pose& pose = t.pose;
+    const Mat3 Rt = pose.R.transpose();
+    const Vec3 origin = -(Rt * pose.T);  // the camera centre in the head frame
+
+    // The image box of the face part of the cylinder at this pose.
+    double u0 = image.width(), v0 = image.height(), u1 = 0, v1 = 0;
+    for (double a = -kFaceHalfAngleDeg; a <= kFaceHalfAngleDeg; a += kFaceHalfAngleDeg / 2)
+        for (const double y : {static_cast<double>(yMinMm_), static_cast<double>(yMaxMm_)}) {
+            const Vec3 Xc = pose.toCamera(Vec3(r * std::sin(a * kDeg), y, -r * std::cos(a * kDeg)));
+            if (Xc.z() <= 1) continue;
+            const Eigen::Vector2d p = project(Xc, f, cx, cy);
+            u0 = std::min(u0, p.x());
+            v0 = std::min(v0, p.y());
+            u1 = std::max(u1, p.x());
+            v1 = std::max(v1, p.y());
+        }
+    u0 = std::max(u0, 1.0);
+    v0 = std::max(v0, 1.0);
+    u1 = std::min(u1, image.width() - 2.0);
+    v1 = std::min(v1, image.height() - 2.0);
+    t.count = 0;
+    if (u1 <= u0 || v1 <= v0) return;
+    const double area = (u1 - u0) * (v1 - v0);
+    const double step = std::max<double>(params_.gridStep, std::sqrt(area / params_.maxPoints) * 1.05);
+    const double cosMax = std::cos(params_.maxNormalAngleDeg * kDeg);
+    const double cosFace = std::cos(kFaceHalfAngleDeg * kDeg);
+
+    for (double v = v0; v <= v1; v += step)
+        for (double u = u0; u <= u1; u += step) {
+            if (t.count >= params_.maxPoints) break;
+            const Vec3 d = Rt * Vec3((u - cx) / f, (v - cy) / f, 1.0);
+            const double a = d.x() * d.x() + d.z() * d.z();
+            const double b = 2 * (origin.x() * d.x() + origin.z() * d.z());
+            const double c = origin.x() * origin.x() + origin.z() * origin.z() - r * r;
+            const double disc = b * b - 4 * a * c;
+            if (a <= 0 || disc < 0) continue;
+            const double s = (-b - std::sqrt(disc)) / (2 * a);
+            if (s <= 0) continue;
+            const Vec3 X = origin + s * d;
+            if (X.y() < yMinMm_ || X.y() > yMaxMm_) continue;
+            if (-X.z() / r < cosFace) continue;  // beyond the face, toward the ears
+            const Vec3 normal = pose.R * Vec3(X.x() / r, 0, X.z() / r);
+            const Vec3 Xc = pose.toCamera(X);
+            if (normal.dot(-Xc.normalized()) < cosMax) continue;
+            t.points[static_cast<size_t>(t.count++)] = X.cast<float>();
+        }
+
+    // The template's intensities at every level, at the points' projections.
+    const int levels = std::min(params_.levels, frame.levels());
+    std::vector<Eigen::Vector2f>& uv = uv_;
+    for (int level = 0; level < levels; ++level) {
+        const double scale = 1.0 / (1 << level);
+        const double fl = f * scale, cxl = (cx + 0.5) * scale - 0.5, cyl = (cy + 0.5) * scale - 0.5;
+        for (int i = 0; i < t.count; ++i) {
+            const Vec3 Xc = pose.toCamera(t.points[static_cast<size_t>(i)].cast<double>());
+            uv[static_cast<size_t>(i)] = project(Xc, fl, cxl, cyl).cast<float>();
+        }
+        std::vector<uint8_t>& valid = valid_;
+        sampleIntensity(frame.level(level), std::span<const Vec2f>(uv.data(), static_cast<size_t>(t.count)),
+                        std::span<int16_t>(t.intensity[static_cast<size_t>(level)].data(),
+                                           static_cast<size_t>(t.count)),
+                        std::span<uint8_t>(valid.data(), static_cast<size_t>(t.count)));
+    }
+}
+
+PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Template& t, Pose& pose) {
+    PoseUpdate result;
+    const GrayView image0 = frame.level(0);
+    const double f = params_.focalPx, r = params_.radiusMm;
+    const double cx = principalX(image0.width()), cy = principalY(image0.height());
+    const double cosMax = std::cos(params_.maxNormalAngleDeg * kDeg);
+    const int levels = std::min(params_.levels, frame.levels());
+
+    for (int level = levels - 1; level >= 0; --level) {
+        const double scale = 1.0 / (1 << level);
+        const double fl = f * scale, cxl = (cx + 0.5) * scale - 0.5, cyl = (cy + 0.5) * scale - 0.5;
+        // Coarse levels use every 2^level-th point: their pixels are that much larger.
+        const int stride = 1 << level;
+        const int n = (t.count + stride - 1) / stride;
+        const std::vector<int16_t>& templ = t.intensity[static_cast<size_t>(level)];
+        for (int iter = 0; iter < params_.iterations; ++iter) {
+            for (int k = 0; k < n; ++k) {
+                const Vec3 Xc = pose.toCamera(t.points[static_cast<size_t>(k * stride)].cast<double>());
+                cam_[static_cast<size_t>(k)] = Xc.cast<float>();
+                uv_[static_cast<size_t>(k)] =
+                    Xc.z() > 1 ? project(Xc, fl, cxl, cyl).cast<float>() : Eigen::Vector2f(-1e6f, -1e6f);
+            }
+            const auto span = [n](auto& v) { return std::span(v.data(), static_cast<size_t>(n)); };
+            sampleIntensityGradients(frame.level(level), frame.gradX(level), frame.gradY(level),
+                                     std::span<const Vec2f>(uv_.data(), static_cast<size_t>(n)),
+                                     span(sampled_), span(gx_), span(gy_), span(valid_));
+            // Geometric weights, then the template's brightness and contrast matched to the
+            // image's over the visible points (so a lighting change is not a residual), then
+            // residuals and their robust scale from the median.
+            int m = 0;
+            double sT = 0, sI = 0, sTT = 0, sTI = 0, sII = 0;
+            for (int k = 0; k < n; ++k) {
+                const size_t i = static_cast<size_t>(k);
+                weight_[i] = 0;
+                if (!valid_[i]) continue;
+                const Eigen::Vector3f& X = t.points[static_cast<size_t>(k * stride)];
+                const Vec3 normal = pose.R * Vec3(X.x() / r, 0, X.z() / r);
+                const double c = normal.dot(-cam_[i].cast<double>().normalized());
+                if (c < cosMax) continue;
+                weight_[i] = static_cast<float>(c);
+                const double T = templ[static_cast<size_t>(k * stride)], I = sampled_[i];
+                sT += T;
+                sI += I;
+                sTT += T * T;
+                sTI += T * I;
+                sII += I * I;
+                ++m;
+            }
+            if (m < 6) break;
+            const double meanT = sT / m, meanI = sI / m;
+            const double varT = sTT / m - meanT * meanT, cov = sTI / m - meanT * meanI;
+            const double gain = varT > 1 ? std::clamp(cov / varT, 0.5, 2.0) : 1.0;
+            const double bias = meanI - gain * meanT;
+            const double varI = sII / m - meanI * meanI;
+            const double correlation = varT > 1 && varI > 1 ? cov / std::sqrt(varT * varI) : 0;
+            m = 0;
+            for (int k = 0; k < n; ++k) {
+                const size_t i = static_cast<size_t>(k);
+                if (weight_[i] <= 0) continue;
+                residual_[i] = static_cast<float>(
+                    sampled_[i] - (gain * templ[static_cast<size_t>(k * stride)] + bias));
+                sortScratch_[static_cast<size_t>(m++)] = std::abs(residual_[i]);
+            }
+            std::nth_element(sortScratch_.begin(), sortScratch_.begin() + m / 2, sortScratch_.begin() + m);
+            const double sigma = std::max(1.4826 * sortScratch_[static_cast<size_t>(m / 2)], 2.0 * kI32);
+            const double huber = params_.huberSigmas * sigma;
+
+            Mat66 H = Mat66::Zero();
+            Vec6 g = Vec6::Zero();
+            double absSum = 0;
+            int inliers = 0;
+            for (int k = 0; k < n; ++k) {
+                const size_t i = static_cast<size_t>(k);
+                if (weight_[i] <= 0) continue;
+                const double res = residual_[i];
+                const double a = std::abs(res);
+                absSum += a;
+                inliers += a < kInlierGrey * kI32;
+                const double w = weight_[i] * (a <= huber ? 1.0 : huber / a);
+                const Mat26 F = projectionJacobian(cam_[i].cast<double>(), fl);
+                const Eigen::Matrix<double, 1, 6> J =
+                    static_cast<double>(gx_[i]) * F.row(0) + static_cast<double>(gy_[i]) * F.row(1);
+                H.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose(), w);
+                g += w * res * J.transpose();
+            }
+            H.triangularView<Eigen::Upper>() = H.transpose();
+            const Vec6 mu = -H.ldlt().solve(g);
+            if (!mu.allFinite()) break;
+            pose = compose(mu, pose);
+            if (level == 0) {
+                result.points = m;
+                result.inlierShare = static_cast<double>(inliers) / m;
+                result.meanResidualGrey = absSum / m / kI32;
+                result.correlation = correlation;
+            }
+            if (mu.head<3>().norm() < 1e-5 && mu.tail<3>().norm() < 1e-3) break;
+        }
+    }
+    return result;
+}
+
+PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {
+    if (!initialised_) return {false, LostReason::TooFewPoints};
+    Pose pose = pose_;
+    PoseUpdate update = registerTemplate(frame, current_, pose);
+
+    // Drift control: against the nearest key frame when the head is back near it.
+    int nearest = -1;
+    double nearestDeg = 1e9;
+    for (int k = 0; k < keyframeCount_; ++k) {
+        const double a = rotationAngleDeg(pose.R, keyframes_[static_cast<size_t>(k)].pose.R);
+        if (a < nearestDeg) {
+            nearestDeg = a;
+            nearest = k;
+        }
+    }
+    if (nearest >= 0 && nearestDeg < params_.keyframeNearDeg) {
+        Pose refined = pose;
+        const PoseUpdate byKey = registerTemplate(frame, keyframes_[static_cast<size_t>(nearest)], refined);
+        if (byKey.points >= 50 && byKey.inlierShare >= update.inlierShare * 0.9) {
+            pose = refined;
+            update = byKey;
+            update.keyframeUsed = true;
+        }
+    }
+
+    const EulerDeg e = pose.euler();
+    // Most of the template out of view or turned away: the face is leaving the picture.
+    const int expected = current_.count;
+    if (update.points < 50 || update.points < expected * params_.minVisibleShare)
+        update.reason = LostReason::TooFewPoints;
+    else if (update.inlierShare < params_.minInlierShare) update.reason = LostReason::FewInliers;
+    else if (update.meanResidualGrey > params_.maxResidualGrey) update.reason = LostReason::LargeResidual;
+    else if (update.correlation < params_.minCorrelation) update.reason = LostReason::NoLikeness;
+    else if (!pose.T.allFinite() || std::abs(e.yaw) > 85 || std::abs(e.pitch) > 60 ||
+             std::abs(e.roll) > 60 || pose.T.z() < params_.radiusMm * 1.5 || pose.T.z() > 20000)
+        update.reason = LostReason::Implausible;
+    if (update.reason != LostReason::None) {
+        initialised_ = false;
+        return update;
+    }
+    update.tracked = true;
+    pose_ = pose;
+
+    // The dynamic template: the face as this frame shows it, at its estimated pose.
+    current_.pose = pose_;
+    sampleTemplate(frame, current_);
+    if (nearestDeg > params_.keyframeSpacingDeg && keyframeCount_ < params_.maxKeyframes) {
+        Template& k = keyframes_[static_cast<size_t>(keyframeCount_++)];
+        k.pose = pose_;
+        sampleTemplate(frame, k);
+    }
+    return update;
+}
+
+}  // namespace am::vision
