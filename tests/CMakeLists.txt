@@ -7,7 +7,7 @@ function(am_test_module name)
   if(NOT sources)
     return()
   endif()
-  add_executable(test_${name} ${sources})
+  add_executable(test_${name} ${sources} common/alloc_counter.cpp)
   target_include_directories(test_${name} PRIVATE common)
   target_link_libraries(test_${name} PRIVATE GTest::gtest_main GTest::gmock ${ARGN})
   target_compile_definitions(test_${name} PRIVATE

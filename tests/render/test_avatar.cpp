@@ -6,18 +6,10 @@
 #include <cstdlib>
 #include <new>
 
+#include "alloc_counter.h"
 #include "render/avatar.h"
 #include "render/avatar_demo.h"
 
-// Counts heap allocations, to check that a frame's CPU work allocates nothing.
-static std::atomic<long> gAllocations{0};
-void* operator new(std::size_t n) {
-    ++gAllocations;
-    if (void* p = std::malloc(n ? n : 1)) return p;
-    throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace am::render {
 namespace {
@@ -156,14 +148,14 @@ TEST(Avatar, FrameCpuWorkAllocatesNothing) {
     std::vector<Vec3f> out(avatar->faceMesh().positions.size());
     AvatarInput in = avatarDemoInput(2.5);
     avatar->animate(in);
-    const long before = gAllocations.load();
+    const long before = test::allocations();
     for (int i = 0; i < 100; ++i) {
         in = avatarDemoInput(0.1 * i);
         const AvatarFrame f = avatar->animate(in);
         avatar->deformAvatar(f.dv, out);
         avatar->deform(in.dv, out);
     }
-    EXPECT_EQ(gAllocations.load() - before, 0);
+    EXPECT_EQ(test::allocations() - before, 0);
 }
 
 TEST(AvatarDemo, ScriptShowsEveryExpressionAndIdles) {

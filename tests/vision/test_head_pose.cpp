@@ -8,6 +8,7 @@
 #include <functional>
 #include <random>
 
+#include "alloc_counter.h"
 #include "cylinder_scene.h"
 #include "vision/head_pose.h"
 
@@ -94,6 +95,18 @@ TEST(HeadPose, OneFrameRecoversAKnownMotion) {
     EXPECT_NEAR(e.pitch, -2.0, 0.3);
     EXPECT_NEAR(e.roll, 1.5, 0.3);
     EXPECT_GT(u.inlierShare, 0.9);
+}
+
+TEST(HeadPose, TrackingAllocatesNothing) {
+    const Vec3 T0(0, 0, 480);
+    const Pyramid pa = pyramidOf(render({poseAt(0, 0, 0, T0)}));
+    const Pyramid pb = pyramidOf(render({poseAt(4, 2, 0, T0)}));
+    HeadPoseTracker tracker(params());
+    ASSERT_TRUE(tracker.init(pa, boxFor(T0)).ok());
+    ASSERT_TRUE(tracker.track(pb).tracked);
+    const long before = test::allocations();
+    for (int i = 0; i < 4; ++i) ASSERT_TRUE(tracker.track(i % 2 ? pb : pa).tracked);
+    EXPECT_EQ(test::allocations() - before, 0);
 }
 
 struct SequenceError {

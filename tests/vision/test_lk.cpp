@@ -16,6 +16,7 @@
 
 #include "core/image_io.h"
 #include "test_data.h"
+#include "alloc_counter.h"
 #include "vision/lk.h"
 #include "vision/pyramid.h"
 
@@ -24,23 +25,6 @@
 #include <opencv2/video/tracking.hpp>
 #endif
 
-// Counts global allocations, to check that tracking does not allocate after warm-up.
-// (GCC cannot see that these new and delete pair malloc with free.)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> gAllocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-    gAllocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n ? n : 1)) return p;
-    throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace am::vision {
 namespace {
@@ -425,14 +409,14 @@ TEST(LkTest, DoesNotAllocateAfterWarmUp) {
     ASSERT_TRUE(pa.build(a.view()).ok());  // warm-up: first frame, first call
     ASSERT_TRUE(pb.build(b.view()).ok());
     ASSERT_TRUE(lk.track(pa, pb, pts, out, st, res).ok());
-    const long before = gAllocations.load();
+    const long before = test::allocations();
     EXPECT_GT(before, 0);  // the counter sees this program's allocations
     for (int i = 0; i < 3; ++i) {
         ASSERT_TRUE(pa.build(i % 2 ? a.view() : b.view()).ok());
         ASSERT_TRUE(lk.track(pb, pa, pts, out, st, res).ok());
         ASSERT_TRUE(lk.track(pb, pa, std::span(pts).first(10), std::span(out).first(10), std::span(st).first(10)).ok());
     }
-    EXPECT_EQ(gAllocations.load() - before, 0);
+    EXPECT_EQ(test::allocations() - before, 0);
     EXPECT_GT(std::count(st.begin(), st.end(), LkStatus::Ok), 5);
 }
 
