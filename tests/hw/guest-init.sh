@@ -1,0 +1,26 @@
+#!/bin/sh
+# PID 1 in the guest, on the host's root (read-only 9p). Mounts what the tests need, runs
+# guest-tests.sh with its output on the writable "results" share, and powers off.
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev
+mkdir -p /dev/pts /dev/shm
+mount -t devpts devpts /dev/pts
+mount -t tmpfs tmpfs /dev/shm
+mount -t tmpfs -o mode=0755 tmpfs /run
+mount -t tmpfs tmpfs /tmp
+mount -t debugfs debugfs /sys/kernel/debug
+modprobe configfs 2>/dev/null
+mount -t configfs configfs /sys/kernel/config
+mkdir -p /run/results /run/home /run/user
+mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000 results /run/results
+export HOME=/run/home TMPDIR=/tmp XDG_RUNTIME_DIR=/run/user PATH=/usr/sbin:/usr/bin:/sbin:/bin
+chmod 0700 /run/user
+here=$(dirname "$0")
+echo "guest: running $here/guest-tests.sh"
+bash "$here/guest-tests.sh" /run/results >/run/results/guest.log 2>&1
+echo "guest: tests exited with $?"
+sync
+umount /run/results
+echo o >/proc/sysrq-trigger
+sleep 10

@@ -1,0 +1,432 @@
+#!/usr/bin/env bash
+# Runs inside the qemu guest (started by guest-init.sh): loads the real drivers and checks
+# the project's unchanged binary against them. Every check writes one line
+# `PASS name: numbers` or `FAIL name: why` to $results/checks.txt; run.sh counts them.
+#   guest-tests.sh RESULTS_DIR      (RESULTS_DIR/env.sh: AM_REPO, AM_BINARY, AM_MODULES)
+set -uo pipefail  # no -e: a failing check is recorded and the next one still runs
+
+results=$1
+# shellcheck source=/dev/null
+. "$results/env.sh"
+bin=$AM_BINARY
+work=$results/work
+checks=$results/checks.txt
+mkdir -p "$work"
+: >"$checks"
+only=${AM_HW_ONLY:-}  # a space-separated subset of the groups below, for development
+
+note() { echo "guest: [${SECONDS}s] $*"; }
+pass() { echo "PASS $1: $2" | tee -a "$checks"; }
+fail() { echo "FAIL $1: $2" | tee -a "$checks"; }
+# check NAME CONDITION-COMMAND DETAILS: PASS or FAIL with the details either way.
+check() {
+  local name=$1 cond=$2 details=$3
+  if eval "$cond"; then pass "$name" "$details"; else fail "$name" "$details [wanted: $cond]"; fi
+}
+wanted() { [ -z "$only" ] || [[ " $only " == *" $1 "* ]]; }
+
+# --- helpers ---------------------------------------------------------------------------
+
+load() {  # load a module of the installed kernel, or a test driver built by run.sh
+  local m=$1
+  shift
+  if [ -f "$AM_MODULES/$m.ko" ]; then
+    local dep
+    for dep in $(modinfo -F depends "$AM_MODULES/$m.ko" | tr ',' ' '); do
+      [ -f "$AM_MODULES/$dep.ko" ] && { load "$dep" || return 1; continue; }
+      modprobe "$dep" || return 1
+    done
+    grep -q "^${m//-/_} " /proc/modules || insmod "$AM_MODULES/$m.ko" "$@"
+  else
+    modprobe "$m" "$@"
+  fi
+}
+
+# The numbers of the mirror's closing line, as shell variables: captured processed ...
+done_numbers() {  # LOG
+  local line
+  line=$(grep -o 'done: captured .*' "$1" | tail -n 1)
+  captured=$(echo "$line" | sed -nE 's/.*captured ([0-9]+).*/\1/p')
+  processed=$(echo "$line" | sed -nE 's/.*processed ([0-9]+).*/\1/p')
+  rendered=$(echo "$line" | sed -nE 's/.*rendered ([0-9]+).*/\1/p')
+  dropped=$(echo "$line" | sed -nE 's/.*dropped ([0-9]+).*/\1/p')
+  corrupt=$(echo "$line" | sed -nE 's/.*corrupt ([0-9]+).*/\1/p')
+  stalls=$(echo "$line" | sed -nE 's/.*stalls ([0-9]+).*/\1/p')
+  reconnects=$(echo "$line" | sed -nE 's/.*reconnects ([0-9]+).*/\1/p')
+  : "${captured:=-1}" "${processed:=-1}" "${rendered:=-1}" "${dropped:=-1}" "${corrupt:=-1}"
+  : "${stalls:=-1}" "${reconnects:=-1}"
+}
+
+# Highest "N fps rendered" (or processed) of the stats lines: a steady-state rate.
+stats_fps() {  # LOG rendered|processed
+  grep -o "[0-9.]* fps $2" "$1" | awk '{ if ($1 > m) m = $1 } END { printf "%.1f", m + 0 }'
+}
+
+# Run the mirror in the foreground: mirror LOG TIMEOUT_S ARGS...; sets rc and the numbers.
+mirror() {
+  local log=$1 limit=$2
+  shift 2
+  note "avatar-mirror $*"
+  local t0=$SECONDS
+  timeout -k 5 "$limit" "$bin" "$@" >"$log" 2>&1
+  rc=$?
+  elapsed=$((SECONDS - t0))
+  done_numbers "$log"
+  sed 's/^/    | /' "$log" | tail -n 25
+}
+
+# Start the mirror in the background: mirror_bg LOG ARGS...; sets mpid.
+mirror_bg() {
+  local log=$1
+  shift
+  note "avatar-mirror $* (background)"
+  "$bin" "$@" >"$log" 2>&1 &
+  mpid=$!
+}
+# Stop it with SIGTERM (a clean stop on request) and collect its numbers.
+mirror_stop() {  # LOG
+  kill -TERM "$mpid" 2>/dev/null
+  local i
+  for i in $(seq 1 300); do
+    kill -0 "$mpid" 2>/dev/null || break
+    sleep 0.1
+  done
+  kill -0 "$mpid" 2>/dev/null && { kill -KILL "$mpid"; note "had to kill the mirror"; }
+  wait "$mpid"
+  rc=$?
+  done_numbers "$1"
+  sed 's/^/    | /' "$1" | tail -n 25
+}
+
+wait_for() {  # SECONDS COMMAND: poll until COMMAND (a string, eval'ed) succeeds
+  local deadline=$((SECONDS + $1))
+  while [ $SECONDS -lt $deadline ]; do
+    eval "$2" && return 0
+    sleep 0.2
+  done
+  return 1
+}
+
+config() {  # NAME TOML-BODY: write a config file, print its path
+  printf '%s\n' "$2" >"$work/$1.toml"
+  echo "$work/$1.toml"
+}
+
+# Count VIDIOC_STREAMON calls the V4L2 core logged for /dev/video0 (dev_debug).
+streamons() { dmesg | grep -c 'VIDIOC_STREAMON' || true; }
+
+# --- V4L2 on vivid ---------------------------------------------------------------------
+
+vivid_setup() {
+  load vivid n_devs=1 node_types=0x1 || { fail v4l2.vivid "modprobe vivid failed"; return 1; }
+  wait_for 5 '[ -c /dev/video0 ]' || { fail v4l2.vivid "no /dev/video0"; return 1; }
+  v4l2-ctl -d /dev/video0 --list-formats >"$work/vivid-formats.txt" 2>&1
+  v4l2-ctl -d /dev/video0 --all >"$work/vivid-all.txt" 2>&1
+  note "vivid formats: $(grep -o "'[A-Z0-9 ]*'" "$work/vivid-formats.txt" | tr -d "'" | tr '\n' ' ')"
+  # Log the V4L2 ioctls of the node (stream on/off visible in dmesg).
+  echo 1 >/sys/class/video4linux/video0/dev_debug
+  pass v4l2.vivid "/dev/video0: $(v4l2-ctl -d /dev/video0 --info | sed -n 's/.*Card type *: //p')"
+}
+
+test_v4l2() {
+  vivid_setup || return
+  local cfg fmt fourcc
+  cfg=$(config v4l2 $'[camera]\ntimeout_ms = 1500\nrestart_delay_ms = 300\n[log]\nstats_every_s = 1')
+
+  for fmt in yuyv nv12 i420 mjpeg; do
+    case $fmt in yuyv) fourcc=YUYV ;; nv12) fourcc=NV12 ;; i420) fourcc=YU12 ;; mjpeg) fourcc=MJPG ;; esac
+    if ! grep -q "'$fourcc'" "$work/vivid-formats.txt"; then
+      note "vivid does not offer $fourcc: format=$fmt not tested"
+      continue
+    fi
+    mirror "$work/v4l2-$fmt.log" 60 --config "$cfg" --camera "v4l2:/dev/video0?format=$fmt" \
+      --display none --frames 40 --track-csv "$work/v4l2-$fmt.csv"
+    local rows
+    rows=$(($(wc -l <"$work/v4l2-$fmt.csv" 2>/dev/null || echo 1) - 1))
+    check "v4l2.capture.$fmt" '[ $rc -eq 0 ] && [ $processed -eq 40 ] && [ $rows -eq 40 ] && [ $corrupt -eq 0 ]' \
+      "exit $rc, captured $captured, processed $processed, tracker rows $rows, corrupt $corrupt, $(grep -m1 -o '640x480 .* fps' "$work/v4l2-$fmt.log"), ${elapsed} s with start-up"
+  done
+
+  # A damaged buffer (vivid's inject_v4l2_buf_flag_error) is counted corrupt and dropped;
+  # no frames (100 % dropped buffers) is a stall: the app stops and restarts the stream;
+  # an unbound device is a disconnect, and the app reopens it when it is bound again.
+  local before after
+  before=$(streamons)
+  mirror_bg "$work/v4l2-faults.log" --config "$cfg" --camera v4l2:/dev/video0 --display none
+  wait_for 30 'grep -q "fps processed" "$work/v4l2-faults.log"'
+  v4l2-ctl -d /dev/video0 --set-ctrl=inject_v4l2_buf_flag_error=1
+  sleep 0.5
+  v4l2-ctl -d /dev/video0 --set-ctrl=inject_v4l2_buf_flag_error=1
+  sleep 1
+  v4l2-ctl -d /dev/video0 --set-ctrl=percentage_of_dropped_buffers=100
+  wait_for 10 'grep -q "no frame for" "$work/v4l2-faults.log"'
+  v4l2-ctl -d /dev/video0 --set-ctrl=percentage_of_dropped_buffers=0
+  sleep 2
+  local stall_before_unbind
+  stall_before_unbind=$(grep -c 'no frame for' "$work/v4l2-faults.log")
+  local dev
+  dev=$(basename "$(readlink -f /sys/class/video4linux/video0/device)")
+  echo "$dev" >/sys/bus/platform/drivers/vivid/unbind
+  wait_for 10 'grep -q "disconnected" "$work/v4l2-faults.log"'
+  sleep 1
+  echo "$dev" >/sys/bus/platform/drivers/vivid/bind
+  wait_for 10 '[ -c /dev/video0 ]'
+  echo 1 >/sys/class/video4linux/video0/dev_debug 2>/dev/null
+  wait_for 15 'grep -q "back" "$work/v4l2-faults.log"'
+  sleep 3
+  mirror_stop "$work/v4l2-faults.log"
+  after=$(streamons)
+  local after_back
+  after_back=$(sed -n '/: back/,$p' "$work/v4l2-faults.log" | grep -o '[0-9.]* fps processed' | awk '$1 > 0' | wc -l)
+  check v4l2.corrupt '[ $corrupt -ge 1 ]' "corrupt frames dropped: $corrupt"
+  check v4l2.stall-restart '[ $stall_before_unbind -ge 1 ] && [ $stalls -ge 1 ]' \
+    "stalls $stalls (100 % dropped buffers), STREAMON calls in the kernel log $before -> $after"
+  check v4l2.unbind-reconnect '[ $rc -eq 0 ] && [ $reconnects -ge 1 ] && [ $after_back -ge 1 ]' \
+    "exit $rc, reconnects $reconnects, stats lines with frames after the rebind $after_back, captured $captured"
+}
+
+
+# --- DRM/KMS on vkms, bochs and virtio-gpu ---------------------------------------------
+
+# The DRM minor of a driver, from debugfs (vkms has no bus driver link in sysfs).
+drm_minor() {  # DRIVER
+  local n
+  for n in /sys/kernel/debug/dri/*/name; do
+    if grep -q "^$1 " "$n"; then basename "$(dirname "$n")"; fi
+  done | sort -n | head -n 1 | grep .
+}
+
+kms_setup() {
+  # vkms first: card0 (and the console's framebuffer); then the emulated PCI cards.
+  load vkms || { fail kms.vkms "loading vkms failed"; return 1; }
+  load bochs || note "bochs did not load"
+  load virtio_gpu || note "virtio_gpu did not load"
+  sleep 1
+  ls -l /dev/dri >"$work/dri.txt" 2>&1
+  for d in /sys/kernel/debug/dri/*/name; do note "$d: $(cat "$d")"; done
+}
+
+# Stats lines that saw frames rendered.
+rendering() { grep -o '[0-9.]* fps rendered' "$1" | awk '$1 > 0' | wc -l; }
+
+# CRCs of the frames vkms scans out, for SECONDS: one "frame crc" line per vblank.
+crc_capture() {  # MINOR SECONDS FILE
+  timeout "$2" cat "/sys/kernel/debug/dri/$1/crtc-0/crc/data" >"$3.raw" 2>/dev/null
+  # Each entry comes with a NUL; only whole lines count (the read is cut off by the time-out).
+  tr -d '\000' <"$3.raw" | awk 'NF == 2 && length($1) == 10 && length($2) == 10 { print $1, $2 }' >"$3"
+  true
+}
+crc_count() { wc -l <"$1"; }
+crc_distinct() { awk '{ print $2 }' "$1" | sort -u | wc -l; }
+crc_dominant() { awk '{ n[$2]++ } END { for (c in n) if (n[c] > m) m = n[c]; print m + 0 }' "$1"; }
+crc_last() { tail -n 1 "$1" | awk '{ print $2 }'; }
+
+crtc_state() {  # MODULE: modetest's CRTC table (id, fb, position, size, mode)
+  modetest -M "$1" -p 2>/dev/null | sed -n '/^CRTCs:/,/^Planes:/p' | grep -v '^Planes:' |
+    grep -v '^\s*props:' | grep -vE '^\s+[0-9]+ [A-Z_]+:|flags:|values:|enums:|value:|^\s*$' | head -n 4
+}
+
+test_kms_vkms() {
+  local minor card
+  minor=$(drm_minor vkms) || { fail kms.vkms "no vkms DRM device in debugfs"; return; }
+  card=/dev/dri/card$minor
+  # A camera picture that moves (vivid's moving colour bars) or does not (no movement, no
+  # text overlay); 320x180 because vivid's webcam gives 60 fps only at that size.
+  local cfg
+  cfg=$(config kms "$kms_config")
+  v4l2-ctl -d /dev/video0 --set-ctrl=osd_text_mode=2,horizontal_movement=6,vertical_movement=3
+  crtc_state vkms >"$work/kms-crtc-before.txt"
+  crc_capture "$minor" 2 "$work/crc-before.txt"
+  mirror_bg "$work/kms-vkms.log" --config "$cfg" --camera v4l2:/dev/video0 --display "kms:?card=$card&mode=640x480"
+  wait_for 60 '[ $(rendering "$work/kms-vkms.log") -ge 2 ]'
+  crc_capture "$minor" 4 "$work/crc-moving.txt"
+  v4l2-ctl -d /dev/video0 --set-ctrl=horizontal_movement=3
+  sleep 3
+  crc_capture "$minor" 4 "$work/crc-static.txt"
+  v4l2-ctl -d /dev/video0 --set-ctrl=osd_text_mode=0
+  mirror_stop "$work/kms-vkms.log"
+  sleep 1
+  crtc_state vkms >"$work/kms-crtc-after.txt"
+  crc_capture "$minor" 2 "$work/crc-after.txt"
+  local fps mode moving moving_n static static_n
+  fps=$(stats_fps "$work/kms-vkms.log" rendered)
+  mode=$(grep -o 'display kms.* page flips.*' "$work/kms-vkms.log" | head -n 1)
+  moving=$(crc_distinct "$work/crc-moving.txt"); moving_n=$(crc_count "$work/crc-moving.txt")
+  static=$(crc_distinct "$work/crc-static.txt"); static_n=$(crc_count "$work/crc-static.txt")
+  check kms.vkms.run '[ $rc -eq 0 ] && [ $rendered -ge 20 ]' \
+    "exit $rc, rendered $rendered, processed $processed; $mode"
+  local vblank_hz
+  # The CRC lines carry vkms's vblank counter: their rate over the 4 s window.
+  local first last
+  first=$(head -n 1 "$work/crc-moving.txt" | awk '{ print $1 }'); last=$(tail -n 1 "$work/crc-moving.txt" | awk '{ print $1 }')
+  vblank_hz=$(( (${last:-0} - ${first:-0}) / 4 ))
+  check kms.vkms.fps '[ ${fps%.*} -ge $min_fps ] && [ ${fps%.*} -le 61 ] && [ $vblank_hz -ge 55 ] && [ $vblank_hz -le 65 ]' \
+    "$fps fps rendered and page-flipped (best stats line), vkms vblank rate $vblank_hz Hz, camera 60 fps; present ms mean/max of the last line: $(grep -o 'present [0-9./]*' "$work/kms-vkms.log" | tail -n 1)"
+  local moving_top static_top
+  moving_top=$(crc_dominant "$work/crc-moving.txt"); static_top=$(crc_dominant "$work/crc-static.txt")
+  # Moving: many pictures, none on screen for most of the window. Still: one picture for
+  # at least 90 % of the vblanks (a few 1-4 vblank transients are seen under TCG).
+  check kms.vkms.crc-moving '[ $moving_n -ge 120 ] && [ $moving -ge 5 ] && [ $((moving_top * 2)) -lt $moving_n ]' \
+    "moving picture: $moving distinct CRCs in $moving_n vblanks (4 s), the commonest on $moving_top"
+  check kms.vkms.crc-static '[ $static_n -ge 120 ] && [ $((static_top * 10)) -ge $((static_n * 9)) ]' \
+    "still picture: one CRC on $static_top of $static_n vblanks (4 s), $static distinct"
+  local before_crc after_crc
+  before_crc=$(crc_last "$work/crc-before.txt"); after_crc=$(crc_last "$work/crc-after.txt")
+  check kms.vkms.restore 'cmp -s "$work/kms-crtc-before.txt" "$work/kms-crtc-after.txt" && [ "$before_crc" = "$after_crc" ]' \
+    "CRTC before: $(head -n 3 "$work/kms-crtc-before.txt" | tail -n 1 | tr -s ' '); after: $(head -n 3 "$work/kms-crtc-after.txt" | tail -n 1 | tr -s ' '); scanout CRC before $before_crc, after $after_crc"
+}
+
+test_kms_card() {  # DRIVER
+  local minor
+  local drv=$1
+  minor=$(drm_minor "$drv") || { fail "kms.$drv" "no $drv DRM device"; return; }
+  local cfg
+  cfg=$(config kms "$kms_config")
+  mirror_bg "$work/kms-$1.log" --config "$cfg" --camera v4l2:/dev/video0 --display "kms:?card=/dev/dri/card$minor&mode=640x480"
+  wait_for 60 '[ $(rendering "$work/kms-$drv.log") -ge 3 ]'
+  mirror_stop "$work/kms-$1.log"
+  local fps mode
+  fps=$(stats_fps "$work/kms-$1.log" rendered)
+  mode=$(grep -o 'display kms.* page flips.*' "$work/kms-$1.log" | head -n 1)
+  check "kms.$drv" '[ $rc -eq 0 ] && [ $rendered -ge 5 ]' \
+    "exit $rc, rendered $rendered, $fps fps; $mode"
+}
+
+# Multisampling off: Mesa's software rasteriser under TCG is the bottleneck (see docs).
+kms_config=$'[camera]\nwidth = 320\nheight = 180\nfps = 60\ntimeout_ms = 3000\n[display]\nsamples = 0\n[log]\nstats_every_s = 1'
+min_fps=${AM_HW_MIN_FPS:-3}
+
+test_kms() {
+  [ -c /dev/video0 ] || vivid_setup || return
+  kms_setup || return
+  test_kms_vkms
+  test_kms_card bochs-drm
+  test_kms_card virtio_gpu
+}
+
+
+# --- GPIO on gpio-sim ------------------------------------------------------------------
+
+gpio_setup() {
+  [ -n "${gpio_pull:-}" ] && return 0
+  load gpio-sim || { fail gpio.sim "loading gpio-sim failed"; return 1; }
+  local c=/sys/kernel/config/gpio-sim/am
+  mkdir -p "$c/bank0/line5" &&
+    echo 8 >"$c/bank0/num_lines" &&
+    echo button >"$c/bank0/line5/name" &&
+    echo 1 >"$c/live" || { fail gpio.sim "cannot configure a gpio-sim chip in configfs"; return 1; }
+  gpio_chip=$(cat "$c/bank0/chip_name")
+  gpio_pull=/sys/devices/platform/$(cat "$c/dev_name")/$gpio_chip/sim_gpio5/pull
+  echo pull-up >"$gpio_pull"  # idle: the button is active-low
+  gpioinfo "$gpio_chip" >"$work/gpioinfo.txt" 2>&1
+  pass gpio.sim "$gpio_chip, line 5 'button', pull at $gpio_pull"
+}
+press() { echo pull-down >"$gpio_pull"; }
+release() { echo pull-up >"$gpio_pull"; }
+# A press with contact bounce: 4 extra edge pairs within a few ms, then held.
+bouncy_press() {  # HOLD_SECONDS
+  local i
+  for i in 1 2 3 4; do press; release; done
+  press
+  sleep "$1"
+  for i in 1 2 3; do release; press; done
+  release
+}
+
+button_config=$'[camera]\ntimeout_ms = 3000\nrestart_delay_ms = 300\n[button]\ndebounce_ms = 80\nlong_press_ms = 1500\n[log]\nstats_every_s = 1'
+
+test_gpio() {
+  [ -c /dev/video0 ] || vivid_setup || return
+  gpio_setup || return
+  local cfg log=$work/gpio.log before after
+  cfg=$(config gpio "$button_config")
+  before=$(streamons)
+  mirror_bg "$log" --config "$cfg" --camera v4l2:/dev/video0 --display none --button "gpiod:$gpio_chip:button"
+  wait_for 40 'grep -q "fps processed" "$log"'
+  local n
+  for n in 1 2 3; do bouncy_press 0.3; sleep 0.7; done
+  sleep 0.5
+  local shorts
+  shorts=$(grep -c 'button: re-initialising' "$log")
+  press; sleep 2.5; release
+  sleep 3
+  mirror_stop "$log"
+  after=$(streamons)
+  local longs frames_after
+  longs=$(grep -c 'button: long press' "$log")
+  frames_after=$(sed -n '/button: long press/,$p' "$log" | grep -o '[0-9.]* fps processed' | awk '$1 > 0' | wc -l)
+  check gpio.debounce '[ $shorts -eq 3 ]' \
+    "3 presses of 9 edge pairs each (bounces within 1 ms, debounce 80 ms): $shorts template re-initialisations"
+  check gpio.long-press '[ $longs -eq 1 ] && [ $((after - before)) -ge 2 ] && [ $frames_after -ge 1 ] && [ $rc -eq 0 ]' \
+    "held 2.5 s (long_press_ms 1500): $longs long press(es), STREAMON calls $before -> $after, stats lines with frames after it $frames_after, exit $rc"
+}
+
+# --- libcamera on vimc -----------------------------------------------------------------
+
+test_libcamera() {
+  gpio_setup || return
+  load vimc || { fail libcamera.vimc "loading vimc failed"; return; }
+  # libcamera enumerates cameras through udev.
+  /lib/systemd/systemd-udevd --daemon >"$work/udevd.txt" 2>&1
+  udevadm trigger && udevadm settle -t 30
+  cam -l >"$work/cam-l.txt" 2>&1
+  local camname
+  camname=$(grep -m1 -E '^[0-9]+: ' "$work/cam-l.txt" | sed 's/^[0-9]*: //')
+  check libcamera.vimc '[ -n "$camname" ]' "cam -l: ${camname:-no camera}"
+  [ -n "$camname" ] || return
+  # The driver and libcamera's vimc pipeline and IPA work: libcamera's own tool captures.
+  local caps
+  timeout 120 cam -c 1 -C10 >"$work/cam-capture.txt" 2>&1
+  caps=$(grep -c 'seq:' "$work/cam-capture.txt")
+  check libcamera.cam-capture '[ $caps -ge 10 ]' \
+    "cam -c 1 -C 10: $caps frames, stream $(grep -m1 -oE '[0-9]+x[0-9]+-[A-Z0-9]+' "$work/cam-capture.txt")"
+  # vimc produces only RGB (BGR888); the backend takes YUV420/NV12 (what the Pi's ISP
+  # gives) and the frame types have no RGB format: it must refuse in one clear line.
+  local log=$work/libcamera.log
+  mirror "$log" 60 --camera libcamera --display none --frames 10
+  check libcamera.app-refuses-rgb '[ $rc -eq 1 ] && grep -q "offers no YUV420 or NV12 stream (it offers BGR888)" "$log"' \
+    "exit $rc: $(grep -m1 'camera libcamera' "$log" | sed 's/^avatar-mirror: error: //')"
+}
+
+# --- everything together ---------------------------------------------------------------
+
+test_combined() {
+  [ -c /dev/video0 ] || vivid_setup || return
+  [ -n "$(drm_minor vkms 2>/dev/null)" ] || kms_setup || return
+  gpio_setup || return
+  local card=/dev/dri/card$(drm_minor vkms) cfg log=$work/combined.log
+  cfg=$(config combined $'[camera]\ntimeout_ms = 3000\n[display]\nsamples = 0\n[button]\ndebounce_ms = 80\n[log]\nstats_every_s = 2')
+  v4l2-ctl -d /dev/video0 --set-ctrl=osd_text_mode=0,horizontal_movement=4
+  note "avatar-mirror combined"
+  "$bin" --config "$cfg" --camera v4l2:/dev/video0 --display "kms:?card=$card&mode=640x480" \
+    --button "gpiod:$gpio_chip:5" --frames 300 >"$log" 2>&1 &
+  mpid=$!
+  wait_for 40 'grep -q "fps processed" "$log"'
+  bouncy_press 0.3
+  local t0=$SECONDS
+  wait "$mpid"
+  rc=$?
+  done_numbers "$log"
+  sed 's/^/    | /' "$log" | tail -n 20
+  local stats
+  stats=$(grep -c 'stats: .* track .* draw .* present .* capture-to-present' "$log")
+  check combined '[ $rc -eq 0 ] && [ $processed -eq 300 ] && [ $rendered -ge 20 ] && [ $stats -ge 2 ] && grep -q "button: re-initialising" "$log"' \
+    "exit $rc, captured $captured, processed $processed, rendered $rendered, dropped $dropped, $stats stats lines, last: $(grep 'stats:' "$log" | tail -n 1 | sed 's/.*stats: //')"
+}
+
+# --- finish ----------------------------------------------------------------------------
+
+main() {
+  note "kernel $(uname -r), binary $bin"
+  local group t0
+  for group in v4l2 kms gpio libcamera combined; do
+    wanted "$group" || continue
+    t0=$SECONDS
+    "test_$group"
+    note "group $group: $((SECONDS - t0)) s"
+  done
+  dmesg >"$results/dmesg.txt"
+  touch "$results/finished"
+}
+
+main

@@ -1,0 +1,209 @@
+#!/usr/bin/env bash
+# Real drivers in the loop: boots the installed Debian kernel under qemu (TCG) with the
+# host's root shared read-only over 9p, loads real V4L2, libcamera (vimc), DRM/KMS (vkms,
+# bochs, virtio-gpu) and GPIO (gpio-sim) drivers, and runs tests/hw/guest-tests.sh there
+# against the project's unchanged binary. See docs/hw-tests.md.
+#
+#   tests/hw/run.sh [BINARY]        (default: $AM_HW_BINARY, else build/release/app/avatar-mirror)
+#
+# Environment: AM_HW_OUT (scratch, default build/hw), AM_HW_TIMEOUT (seconds for the
+# guest, default 480), AM_HW_LINUX_SOURCE (a linux-source-X.Y.tar.xz to use instead of
+# the installed one; it must be the same upload as the kernel).
+# Prerequisites: scripts/setup-hw.sh. Ends with one line `N passed, M failed`; exits
+# non-zero when a check fails, the guest does not finish or qemu times out.
+set -euo pipefail
+
+repo=$(cd "$(dirname "$0")/../.." && pwd)
+binary=$(realpath -m "${1:-${AM_HW_BINARY:-$repo/build/release/app/avatar-mirror}}")
+out=$(realpath -m "${AM_HW_OUT:-$repo/build/hw}")
+guest_timeout=${AM_HW_TIMEOUT:-480}
+results="$out/results"
+
+die() {
+  echo "hw: $*" >&2
+  echo "0 passed, 1 failed"
+  exit 1
+}
+
+step() {
+  local name="$1" start=$SECONDS
+  shift
+  echo "hw: -- $name"
+  "$@"
+  echo "hw: -- $name: $((SECONDS - start)) s"
+}
+
+check_prerequisites() {
+  local tool
+  for tool in qemu-system-x86_64 modprobe modinfo cpio gzip make tar; do
+    command -v "$tool" >/dev/null || die "'$tool' is missing: run scripts/setup-hw.sh"
+  done
+  [ -x /bin/busybox ] || die "/bin/busybox is missing: run scripts/setup-hw.sh (busybox-static)"
+  [ -x "$binary" ] || die "no binary at $binary: build it first (scripts/build.sh release) or pass its path"
+  case "$binary" in
+    /tmp/* | /run/* | /proc/* | /sys/* | /dev/*)
+      die "the binary must be on the shared root, not under a guest tmpfs: $binary" ;;
+  esac
+}
+
+# The kernel to boot: the newest in /lib/modules that has its image and its headers.
+find_kernel() {
+  local k
+  kernel=""
+  for k in $(ls -1 /lib/modules | sort -rV); do
+    if [ -f "/boot/vmlinuz-$k" ] && [ -e "/lib/modules/$k/build/Makefile" ]; then
+      kernel=$k
+      break
+    fi
+  done
+  [ -n "$kernel" ] || die "no kernel with image and headers in /lib/modules: run scripts/setup-hw.sh"
+  kernel_series=$(echo "$kernel" | sed -E 's/^([0-9]+\.[0-9]+).*/\1/')
+  kernel_version=$(dpkg-query -W -f='${Version}' "linux-image-$kernel" 2>/dev/null || echo unknown)
+  echo "hw: kernel $kernel ($kernel_version)"
+}
+
+# linux-source-X.Y of the same upload as the kernel: the sources of the test drivers.
+find_kernel_source() {
+  if [ -n "${AM_HW_LINUX_SOURCE:-}" ]; then
+    source_tarball=$AM_HW_LINUX_SOURCE
+    source_version="given ($source_tarball)"
+  else
+    source_tarball="/usr/src/linux-source-$kernel_series.tar.xz"
+    source_version=$(dpkg-query -W -f='${Version}' "linux-source-$kernel_series" 2>/dev/null || true)
+    [ -n "$source_version" ] || die "linux-source-$kernel_series is not installed: run scripts/setup-hw.sh"
+    [ "$source_version" = "$kernel_version" ] ||
+      die "linux-source-$kernel_series is $source_version but the kernel is $kernel_version; upgrade both"
+  fi
+  [ -f "$source_tarball" ] || die "no kernel source tarball at $source_tarball"
+}
+
+# vkms, vimc, gpio-sim and irq_sim as out-of-tree modules, from linux-source. Cached in
+# $out/modules/$kernel while the kernel and the source stay the same.
+build_modules() {
+  moddir="$out/modules/$kernel"
+  local stamp="$moddir/.built" want="$kernel_version $source_version $(md5sum <"$repo/tests/hw/modules/Kbuild")"
+  if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
+    echo "hw: test drivers already built for $kernel"
+    return
+  fi
+  rm -rf "$moddir" "$out/src"
+  mkdir -p "$moddir" "$out/src"
+  local top="linux-source-$kernel_series"
+  tar -xJf "$source_tarball" -C "$out/src" \
+    "$top/drivers/gpu/drm/vkms" "$top/drivers/media/test-drivers/vimc" \
+    "$top/drivers/gpio/gpio-sim.c" "$top/drivers/gpio/gpiolib.h" "$top/kernel/irq/irq_sim.c" ||
+    die "cannot extract the test drivers from $source_tarball"
+  local s="$out/src/$top"
+  cp "$s"/drivers/gpu/drm/vkms/*.[ch] "$s"/drivers/media/test-drivers/vimc/*.[ch] \
+    "$s/drivers/gpio/gpio-sim.c" "$s/drivers/gpio/gpiolib.h" "$s/kernel/irq/irq_sim.c" "$moddir/"
+  # irq_sim is built in only when a driver selects it; as a module it may not use the
+  # unexported irq_to_desc, and it needs a licence to link against GPL symbols.
+  sed -i 's/handle_simple_irq(irq_to_desc(irqnum));/generic_handle_irq_safe(irqnum);/' "$moddir/irq_sim.c"
+  grep -q 'generic_handle_irq_safe(irqnum)' "$moddir/irq_sim.c" ||
+    die "irq_sim.c of $kernel_series no longer has the line to patch; update build_modules"
+  printf '\n#include <linux/module.h>\nMODULE_LICENSE("GPL");\n' >>"$moddir/irq_sim.c"
+  cp "$repo/tests/hw/modules/Kbuild" "$moddir/Kbuild"
+  make -s -C "/lib/modules/$kernel/build" M="$moddir" -j2 modules >"$out/modules-build.log" 2>&1 ||
+    { tail -n 30 "$out/modules-build.log" >&2; die "building the test drivers failed (log: $out/modules-build.log)"; }
+  local m
+  for m in vkms vimc gpio-sim irq_sim; do
+    [ -f "$moddir/$m.ko" ] || die "the build made no $m.ko"
+  done
+  echo "$want" >"$stamp"
+}
+
+# busybox and the modules that mount the 9p root; init switches into guest-init.sh.
+make_initramfs() {
+  local dir="$out/initramfs" m path
+  rm -rf "$dir"
+  mkdir -p "$dir/bin" "$dir/modules"
+  cp /bin/busybox "$dir/bin/busybox"
+  : >"$dir/modules.list"
+  # modprobe --show-depends lists each module after the ones it needs.
+  for m in virtio_pci 9pnet_virtio 9p; do
+    modprobe -S "$kernel" --show-depends "$m" | awk '$1 == "insmod" { print $2 }'
+  done | awk '!seen[$0]++' | while read -r path; do
+    case "$path" in
+      *.ko) cp "$path" "$dir/modules/" ;;
+      *.ko.xz) xz -dc "$path" >"$dir/modules/$(basename "${path%.xz}")" ;;
+      *.ko.zst) zstd -qdc "$path" >"$dir/modules/$(basename "${path%.zst}")" ;;
+      *) die "unexpected module file $path" ;;
+    esac
+    basename "${path%.*}" | sed 's/\.ko$//; s/$/.ko/' >>"$dir/modules.list"
+  done
+  [ -s "$dir/modules.list" ] || die "modprobe listed no modules for 9p over virtio"
+  sed "s|@GUEST_INIT@|$repo/tests/hw/guest-init.sh|" "$repo/tests/hw/initramfs-init" >"$dir/init"
+  chmod +x "$dir/init"
+  (cd "$dir" && find . | cpio -o -H newc --quiet | gzip -1) >"$out/initramfs.gz"
+  echo "hw: initramfs with $(wc -l <"$dir/modules.list") modules: $(tr '\n' ' ' <"$dir/modules.list")"
+}
+
+# The guest reads its parameters from the writable share and leaves its results there.
+prepare_results() {
+  rm -rf "$results"
+  mkdir -p "$results"
+  cat >"$results/env.sh" <<EOF
+AM_REPO='$repo'
+AM_BINARY='$binary'
+AM_KERNEL='$kernel'
+AM_MODULES='$moddir'
+AM_HW_ONLY='${AM_HW_ONLY:-}'
+AM_HW_MIN_FPS='${AM_HW_MIN_FPS:-}'
+EOF
+}
+
+boot_guest() {
+  local rc=0
+  timeout --foreground -k 10 "$guest_timeout" qemu-system-x86_64 \
+    -accel tcg -cpu "${AM_HW_QEMU_CPU:-qemu64}" -smp 2 -m 1536 -nographic -no-reboot -nic none \
+    -vga std -device virtio-gpu-pci \
+    -kernel "/boot/vmlinuz-$kernel" -initrd "$out/initramfs.gz" \
+    -append "console=ttyS0 rdinit=/init panic=1 quiet loglevel=4 vt.global_cursor_default=0" \
+    -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap \
+    -virtfs "local,path=$results,mount_tag=results,security_model=none" \
+    </dev/null >"$out/console.log" 2>&1 || rc=$?
+  qemu_rc=$rc
+  if [ "$rc" -eq 124 ] || [ "$rc" -eq 137 ]; then
+    echo "hw: the guest did not finish within $guest_timeout s (console: $out/console.log)" >&2
+  elif [ "$rc" -ne 0 ]; then
+    echo "hw: qemu exited with $rc (console: $out/console.log)" >&2
+  fi
+}
+
+report() {
+  local passed failed
+  echo "hw: guest log: $results/guest.log, console: $out/console.log"
+  if [ -f "$results/checks.txt" ]; then
+    cat "$results/checks.txt"
+  fi
+  passed=$(grep -c '^PASS ' "$results/checks.txt" 2>/dev/null || true)
+  failed=$(grep -c '^FAIL ' "$results/checks.txt" 2>/dev/null || true)
+  passed=${passed:-0}
+  failed=${failed:-0}
+  if [ ! -f "$results/finished" ]; then
+    echo "FAIL guest: the test script did not finish (qemu exit $qemu_rc); last console lines:"
+    tail -n 15 "$out/console.log" | sed 's/^/    /'
+    failed=$((failed + 1))
+  elif [ "$qemu_rc" -ne 0 ]; then
+    echo "FAIL guest: qemu exited with $qemu_rc"
+    failed=$((failed + 1))
+  fi
+  echo "hw: whole run $SECONDS s"
+  echo "$passed passed, $failed failed"
+  [ "$failed" -eq 0 ] && [ "$passed" -gt 0 ]
+}
+
+main() {
+  mkdir -p "$out"
+  step "prerequisites" check_prerequisites
+  step "kernel" find_kernel
+  step "kernel source" find_kernel_source
+  step "test drivers" build_modules
+  step "initramfs" make_initramfs
+  prepare_results
+  qemu_rc=0
+  step "guest" boot_guest
+  report
+}
+
+main "$@"
