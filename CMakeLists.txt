@@ -47,7 +47,7 @@ if(AM_BUILD_BENCH AND benchmark_FOUND)
   add_subdirectory(bench)
 endif()
 
-install(FILES config/avatar-mirror.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/avatar-mirror)
+install(FILES config/avatar-mirror.toml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/avatar-mirror)
 install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/avatar-mirror
         PATTERN "*.md" EXCLUDE PATTERN "CMakeLists.txt" EXCLUDE)
 install(FILES systemd/avatar-mirror.service DESTINATION lib/systemd/system)

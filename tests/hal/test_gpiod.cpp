@@ -26,16 +26,18 @@ std::string startError(const std::string& uri) {
 TEST(GpiodButton, AbsentChipFailsWithOneLine) {
     if (exists("/dev/gpiochip0")) GTEST_SKIP() << "/dev/gpiochip0 exists on this machine";
     EXPECT_EQ(startError("gpiod:gpiochip0:17"),
-              "button gpiod:gpiochip0:17: cannot open /dev/gpiochip0: No such file or directory");
+              "button gpiod:gpiochip0:17: cannot open /dev/gpiochip0: No such file or directory "
+              "(no such GPIO chip: see gpiodetect; access needs group 'gpio')");
 }
 
 TEST(GpiodButton, ChipNumberAndPathNameTheSameDevice) {
     if (exists("/dev/gpiochip4")) GTEST_SKIP() << "/dev/gpiochip4 exists on this machine";
     EXPECT_EQ(startError("gpiod:4:17"),
-              "button gpiod:4:17: cannot open /dev/gpiochip4: No such file or directory");
+              "button gpiod:4:17: cannot open /dev/gpiochip4: No such file or directory "
+              "(no such GPIO chip: see gpiodetect; access needs group 'gpio')");
     EXPECT_EQ(startError("gpiod:/dev/gpiochip4:GPIO17"),
               "button gpiod:/dev/gpiochip4:GPIO17: cannot open /dev/gpiochip4: No such file or "
-              "directory");
+              "directory (no such GPIO chip: see gpiodetect; access needs group 'gpio')");
 }
 
 TEST(GpiodButton, DeviceThatIsNotAGpioChip) {
@@ -57,7 +59,7 @@ TEST(GpiodButton, ProcessExitsWithOneLineWhenTheChipIsAbsent) {
     const std::string lines = proc::ownLines(run.output);
     const std::string expected =
         "avatar-mirror: error: button gpiod:gpiochip0:17: cannot open /dev/gpiochip0: No such "
-        "file or directory\n";
+        "file or directory (no such GPIO chip: see gpiodetect; access needs group 'gpio')\n";
     ASSERT_GE(lines.size(), expected.size()) << lines;
     EXPECT_EQ(lines.substr(lines.size() - expected.size()), expected);  // the last line
 }

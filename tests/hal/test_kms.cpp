@@ -159,7 +159,7 @@ TEST(KmsCard, NoDriDirectory) {
     io.listError = ENOENT;
     EXPECT_EQ(openCard(io, {}).error(),
               "no DRM device: /dev/dri does not exist (no KMS driver loaded; on a Raspberry Pi: "
-              "dtoverlay=vc4-kms-v3d)");
+              "dtoverlay=vc4-kms-v3d; access needs group 'video')");
 }
 
 TEST(KmsCard, ForbiddenCardNamesTheGroup) {
@@ -474,7 +474,7 @@ TEST(KmsDevice, AbsentDriFailsWithOneLine) {
     ASSERT_TRUE(display.ok()) << display.error();
     EXPECT_EQ((*display)->start().error(),
               "display kms: no DRM device: /dev/dri does not exist (no KMS driver loaded; on a "
-              "Raspberry Pi: dtoverlay=vc4-kms-v3d)");
+              "Raspberry Pi: dtoverlay=vc4-kms-v3d; access needs group 'video')");
 }
 
 TEST(KmsDevice, AbsentCardFailsWithOneLine) {
@@ -483,7 +483,7 @@ TEST(KmsDevice, AbsentCardFailsWithOneLine) {
     ASSERT_TRUE(display.ok()) << display.error();
     EXPECT_EQ((*display)->start().error(),
               "display kms:HDMI-A-1?card=/dev/dri/card0: cannot open /dev/dri/card0: No such file "
-              "or directory");
+              "or directory (no such card; access needs group 'video')");
 }
 
 TEST(KmsDevice, ProcessExitsWithOneLineWithoutDri) {
@@ -495,7 +495,7 @@ TEST(KmsDevice, ProcessExitsWithOneLineWithoutDri) {
     const std::string lines = proc::ownLines(run.output);
     const std::string expected =
         "avatar-mirror: error: display kms: no DRM device: /dev/dri does not exist (no KMS "
-        "driver loaded; on a Raspberry Pi: dtoverlay=vc4-kms-v3d)\n";
+        "driver loaded; on a Raspberry Pi: dtoverlay=vc4-kms-v3d; access needs group 'video')\n";
     ASSERT_GE(lines.size(), expected.size()) << lines;
     EXPECT_EQ(lines.substr(lines.size() - expected.size()), expected);  // the last line
 }

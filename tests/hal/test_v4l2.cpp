@@ -378,7 +378,8 @@ TEST(V4l2Errors, MissingDevice) {
     io.openError = ENOENT;
     auto cam = camera(io, config(640, 480));
     EXPECT_EQ(cam.start().error(),
-              "camera v4l2:/dev/video0: cannot open /dev/video0: No such file or directory");
+              "camera v4l2:/dev/video0: cannot open /dev/video0: No such file or directory (is the "
+              "camera plugged in? access needs group 'video')");
 }
 
 TEST(V4l2Errors, ForbiddenDeviceNamesTheGroup) {
@@ -660,7 +661,8 @@ TEST(V4l2Device, AbsentVideo0FailsWithOneLine) {
     ASSERT_TRUE(cam.ok()) << cam.error();
     const Status started = (*cam)->start();
     EXPECT_EQ(started.error(),
-              "camera v4l2:/dev/video0: cannot open /dev/video0: No such file or directory");
+              "camera v4l2:/dev/video0: cannot open /dev/video0: No such file or directory (is the "
+              "camera plugged in? access needs group 'video')");
 }
 
 TEST(V4l2Device, NodeThatIsNotV4l2FailsWithOneLine) {
@@ -678,7 +680,7 @@ TEST(V4l2Device, ProcessExitsWithOneLineWhenVideo0IsAbsent) {
     EXPECT_NE(run.exitCode, 0);
     EXPECT_EQ(proc::ownLines(run.output),
               "avatar-mirror: error: camera v4l2:/dev/video0: cannot open /dev/video0: No such "
-              "file or directory\n");
+              "file or directory (is the camera plugged in? access needs group 'video')\n");
 }
 
 TEST(V4l2Device, UriIsChecked) {

@@ -26,6 +26,7 @@ std::string errnoText(int error) {
 std::string openError(const std::string& path, int error) {
     std::string msg = "cannot open " + path + ": " + errnoText(error);
     if (error == EACCES || error == EPERM) msg += " (add the user to group 'gpio')";
+    if (error == ENOENT) msg += " (no such GPIO chip: see gpiodetect; access needs group 'gpio')";
     if (error == ENOTTY || error == ENODEV || error == EINVAL) msg = path + " is not a GPIO chip";
     return msg;
 }

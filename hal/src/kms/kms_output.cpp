@@ -64,6 +64,7 @@ int refreshHz(const KmsMode& m) {
 std::string openFailure(const std::string& path, int error) {
     std::string msg = "cannot open " + path + ": " + errnoText(error);
     if (error == EACCES || error == EPERM) msg += " (add the user to group 'video')";
+    if (error == ENOENT) msg += " (no such card; access needs group 'video')";
     return msg;
 }
 
@@ -206,7 +207,8 @@ Result<KmsCard> openCard(DrmIo& io, const KmsWanted& wanted) {
                     std::string(rc == -ENOENT || rc == 0
                                     ? "/dev/dri does not exist"
                                     : "cannot list /dev/dri: " + errnoText(-rc)) +
-                    " (no KMS driver loaded; on a Raspberry Pi: dtoverlay=vc4-kms-v3d)");
+                    " (no KMS driver loaded; on a Raspberry Pi: dtoverlay=vc4-kms-v3d; access "
+                    "needs group 'video')");
     // The first card with a connected display. Otherwise report the most telling failure:
     // a forbidden card, else a card with displays none of which is connected, else the
     // first card's (all render-only).

@@ -138,6 +138,7 @@ Status V4l2Camera::start() {
         const int e = -fd;
         std::string msg = "cannot open " + path_ + ": " + errnoText(e);
         if (e == EACCES || e == EPERM) msg += " (add the user to group 'video')";
+        if (e == ENOENT) msg += " (is the camera plugged in? access needs group 'video')";
         return fail(msg);
     }
     auto ring = std::make_unique<Ring>();

@@ -78,6 +78,11 @@ public:
     PoseUpdate track(const Pyramid& frame);
 
     bool initialised() const { return initialised_; }
+    // Forgets the face (until the next init()).
+    void reset() {
+        initialised_ = false;
+        keyframeCount_ = 0;
+    }
     const Pose& pose() const { return pose_; }
     const HeadPoseParams& params() const { return params_; }
     int keyframes() const { return keyframeCount_; }

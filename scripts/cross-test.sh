@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Cross-builds the firmware and its tests for aarch64 (CMake preset "aarch64", warnings as
+# errors) and runs the tests under qemu-aarch64 through ctest. Needs scripts/setup-cross.sh
+# first. Extra arguments go to ctest (e.g. -R Lk). Prints the time of each part.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+for tool in aarch64-linux-gnu-g++ qemu-aarch64 cmake ninja; do
+  if ! command -v "$tool" >/dev/null; then
+    echo "cross-test: $tool is missing; run scripts/setup-cross.sh first" >&2
+    exit 1
+  fi
+done
+if [ ! -e /proc/sys/fs/binfmt_misc/qemu-aarch64 ]; then
+  echo "cross-test: qemu-aarch64 is not registered with binfmt_misc (the tests that start" \
+       "avatar-mirror would fail); run scripts/setup-cross.sh first" >&2
+  exit 1
+fi
+
+start=$SECONDS
+cmake --preset aarch64 -DAM_WERROR=ON >/dev/null
+cmake --build --preset aarch64
+built=$SECONDS
+echo "cross-test: aarch64 build: $((built - start)) s"
+
+status=0
+ctest --preset aarch64 "$@" || status=$?
+echo "cross-test: aarch64 tests under qemu: $((SECONDS - built)) s"
+echo "cross-test: total: $((SECONDS - start)) s"
+exit $status
