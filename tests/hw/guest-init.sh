@@ -8,13 +8,12 @@ mkdir -p /dev/pts /dev/shm
 mount -t devpts devpts /dev/pts
 mount -t tmpfs tmpfs /dev/shm
 mount -t tmpfs -o mode=0755 tmpfs /run
-mount -t tmpfs tmpfs /tmp
 mount -t debugfs debugfs /sys/kernel/debug
 modprobe configfs 2>/dev/null
 mount -t configfs configfs /sys/kernel/config
-mkdir -p /run/results /run/home /run/user
+mkdir -p /run/results /run/home /run/user /run/tmp
 mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000 results /run/results
-export HOME=/run/home TMPDIR=/tmp XDG_RUNTIME_DIR=/run/user PATH=/usr/sbin:/usr/bin:/sbin:/bin
+export HOME=/run/home TMPDIR=/run/tmp XDG_RUNTIME_DIR=/run/user PATH=/usr/sbin:/usr/bin:/sbin:/bin
 chmod 0700 /run/user
 here=$(dirname "$0")
 echo "guest: running $here/guest-tests.sh"

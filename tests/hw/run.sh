@@ -41,7 +41,7 @@ check_prerequisites() {
   [ -x /bin/busybox ] || die "/bin/busybox is missing: run scripts/setup-hw.sh (busybox-static)"
   [ -x "$binary" ] || die "no binary at $binary: build it first (scripts/build.sh release) or pass its path"
   case "$binary" in
-    /tmp/* | /run/* | /proc/* | /sys/* | /dev/*)
+    /run/* | /proc/* | /sys/* | /dev/*)
       die "the binary must be on the shared root, not under a guest tmpfs: $binary" ;;
   esac
 }
