@@ -292,14 +292,31 @@ test_kms_card() {  # DRIVER
     "exit $rc, rendered $rendered, $fps fps; $mode"
 }
 
-# Multisampling off: Mesa's software rasteriser under TCG is the bottleneck (see docs).
-kms_config=$'[camera]\nwidth = 320\nheight = 180\nfps = 60\ntimeout_ms = 3000\n[display]\nsamples = 0\n[log]\nstats_every_s = 1'
+# Multisampling off and, for the rate and CRC checks, the mirrored camera picture alone
+# (avatar.scene = camera): Mesa's software rasteriser under TCG draws the lit avatar at
+# about 1 fps, far below what the flip checks need. test_kms_avatar draws the avatar.
+kms_config=$'[camera]\nwidth = 320\nheight = 180\nfps = 60\ntimeout_ms = 3000\n[display]\nsamples = 0\n[avatar]\nscene = "camera"\n[log]\nstats_every_s = 1'
+avatar_config=$'[camera]\nwidth = 320\nheight = 180\ntimeout_ms = 3000\n[display]\nsamples = 0\n[log]\nstats_every_s = 1'
+
+# The avatar itself through GBM + EGL + GLES on vkms: it renders and page-flips.
+test_kms_avatar() {
+  local minor cfg mode
+  minor=$(drm_minor vkms) || { fail kms.vkms.avatar "no vkms DRM device"; return; }
+  cfg=$(config kms-avatar "$avatar_config")
+  mirror_bg "$work/kms-avatar.log" --config "$cfg" --camera v4l2:/dev/video0 --display "kms:?card=/dev/dri/card$minor&mode=640x480"
+  wait_for 120 '[ $(rendering "$work/kms-avatar.log") -ge 3 ]'
+  mirror_stop "$work/kms-avatar.log"
+  mode=$(grep -o 'display kms.* page flips.*' "$work/kms-avatar.log" | head -n 1)
+  check kms.vkms.avatar '[ $rc -eq 0 ] && [ $rendered -ge 2 ]' \
+    "exit $rc, avatar rendered and flipped $rendered times; $mode"
+}
 min_fps=${AM_HW_MIN_FPS:-3}
 
 test_kms() {
   [ -c /dev/video0 ] || vivid_setup || return
   kms_setup || return
   test_kms_vkms
+  test_kms_avatar
   test_kms_card bochs-drm
   test_kms_card virtio_gpu
 }
@@ -395,7 +412,7 @@ test_combined() {
   [ -n "$(drm_minor vkms 2>/dev/null)" ] || kms_setup || return
   gpio_setup || return
   local card=/dev/dri/card$(drm_minor vkms) cfg log=$work/combined.log
-  cfg=$(config combined $'[camera]\ntimeout_ms = 3000\n[display]\nsamples = 0\n[button]\ndebounce_ms = 80\n[log]\nstats_every_s = 2')
+  cfg=$(config combined $'[camera]\ntimeout_ms = 3000\n[display]\nsamples = 0\n[avatar]\nscene = "camera"\n[button]\ndebounce_ms = 80\n[log]\nstats_every_s = 2')
   v4l2-ctl -d /dev/video0 --set-ctrl=osd_text_mode=0,horizontal_movement=4
   note "avatar-mirror combined"
   "$bin" --config "$cfg" --camera v4l2:/dev/video0 --display "kms:?card=$card&mode=640x480" \
