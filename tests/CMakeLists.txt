@@ -20,22 +20,24 @@ function(am_test_module name)
   if(OpenCV_FOUND)
     target_compile_definitions(test_${name} PRIVATE AM_HAVE_OPENCV)
   endif()
-  # Tests that draw with Mesa carry the label "gl" too: llvmpipe leaks 112 bytes in its
-  # shader JIT at the first draw, so the ASan run checks them with leak detection off.
+  # Tests that draw with Mesa have a label ending in "-gl" (one label each: a list does
+  # not survive gtest_discover_tests): llvmpipe leaks 112 bytes in its shader JIT at the
+  # first draw, so the ASan run checks them with leak detection off (ctest -L gl / -LE gl
+  # match labels by regular expression).
   if(name STREQUAL "render")
-    set(labels "${name};gl")
+    set(label "render-gl")
   else()
-    set(labels "${name}")
+    set(label "${name}")
   endif()
   if(name STREQUAL "app")
     gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                         TEST_FILTER "-MirrorProcess.*" PROPERTIES LABELS "${labels}" TIMEOUT 600)
+                         TEST_FILTER "-MirrorProcess.*" PROPERTIES LABELS "${label}" TIMEOUT 600)
     gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
                          TEST_FILTER "MirrorProcess.*" TEST_SUFFIX ".process"
-                         PROPERTIES LABELS "${name};gl" TIMEOUT 600)
+                         PROPERTIES LABELS "app-gl" TIMEOUT 600)
   else()
     gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                         PROPERTIES LABELS "${labels}" TIMEOUT 600)
+                         PROPERTIES LABELS "${label}" TIMEOUT 600)
   endif()
 endfunction()
 
