@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <cctype>
 #include <regex>
 #include <sstream>
 
@@ -27,6 +28,38 @@ std::string attr(const std::string& tag, const std::string& name) {
     std::smatch m;
     if (!std::regex_search(tag, m, re)) return {};
     return m[1].matched ? m[1].str() : m[2].str();
+}
+
+// The next <name ...> element of `text` from `pos`: its attributes and its body (empty for
+// <name .../>). A plain scan: std::regex recurses per character and overflows the stack
+// on a long body.
+bool nextElement(const std::string& text, size_t& pos, const std::string& name, std::string& attrs,
+                 std::string& body) {
+    const std::string open = "<" + name, close = "</" + name + ">";
+    for (;;) {
+        const size_t start = text.find(open, pos);
+        if (start == std::string::npos) return false;
+        const size_t after = start + open.size();
+        if (after < text.size() && !std::isspace(static_cast<unsigned char>(text[after])) &&
+            text[after] != '>' && text[after] != '/') {
+            pos = after;  // a longer tag name (<images> for <image>)
+            continue;
+        }
+        const size_t end = text.find('>', after);
+        if (end == std::string::npos) return false;
+        const bool selfClosing = end > after && text[end - 1] == '/';
+        attrs = text.substr(after, (selfClosing ? end - 1 : end) - after);
+        if (selfClosing) {
+            body.clear();
+            pos = end + 1;
+            return true;
+        }
+        const size_t finish = text.find(close, end + 1);
+        if (finish == std::string::npos) return false;
+        body = text.substr(end + 1, finish - end - 1);
+        pos = finish + close.size();
+        return true;
+    }
 }
 
 bool inside(const std::vector<Pt>& poly, float x, float y) {
@@ -73,26 +106,21 @@ Result<std::vector<LabelledImage>> loadDlibXml(const std::string& xmlPath) {
     if (!readText(xmlPath, text)) return fail(xmlPath + ": cannot open");
     const std::filesystem::path dir = std::filesystem::path(xmlPath).parent_path();
     std::vector<LabelledImage> images;
-    const std::regex imageRe("<image\\b([^>]*)>([\\s\\S]*?)</image>");
-    const std::regex boxRe("<box\\b([^>]*?)(/>|>([\\s\\S]*?)</box>)");
-    const std::regex partRe("<part\\b([^>]*)/>");
-    for (auto it = std::sregex_iterator(text.begin(), text.end(), imageRe); it != std::sregex_iterator(); ++it) {
+    std::string imageAttrs, body, head, parts, partAttrs, unused;
+    for (size_t at = 0; nextElement(text, at, "image", imageAttrs, body);) {
         LabelledImage img;
-        img.path = (dir / attr((*it)[1].str(), "file")).string();
-        const std::string body = (*it)[2].str();
-        for (auto b = std::sregex_iterator(body.begin(), body.end(), boxRe); b != std::sregex_iterator(); ++b) {
-            const std::string head = (*b)[1].str();
+        img.path = (dir / attr(imageAttrs, "file")).string();
+        for (size_t b = 0; nextElement(body, b, "box", head, parts);) {
             LabelledFace face;
             face.labelledBox = Box{std::atoi(attr(head, "left").c_str()), std::atoi(attr(head, "top").c_str()),
                                    std::atoi(attr(head, "width").c_str()), std::atoi(attr(head, "height").c_str())};
-            const std::string parts = (*b)[3].str();
             std::vector<Pt> pts(68, Pt{0, 0});
             int found = 0;
-            for (auto p = std::sregex_iterator(parts.begin(), parts.end(), partRe); p != std::sregex_iterator(); ++p) {
-                const int idx = std::atoi(attr((*p)[1].str(), "name").c_str());
+            for (size_t p = 0; nextElement(parts, p, "part", partAttrs, unused);) {
+                const int idx = std::atoi(attr(partAttrs, "name").c_str());
                 if (idx < 0 || idx >= 68) continue;
-                pts[idx] = {static_cast<float>(std::atof(attr((*p)[1].str(), "x").c_str())),
-                            static_cast<float>(std::atof(attr((*p)[1].str(), "y").c_str()))};
+                pts[idx] = {static_cast<float>(std::atof(attr(partAttrs, "x").c_str())),
+                            static_cast<float>(std::atof(attr(partAttrs, "y").c_str()))};
                 ++found;
             }
             if (found == 68) face.points = std::move(pts);
