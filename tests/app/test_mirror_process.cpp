@@ -40,6 +40,19 @@ std::vector<std::string> lines(const std::string& text) {
     return out;
 }
 
+// Frame `index` of the bundled clip as RGB, decoded by the file camera (empty on failure).
+RgbImage clipFrame(int index) {
+    RgbImage rgb;
+    auto camera = hal::openCamera("file:" + kClip + "?pace=consumer", hal::CameraConfig{});
+    if (!camera || !(*camera)->start()) return rgb;
+    for (int i = 0; i <= index; ++i) {
+        FrameRef frame;
+        if ((*camera)->capture(frame, 2000) != hal::CaptureStatus::Ok) return RgbImage{};
+        if (i == index) frameToRgb(*frame, rgb);
+    }
+    return rgb;
+}
+
 long y4mFrames(const std::string& path, int w, int h) {
     std::ifstream in(path, std::ios::binary);
     std::string header;
@@ -91,14 +104,8 @@ TEST(MirrorProcess, ShowsTheCameraImageMirrored) {
     auto shown = loadRgb(dir + "/frame_000060.png");
     ASSERT_TRUE(shown.ok()) << shown.error();
 
-    auto camera = hal::openCamera("file:" + kClip + "?pace=consumer", hal::CameraConfig{});
-    ASSERT_TRUE(camera.ok() && (*camera)->start().ok());
-    RgbImage source;
-    for (int i = 0; i <= 60; ++i) {
-        FrameRef frame;
-        ASSERT_EQ((*camera)->capture(frame, 2000), hal::CaptureStatus::Ok);
-        if (i == 60) frameToRgb(*frame, source);
-    }
+    const RgbImage source = clipFrame(60);
+    ASSERT_EQ(source.width, 320);
     RgbImage mirrored = source;
     for (int y = 0; y < source.height; ++y)
         for (int x = 0; x < source.width; ++x)
@@ -134,14 +141,8 @@ TEST(MirrorProcess, DrawsTheAvatarWithTheCameraInset) {
     EXPECT_GT(centre[1], 60) << "skin, not the red background";
 
     // The inset: 80x60 at the lower right with a 4 px margin, the camera image mirrored.
-    auto camera = hal::openCamera("file:" + kClip + "?pace=consumer", hal::CameraConfig{});
-    ASSERT_TRUE(camera.ok() && (*camera)->start().ok());
-    RgbImage source;
-    for (int i = 0; i <= 5; ++i) {
-        FrameRef frame;
-        ASSERT_EQ((*camera)->capture(frame, 2000), hal::CaptureStatus::Ok);
-        if (i == 5) frameToRgb(*frame, source);
-    }
+    const RgbImage source = clipFrame(5);
+    ASSERT_EQ(source.width, 320);
     double err = 0, errUnmirrored = 0;
     int n = 0;
     for (int y = 4; y < 56; ++y)
