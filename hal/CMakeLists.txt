@@ -2,17 +2,24 @@
 add_library(am_hal
   src/factory.cpp
   src/frame_pool.cpp
+  src/module_loader.cpp
   src/uri.cpp
   src/file/file_camera.cpp
   src/file/clip_reader.cpp
   src/headless/headless_display.cpp
   src/headless/egl_context.cpp
   src/script/script_button.cpp
+  src/libcamera/frame_layout.cpp  # pure (no libcamera), tested on every build
 )
 target_include_directories(am_hal PUBLIC include PRIVATE src)
 target_link_libraries(am_hal
   PUBLIC am_core
-  PRIVATE PkgConfig::FFMPEG PkgConfig::EGL PkgConfig::GLES libyuv::libyuv Threads::Threads)
+  PRIVATE PkgConfig::FFMPEG PkgConfig::EGL PkgConfig::GLES libyuv::libyuv Threads::Threads
+          ${CMAKE_DL_LIBS})
+# Runtime-loaded backends (src/module_loader.h): the installed place, used when the
+# executable's own path cannot be read.
+target_compile_definitions(am_hal PRIVATE
+  AM_HAL_INSTALL_MODULE_DIR="${CMAKE_INSTALL_PREFIX}/lib/avatar-mirror")
 
 # Optional real-hardware backends: ON by default when the library was found. A URI whose
 # backend is off is refused at start, naming the option.

@@ -2,6 +2,7 @@
 #include <string>
 
 #include "backends.h"
+#include "module_loader.h"
 
 namespace am::hal {
 namespace {
@@ -57,7 +58,7 @@ Result<std::unique_ptr<Camera>> openCamera(const std::string& text, const Camera
     }
     if (s == "libcamera") {
 #ifdef AM_HAVE_LIBCAMERA
-        return openLibcameraCamera(*uri, config);
+        return openModuleCamera("camera-libcamera", *uri, config);  // no exe links libcamera
 #else
         return notBuilt<Camera>(*uri, "camera", "AM_WITH_LIBCAMERA");
 #endif
