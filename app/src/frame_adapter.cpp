@@ -35,6 +35,19 @@ vision::YuvView FrameAdapter::adapt(const Frame& f) {
             view.u = u_.view();
             view.v = v_.view();
             break;
+        case PixelFormat::RGB24:
+            // A sensor without an ISP (vimc): one conversion to the tracker's 4:2:0, BT.601
+            // limited range as the YUV cameras deliver. libyuv's "RAW" is R, G, B in memory.
+            y_.resize(f.width, f.height);
+            u_.resize(cw, ch);
+            v_.resize(cw, ch);
+            libyuv::RAWToI420(f.planes[0].data, stride(0), y_.data(), static_cast<int>(y_.stride()),
+                              u_.data(), static_cast<int>(u_.stride()), v_.data(),
+                              static_cast<int>(v_.stride()), f.width, f.height);
+            view.y = y_.view();
+            view.u = u_.view();
+            view.v = v_.view();
+            break;
     }
     return view;
 }

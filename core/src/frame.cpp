@@ -12,12 +12,13 @@ std::string_view toString(PixelFormat format) {
         case PixelFormat::I420: return "I420";
         case PixelFormat::NV12: return "NV12";
         case PixelFormat::YUYV: return "YUYV";
+        case PixelFormat::RGB24: return "RGB24";
     }
     return "?";
 }
 
 GrayView Frame::luma() const {
-    if (format == PixelFormat::YUYV || planeCount == 0) return {};
+    if (format == PixelFormat::YUYV || format == PixelFormat::RGB24 || planeCount == 0) return {};
     return {planes[0].data, width, height, planes[0].stride};
 }
 
@@ -28,6 +29,7 @@ size_t frameBytes(PixelFormat format, int width, int height) {
         case PixelFormat::I420: return w * h + 2 * cw * ch;
         case PixelFormat::NV12: return w * h + 2 * cw * ch;
         case PixelFormat::YUYV: return 2 * cw * 2 * h;
+        case PixelFormat::RGB24: return 3 * w * h;
     }
     return 0;
 }
@@ -56,6 +58,10 @@ void layoutPlanes(Frame& frame, PixelFormat format, int width, int height, uint8
             frame.planeCount = 1;
             frame.planes[0] = {memory, 4 * cw, static_cast<size_t>(4 * cw * height)};
             break;
+        case PixelFormat::RGB24:
+            frame.planeCount = 1;
+            frame.planes[0] = {memory, 3 * width, static_cast<size_t>(3 * width) * height};
+            break;
     }
 }
 
@@ -64,6 +70,20 @@ void extractLuma(const Frame& frame, GrayImage& out) {
     if (frame.format == PixelFormat::YUYV) {
         libyuv::YUY2ToY(frame.planes[0].data, static_cast<int>(frame.planes[0].stride), out.data(),
                         static_cast<int>(out.stride()), frame.width, frame.height);
+        return;
+    }
+    if (frame.format == PixelFormat::RGB24) {
+        // libyuv's "RAW" is R, G, B in memory order; no direct RAW -> limited-range Y (the
+        // luma every YUV format has), so via ARGB one row at a time.
+        thread_local std::vector<uint8_t> argb;
+        argb.resize(static_cast<size_t>(frame.width) * 4);
+        for (int y = 0; y < frame.height; ++y) {
+            libyuv::RAWToARGB(frame.planes[0].data + y * frame.planes[0].stride,
+                              static_cast<int>(frame.planes[0].stride), argb.data(),
+                              frame.width * 4, frame.width, 1);
+            libyuv::ARGBToI400(argb.data(), frame.width * 4, out.row(y),
+                               static_cast<int>(out.stride()), frame.width, 1);
+        }
         return;
     }
     libyuv::CopyPlane(frame.planes[0].data, static_cast<int>(frame.planes[0].stride), out.data(),
@@ -100,6 +120,10 @@ void frameToRgb(const Frame& frame, RgbImage& out) {
             }
             break;
         }
+        case PixelFormat::RGB24:
+            libyuv::CopyPlane(frame.planes[0].data, s(0), out.pixels.data(), dstStride,
+                              frame.width * 3, frame.height);
+            break;
     }
 }
 

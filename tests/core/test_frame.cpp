@@ -2,7 +2,9 @@
 // the colour conversions.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <vector>
 
 #include "core/frame.h"
@@ -44,7 +46,8 @@ TEST(Frame, LastReferenceHandsTheBufferBack) {
 }
 
 TEST(Frame, PlaneLayoutsCoverTheBufferExactly) {
-    for (PixelFormat format : {PixelFormat::I420, PixelFormat::NV12, PixelFormat::YUYV}) {
+    for (PixelFormat format :
+         {PixelFormat::I420, PixelFormat::NV12, PixelFormat::YUYV, PixelFormat::RGB24}) {
         for (auto [w, h] : {std::pair{640, 480}, std::pair{17, 9}}) {
             std::vector<uint8_t> memory(frameBytes(format, w, h));
             Frame f;
@@ -54,7 +57,8 @@ TEST(Frame, PlaneLayoutsCoverTheBufferExactly) {
             EXPECT_EQ(total, memory.size()) << toString(format) << " " << w << "x" << h;
             const Plane& last = f.planes[f.planeCount - 1];
             EXPECT_EQ(last.data + last.size, memory.data() + memory.size());
-            EXPECT_EQ(f.luma().empty(), format == PixelFormat::YUYV);
+            EXPECT_EQ(f.luma().empty(),
+                      format == PixelFormat::YUYV || format == PixelFormat::RGB24);
         }
     }
 }
@@ -109,6 +113,23 @@ TEST(Frame, FormatsConvertConsistently) {
     extractLuma(i420, la);
     extractLuma(yuyv, lc);
     EXPECT_TRUE(std::isinf(psnr(la.view(), lc.view())));
+
+    // An RGB24 frame (what vimc gives) holds the picture itself; its luma is the same
+    // limited-range BT.601 Y that the YUV conversion makes, to rounding.
+    std::vector<uint8_t> rgbMem(frameBytes(PixelFormat::RGB24, w, h));
+    Frame rgbFrame;
+    layoutPlanes(rgbFrame, PixelFormat::RGB24, w, h, rgbMem.data());
+    std::copy(rgb.pixels.begin(), rgb.pixels.end(), rgbMem.begin());
+    RgbImage d;
+    frameToRgb(rgbFrame, d);
+    EXPECT_TRUE(std::isinf(psnr(d, rgb)));
+    GrayImage ld;
+    extractLuma(rgbFrame, ld);
+    int worst = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            worst = std::max(worst, std::abs(ld.view().row(y)[x] - la.view().row(y)[x]));
+    EXPECT_LE(worst, 1);
 }
 
 }  // namespace

@@ -56,12 +56,13 @@ TEST(LibcameraDevice, CaptureBeforeStartIsAnError) {
 TEST(LibcameraDevice, UriIsChecked) {
     EXPECT_EQ(openCamera("libcamera:?rotation=90", CameraConfig{}).error(),
               "camera libcamera:?rotation=90: rotation must be 0 or 180");
-    EXPECT_EQ(openCamera("libcamera:?format=rgb", CameraConfig{}).error(),
-              "camera libcamera:?format=rgb: format='rgb' is not one of auto, yuv420, nv12");
+    EXPECT_EQ(openCamera("libcamera:?format=bgr", CameraConfig{}).error(),
+              "camera libcamera:?format=bgr: format='bgr' is not one of auto, yuv420, nv12, rgb");
     EXPECT_EQ(openCamera("libcamera:?flip=1", CameraConfig{}).error(),
               "camera: URI 'libcamera:?flip=1': unknown parameter 'flip' (known: format, "
               "rotation, hflip)");
     EXPECT_TRUE(openCamera("libcamera:?rotation=180&hflip=true&format=nv12", CameraConfig{}));
+    EXPECT_TRUE(openCamera("libcamera:?format=rgb", CameraConfig{}));
 }
 
 TEST(LibcameraLayout, Yuv420InOneDmaBufWithPaddedRows) {
@@ -86,6 +87,18 @@ TEST(LibcameraLayout, Nv12WithOnePlanePerSpan) {
     EXPECT_EQ(f.planeCount, 2);
     EXPECT_EQ(f.planes[1].data, uv.data());
     EXPECT_EQ(f.planes[1].stride, 1536);
+}
+
+TEST(LibcameraLayout, Rgb24FromVimcInOneBuffer) {
+    // vimc's BGR888 (R, G, B in memory) at 640x480, rows padded to 1936 bytes.
+    std::vector<uint8_t> buf(1936 * 480);
+    PlaneSpan span{buf.data(), buf.size()};
+    Frame f;
+    ASSERT_TRUE(layoutCameraFrame(f, PixelFormat::RGB24, 640, 480, 1936, &span, 1));
+    EXPECT_EQ(f.planeCount, 1);
+    EXPECT_EQ(f.planes[0].data, buf.data());  // in place: no copy
+    EXPECT_EQ(f.planes[0].stride, 1936);
+    EXPECT_FALSE(layoutCameraFrame(f, PixelFormat::RGB24, 640, 480, 1280, &span, 1));  // < 3 w
 }
 
 TEST(LibcameraLayout, TooSmallBufferIsRefused) {

@@ -398,12 +398,31 @@ test_libcamera() {
   caps=$(grep -c 'seq:' "$work/cam-capture.txt")
   check libcamera.cam-capture '[ $caps -ge 10 ]' \
     "cam -c 1 -C 10: $caps frames, stream $(grep -m1 -oE '[0-9]+x[0-9]+-[A-Z0-9]+' "$work/cam-capture.txt")"
-  # vimc produces only RGB (BGR888); the backend takes YUV420/NV12 (what the Pi's ISP
-  # gives) and the frame types have no RGB format: it must refuse in one clear line.
-  local log=$work/libcamera.log
-  mirror "$log" 60 --camera libcamera --display none --frames 10
-  check libcamera.app-refuses-rgb '[ $rc -eq 1 ] && grep -q "offers no YUV420 or NV12 stream (it offers BGR888)" "$log"' \
-    "exit $rc: $(grep -m1 'camera libcamera' "$log" | sed 's/^avatar-mirror: error: //')"
+  # vimc has no ISP and produces only RGB (BGR888, R G B in memory): the backend takes it
+  # when no YUV stream is offered, handing out the mapped dma-bufs as RGB24 frames.
+  local log=$work/libcamera.log csv=$work/libcamera.csv
+  mirror "$log" 180 --camera libcamera --display none --frames 30 --track-csv "$csv"
+  local rows
+  rows=$(($(wc -l <"$csv" 2>/dev/null || echo 1) - 1))
+  check libcamera.capture '[ $rc -eq 0 ] && [ $processed -ge 30 ] && [ $rows -ge 30 ] && grep -q "camera libcamera: [0-9]*x[0-9]* RGB24" "$log"' \
+    "exit $rc, processed $processed, tracker rows $rows, $(grep -m1 -o 'camera libcamera: .*' "$log")"
+  check libcamera.no-errors '! grep -qE "FATAL|Aborted|error:" "$log"' \
+    "$(grep -cE 'FATAL|Aborted|error:' "$log") fatal lines from libcamera or error lines from the app"
+  # A long press restarts the camera through the same CameraManager (a second one would
+  # abort the process), then SIGTERM stops it cleanly.
+  local cfg
+  log=$work/libcamera-restart.log
+  cfg=$(config libcamera-restart "$button_config")
+  mirror_bg "$log" --config "$cfg" --camera libcamera --display none --button "gpiod:$gpio_chip:button"
+  wait_for 90 'grep -q "[1-9][0-9.]* fps processed" "$log"'
+  press; sleep 2.5; release
+  wait_for 60 'sed -n "/button: long press/,\$p" "$log" | grep -q "[1-9][0-9.]* fps processed"'
+  mirror_stop "$log"
+  local starts after
+  starts=$(grep -c 'camera libcamera: [0-9]*x[0-9]*' "$log")
+  after=$(sed -n '/button: long press/,$p' "$log" | grep -o '[0-9.]* fps processed' | awk '$1 > 0' | wc -l)
+  check libcamera.restart '[ $rc -eq 0 ] && grep -q "button: long press" "$log" && [ $after -ge 1 ] && ! grep -qE "FATAL|Aborted" "$log"' \
+    "long press: $(grep -c 'button: long press' "$log"), stats lines with frames after it $after, exit $rc after SIGTERM, captured $captured"
 }
 
 # --- everything together ---------------------------------------------------------------

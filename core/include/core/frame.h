@@ -22,6 +22,8 @@ enum class PixelFormat : uint8_t {
     I420,  // planar Y, U, V; chroma halved in both directions
     NV12,  // planar Y, interleaved UV; chroma halved in both directions
     YUYV,  // packed Y0 U Y1 V; chroma halved horizontally
+    RGB24, // packed R G B in memory order (libcamera BGR888, V4L2 RGB24): sensors without
+           // an ISP, such as vimc; converted to 4:2:0 once, by the tracker's adapter
 };
 
 std::string_view toString(PixelFormat format);

@@ -26,6 +26,9 @@ bool layoutCameraFrame(Frame& frame, PixelFormat format, int width, int height,
         case PixelFormat::YUYV:
             if (s < 2 * static_cast<size_t>(width)) return false;
             break;
+        case PixelFormat::RGB24:
+            if (s < 3 * static_cast<size_t>(width)) return false;
+            break;
     }
     frame.format = format;
     frame.width = width;

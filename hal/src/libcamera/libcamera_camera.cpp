@@ -83,7 +83,7 @@ Result<std::shared_ptr<lc::CameraManager>> sharedCameraManager() {
     return cm;
 }
 
-enum class FormatChoice { Auto, Yuv420, Nv12 };
+enum class FormatChoice { Auto, Yuv420, Nv12, Rgb };
 
 struct Options {
     std::string id;  // empty: the first camera
@@ -246,9 +246,16 @@ Status LibcameraCamera::configure() {
 #endif
 
     lc::StreamConfiguration& sc = cameraConfig_->at(0);
+    // YUV 4:2:0 first (the tracker reads its luma in place); packed RGB only from a camera
+    // with no ISP that offers nothing else (vimc, a raw sensor pipeline): the tracker's
+    // adapter converts it once per frame.
     std::vector<lc::PixelFormat> wanted;
-    if (options_.format != FormatChoice::Nv12) wanted.push_back(lc::formats::YUV420);
-    if (options_.format != FormatChoice::Yuv420) wanted.push_back(lc::formats::NV12);
+    const auto want = [&](FormatChoice choice, const lc::PixelFormat& f) {
+        if (options_.format == FormatChoice::Auto || options_.format == choice) wanted.push_back(f);
+    };
+    want(FormatChoice::Yuv420, lc::formats::YUV420);
+    want(FormatChoice::Nv12, lc::formats::NV12);
+    want(FormatChoice::Rgb, lc::formats::BGR888);  // DRM order: R, G, B in memory
     bool ok = false;
     std::string got;
     for (const lc::PixelFormat& f : wanted) {
@@ -259,16 +266,17 @@ Status LibcameraCamera::configure() {
         const auto status = cameraConfig_->validate();
         got = sc.pixelFormat.toString();
         if (status != lc::CameraConfiguration::Invalid &&
-            (sc.pixelFormat == lc::formats::YUV420 || sc.pixelFormat == lc::formats::NV12)) {
+            sc.pixelFormat == f) {
             ok = true;
             break;
         }
     }
     if (!ok)
-        return failure("camera '" + id + "' offers no YUV420 or NV12 stream (it offers " + got +
-                       ")");
-    const PixelFormat format =
-        sc.pixelFormat == lc::formats::YUV420 ? PixelFormat::I420 : PixelFormat::NV12;
+        return failure("camera '" + id + "' offers no YUV420, NV12 or BGR888 stream (it offers " +
+                       got + ")");
+    const PixelFormat format = sc.pixelFormat == lc::formats::YUV420 ? PixelFormat::I420
+                               : sc.pixelFormat == lc::formats::NV12 ? PixelFormat::NV12
+                                                                      : PixelFormat::RGB24;
 
     if (const int rc = camera_->configure(cameraConfig_.get()); rc < 0)
         return failure("cannot configure camera '" + id + "': " + errnoText(-rc));
@@ -496,9 +504,11 @@ Result<Options> parseOptions(const Uri& uri) {
             o.format = FormatChoice::Yuv420;
         else if (it->second == "nv12")
             o.format = FormatChoice::Nv12;
+        else if (it->second == "rgb")
+            o.format = FormatChoice::Rgb;
         else
             return fail("camera " + uri.text + ": format='" + it->second +
-                        "' is not one of auto, yuv420, nv12");
+                        "' is not one of auto, yuv420, nv12, rgb");
     }
     auto rotation = uri.intParam("rotation", 0, 0, 180);
     if (!rotation) return Error{"camera: " + rotation.error()};
