@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
             return kExitUsage;
         }
     if (options->camera) config.camera.uri = *options->camera;
+    if (options->truthCsv) config.camera.device.truthCsv = *options->truthCsv;
     if (options->display) config.display.uri = *options->display;
     if (options->button) config.button.uri = *options->button;
 

@@ -7,7 +7,8 @@ namespace am::app {
 
 const char* usageText() {
     return "usage: avatar-mirror [--config FILE] [--camera URI] [--display URI] [--button URI]\n"
-           "                     [--frames N] [--track-csv FILE] [--print-config]\n"
+           "                     [--frames N] [--track-csv FILE] [--truth-csv FILE]\n"
+           "                     [--print-config]\n"
            "\n"
            "  --config FILE     configuration (default: " AM_INSTALL_CONFIG
            " if present, else built-in)\n"
@@ -17,6 +18,8 @@ const char* usageText() {
            "  --button URI      gpiod:CHIP:LINE | script:F1,F2,... | none\n"
            "  --frames N        stop after N processed frames\n"
            "  --track-csv FILE  write one row of tracking results per processed frame\n"
+           "  --truth-csv FILE  synthetic camera: write the exact pose and feature points of\n"
+           "                    each delivered frame, in the --track-csv columns\n"
            "  --print-config    print the effective configuration and exit\n"
            "  --help, --version\n";
 }
@@ -50,6 +53,7 @@ Result<Options> parseOptions(int argc, const char* const* argv) {
         else if (arg == "--display") s = setString(o.display);
         else if (arg == "--button") s = setString(o.button);
         else if (arg == "--track-csv") s = setString(o.trackCsv);
+        else if (arg == "--truth-csv") s = setString(o.truthCsv);
         else if (arg == "--frames") {
             auto v = takeValue();
             if (!v) return Error{v.error()};

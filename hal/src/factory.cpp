@@ -48,6 +48,9 @@ Result<std::unique_ptr<Camera>> openCamera(const std::string& text, const Camera
     auto uri = Uri::parse(text);
     if (!uri) return Error{"camera: " + uri.error()};
     const std::string& s = uri->scheme;
+    if (!config.truthCsv.empty() && s != "synthetic")
+        return fail("--truth-csv " + config.truthCsv + ": only the synthetic camera knows the truth "
+                    "(camera '" + text + "')");
     if (s == "file") return openFileCamera(*uri, config);
     if (s == "synthetic") {
 #ifdef AM_HAVE_SYNTHETIC

@@ -15,6 +15,7 @@ struct Options {
     std::optional<std::string> button;
     long frames = 0;  // 0: until the clip ends or the process is stopped
     std::optional<std::string> trackCsv;
+    std::optional<std::string> truthCsv;  // the synthetic camera's truth, same columns
     bool printConfig = false;
     bool help = false;
     bool version = false;

@@ -19,6 +19,7 @@ struct CameraConfig {
     int height = 480;
     int fps = 30;           // requested rate; a clip is paced at its own unless told otherwise
     int bufferCount = 6;    // frames in flight: 2 per ring, 1 per stage, 1 being filled
+    std::string truthCsv;   // synthetic camera only: write the exact truth here (--truth-csv)
 };
 
 struct CameraInfo {

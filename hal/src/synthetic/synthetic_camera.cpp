@@ -1,0 +1,356 @@
+// The synthetic camera: a face photo rendered as a textured 3D head (render/synthetic_head.h)
+// following a scripted track (scenario.h), offscreen, with the exact truth written as CSV.
+//
+//   synthetic:SCENARIO.toml[?pace=consumer|realtime&loop=0|1&stall_at=F&stall_ms=MS
+//                           &disconnect_at=F&reconnect_ms=MS&corrupt_at=F&assets=DIR]
+//
+// pace=consumer (default here, unlike the file camera) renders the next frame only once
+// every earlier one has been released, so a run is repeatable; realtime paces at the
+// scenario's fps. Faults as the file camera's (frame numbers count delivered frames from 0,
+// each happens once). assets= overrides where the canonical mesh is found (assets/avatar).
+//
+// GL: the camera has its own surfaceless EGL context, made on the first capture() and used
+// from that thread only (the app's capture thread). Each frame is drawn into a 4x
+// multisampled framebuffer, resolved, read back as RGBA and converted to I420 (libyuv) into
+// a pooled frame. Per frame nothing is allocated (the truth row is formatted on the stack).
+//
+// Truth (CameraConfig::truthCsv): one row per delivered frame in the --track-csv columns;
+// `frame` is the frame's sequence number, t_us its scenario time; TRACK while the 17 feature
+// points are all in the picture and in front of the camera, SEARCH (empty fields) otherwise.
+#include <GLES3/gl3.h>
+#include <libyuv.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <thread>
+
+#include "backends.h"
+#include "core/clock.h"
+#include "core/image_io.h"
+#include "hal/frame_pool.h"
+#include "headless/egl_context.h"
+#include "render/synthetic_head.h"
+#include "synthetic/scenario.h"
+
+namespace am::hal {
+namespace {
+
+std::string defaultAssetsDir() {
+    std::error_code ec;
+    if (std::filesystem::exists(AM_INSTALL_ASSETS_DIR "/avatar/ibug68_to_mediapipe.csv", ec))
+        return AM_INSTALL_ASSETS_DIR "/avatar";
+    return AM_SOURCE_ASSETS_DIR "/avatar";
+}
+
+class SyntheticCamera final : public Camera {
+public:
+    struct Faults {
+        long stallAt = -1, stallMs = 0;
+        long disconnectAt = -1, reconnectMs = 0;
+        long corruptAt = -1;
+    };
+
+    SyntheticCamera(std::string uriText, Scenario scenario, const CameraConfig& config,
+                    bool consumerPace, bool loop, Faults faults, std::string assetsDir)
+        : uri_(std::move(uriText)), sc_(std::move(scenario)), config_(config),
+          consumerPace_(consumerPace), loop_(loop), faults_(faults), assetsDir_(std::move(assetsDir)) {}
+
+    ~SyntheticCamera() override {
+        stop();
+        if (truth_) std::fclose(truth_);
+        // On another thread than the one that drew, the renderer's GL calls find no current
+        // context and do nothing; its objects then die with the context.
+        renderer_.reset();
+        egl_.destroy();
+    }
+
+    Status start() override {
+        if (disconnectedAtUs_ != 0) {
+            const int64_t back = disconnectedAtUs_ + faults_.reconnectMs * 1000;
+            if (monotonicUs() < back)
+                return fail("camera " + uri_ + ": device not present (simulated disconnect)");
+            disconnectedAtUs_ = 0;
+        }
+        if (!head_) {
+            auto photo = loadRgb(sc_.texture);
+            if (!photo) return fail("camera " + uri_ + ": " + sc_.path + ": texture: " + photo.error());
+            photo_ = std::move(*photo);
+            auto pts = render::loadPts(sc_.landmarks);
+            if (!pts) return fail("camera " + uri_ + ": " + sc_.path + ": landmarks: " + pts.error());
+            auto head = render::SyntheticHead::build(assetsDir_, photo_, *pts);
+            if (!head) return fail("camera " + uri_ + ": " + head.error());
+            head_ = std::make_unique<render::SyntheticHead>(std::move(*head));
+            pool_.configure(PixelFormat::I420, sc_.width, sc_.height,
+                            std::max(consumerPace_ ? 1 : 2, config_.bufferCount));
+            rgba_.resize(static_cast<size_t>(sc_.width) * sc_.height * 4);
+        }
+        if (!config_.truthCsv.empty() && !truth_) {
+            truth_ = std::fopen(config_.truthCsv.c_str(), "w");
+            if (!truth_)
+                return fail("truth csv " + config_.truthCsv + ": cannot write: " + std::strerror(errno));
+            std::string h = "frame,t_us,state,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm";
+            for (std::string_view name : kFeatureNames)
+                h += "," + std::string(name) + "_x," + std::string(name) + "_y";
+            std::fprintf(truth_, "%s\n", h.c_str());
+        }
+        streaming_ = true;
+        nextDueUs_ = monotonicUs();
+        return {};
+    }
+
+    void stop() override {
+        streaming_ = false;
+        if (truth_) std::fflush(truth_);
+    }
+
+    CameraInfo info() const override {
+        CameraInfo info;
+        info.name = sc_.path;
+        info.width = sc_.width;
+        info.height = sc_.height;
+        info.fps = sc_.fps;
+        info.format = PixelFormat::I420;
+        info.frameCount = loop_ ? -1 : sc_.frameCount();
+        return info;
+    }
+
+    std::string error() const override { return error_; }
+
+    CaptureStatus capture(FrameRef& out, int timeoutMs) override {
+        out.reset();
+        if (disconnectedAtUs_ != 0 || !streaming_) {
+            error_ = "camera " + uri_ + ": device disconnected";
+            return disconnectedAtUs_ != 0 ? CaptureStatus::Disconnected : CaptureStatus::Error;
+        }
+        const int64_t now = monotonicUs();
+        const int64_t deadline = now + int64_t{timeoutMs} * 1000;
+        if (stallUntilUs_ != 0) {
+            if (now < stallUntilUs_) {
+                sleepUntil(std::min(deadline, stallUntilUs_));
+                if (monotonicUs() < stallUntilUs_) return CaptureStatus::Timeout;
+            }
+            stallUntilUs_ = 0;
+            nextDueUs_ = monotonicUs();
+        }
+        if (delivered_ == faults_.stallAt && !stalled_) {
+            stalled_ = true;
+            stallUntilUs_ = now + faults_.stallMs * 1000;
+            return capture(out, timeoutMs);
+        }
+        if (delivered_ == faults_.disconnectAt && !disconnected_) {
+            disconnected_ = true;
+            disconnectedAtUs_ = now;
+            streaming_ = false;
+            error_ = "camera " + uri_ + ": device disconnected (simulated)";
+            return CaptureStatus::Disconnected;
+        }
+        const long total = sc_.frameCount();
+        if (!loop_ && delivered_ >= total) {
+            if (truth_) std::fflush(truth_);
+            return CaptureStatus::EndOfStream;
+        }
+
+        if (consumerPace_) {
+            if (!pool_.waitAllFree(timeoutMs)) return CaptureStatus::Timeout;
+        } else if (nextDueUs_ > now) {
+            if (nextDueUs_ > deadline) {
+                sleepUntil(deadline);
+                return CaptureStatus::Timeout;
+            }
+            sleepUntil(nextDueUs_);
+        }
+        FrameRef frame = pool_.acquire(std::max<int64_t>(0, (deadline - monotonicUs()) / 1000));
+        if (!frame) return CaptureStatus::Timeout;
+
+        if (!gl_) {
+            if (auto s = initGl(); !s) {
+                error_ = "camera " + uri_ + ": " + s.error();
+                return CaptureStatus::Error;
+            }
+        }
+        const long index = delivered_ % total;
+        const double t = static_cast<double>(index) / sc_.fps;
+        const ScenarioState st = sc_.at(t);
+        const Pose pose = Pose::fromEuler({st.yawDeg, st.pitchDeg, st.rollDeg},
+                                          Vec3(st.txMm, st.tyMm, st.tzMm));
+        const render::HeadExpression expr{static_cast<float>(st.mouthOpen), static_cast<float>(st.smile),
+                                          static_cast<float>(st.browsUp), static_cast<float>(st.eyesClosed)};
+        if (auto s = renderFrame(pose, expr, static_cast<float>(st.light), *frame); !s) {
+            error_ = "camera " + uri_ + ": " + s.error();
+            return CaptureStatus::Error;
+        }
+        if (delivered_ == faults_.corruptAt) damage(*frame);
+        frame->sequence = static_cast<uint64_t>(delivered_);
+        frame->timestampUs = monotonicUs();
+        if (truth_) writeTruth(pose, expr, static_cast<int64_t>(std::llround(
+                                              static_cast<double>(delivered_) * 1e6 / sc_.fps)));
+        ++delivered_;
+        nextDueUs_ = std::max(nextDueUs_, frame->timestampUs - 1000000) +
+                     static_cast<int64_t>(1e6 / sc_.fps);
+        out = std::move(frame);
+        return CaptureStatus::Ok;
+    }
+
+private:
+    Status initGl() {
+        if (auto s = egl_.create(); !s) return s;
+        const int w = sc_.width, h = sc_.height;
+        glGenFramebuffers(2, fbo_);
+        glGenRenderbuffers(3, rb_);
+        GLint maxSamples = 0;
+        glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
+        const GLsizei samples = std::min<GLint>(4, maxSamples);
+        glBindRenderbuffer(GL_RENDERBUFFER, rb_[0]);
+        glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, w, h);
+        glBindRenderbuffer(GL_RENDERBUFFER, rb_[1]);
+        glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, w, h);
+        glBindFramebuffer(GL_FRAMEBUFFER, fbo_[0]);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_[0]);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_[1]);
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            return fail("multisampled framebuffer incomplete");
+        glBindRenderbuffer(GL_RENDERBUFFER, rb_[2]);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
+        glBindFramebuffer(GL_FRAMEBUFFER, fbo_[1]);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_[2]);
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            return fail("resolve framebuffer incomplete");
+        auto renderer = render::SyntheticHeadRenderer::create(*head_, photo_);
+        if (!renderer) return Error{renderer.error()};
+        renderer_ = std::move(*renderer);
+        gl_ = true;
+        return {};
+    }
+
+    Status renderFrame(const Pose& pose, const render::HeadExpression& expr, float light, Frame& frame) {
+        const int w = sc_.width, h = sc_.height;
+        glBindFramebuffer(GL_FRAMEBUFFER, fbo_[0]);
+        render::SyntheticHeadRenderer::View view;
+        view.pose = pose;
+        view.expression = expr;
+        view.light = light;
+        view.focalPx = sc_.focalPx;
+        view.width = w;
+        view.height = h;
+        if (auto s = renderer_->draw(view); !s) return s;
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_[0]);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_[1]);
+        glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_[1]);
+        glPixelStorei(GL_PACK_ALIGNMENT, 4);
+        glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba_.data());
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+            return fail("GL error 0x" + std::to_string(e) + " reading the frame back");
+        // GL's rows run bottom-up: a negative height flips. Bytes R, G, B, A are libyuv's ABGR.
+        const Plane* p = frame.planes.data();
+        libyuv::ABGRToI420(rgba_.data() + static_cast<size_t>(h - 1) * w * 4, -w * 4, p[0].data,
+                           static_cast<int>(p[0].stride), p[1].data, static_cast<int>(p[1].stride),
+                           p[2].data, static_cast<int>(p[2].stride), w, h);
+        frame.corrupt = false;
+        return {};
+    }
+
+    void writeTruth(const Pose& pose, const render::HeadExpression& expr, int64_t tUs) {
+        const auto pts = head_->project(pose, expr, sc_.focalPx, sc_.width, sc_.height);
+        bool inView = true;
+        for (const auto& p : pts)
+            inView = inView && std::isfinite(p.x()) && p.x() >= 0 && p.y() >= 0 &&
+                     p.x() <= sc_.width - 1 && p.y() <= sc_.height - 1;
+        char row[2048];
+        int n = std::snprintf(row, sizeof row, "%ld,%lld,%s", delivered_, static_cast<long long>(tUs),
+                              inView ? "TRACK" : "SEARCH");
+        if (inView) {
+            const EulerDeg e = pose.euler();
+            n += std::snprintf(row + n, sizeof row - n, ",%.3f,%.3f,%.3f,%.2f,%.2f,%.2f", e.yaw, e.pitch,
+                               e.roll, pose.T.x(), pose.T.y(), pose.T.z());
+            for (const auto& p : pts) n += std::snprintf(row + n, sizeof row - n, ",%.2f,%.2f", p.x(), p.y());
+        } else {
+            n += std::snprintf(row + n, sizeof row - n, ",,,,,,");
+            for (int i = 0; i < kFeatureCount; ++i) n += std::snprintf(row + n, sizeof row - n, ",,");
+        }
+        row[n++] = '\n';
+        std::fwrite(row, 1, static_cast<size_t>(n), truth_);
+    }
+
+    static void damage(Frame& frame) {
+        frame.corrupt = true;
+        const Plane& y = frame.planes[0];
+        for (int row = frame.height / 2; row < frame.height; ++row)
+            for (int x = 0; x < frame.width; ++x)
+                y.data[row * y.stride + x] = static_cast<uint8_t>((x * 37 + row * 101) & 0xff);
+    }
+
+    static void sleepUntil(int64_t us) {
+        const int64_t now = monotonicUs();
+        if (us > now) std::this_thread::sleep_for(std::chrono::microseconds(us - now));
+    }
+
+    std::string uri_;
+    Scenario sc_;
+    CameraConfig config_;
+    bool consumerPace_;
+    bool loop_;
+    Faults faults_;
+    std::string assetsDir_;
+
+    RgbImage photo_;
+    std::unique_ptr<render::SyntheticHead> head_;
+    SurfacelessEgl egl_;
+    bool gl_ = false;
+    GLuint fbo_[2] = {0, 0};
+    GLuint rb_[3] = {0, 0, 0};
+    std::unique_ptr<render::SyntheticHeadRenderer> renderer_;
+    std::vector<uint8_t> rgba_;
+    FramePool pool_;
+    std::FILE* truth_ = nullptr;
+    bool streaming_ = false;
+    long delivered_ = 0;
+    int64_t nextDueUs_ = 0;
+    bool stalled_ = false;
+    int64_t stallUntilUs_ = 0;
+    bool disconnected_ = false;
+    int64_t disconnectedAtUs_ = 0;
+    std::string error_;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<Camera>> openSyntheticCamera(const Uri& uri, const CameraConfig& config) {
+    if (uri.path.empty())
+        return fail("camera '" + uri.text + "': missing path (synthetic:SCENARIO.toml)");
+    if (auto s = uri.onlyParams({"pace", "loop", "stall_at", "stall_ms", "disconnect_at",
+                                 "reconnect_ms", "corrupt_at", "assets"});
+        !s)
+        return fail("camera " + s.error());
+    bool consumer = true;
+    if (auto it = uri.params.find("pace"); it != uri.params.end()) {
+        if (it->second == "realtime")
+            consumer = false;
+        else if (it->second != "consumer")
+            return fail("camera '" + uri.text + "': pace='" + it->second +
+                        "' is not realtime or consumer");
+    }
+    auto loop = uri.boolParam("loop", false);
+    auto stallAt = uri.intParam("stall_at", -1, 0, 1L << 40);
+    auto stallMs = uri.intParam("stall_ms", 2000, 0, 600000);
+    auto disconnectAt = uri.intParam("disconnect_at", -1, 0, 1L << 40);
+    auto reconnectMs = uri.intParam("reconnect_ms", 1000, 0, 600000);
+    auto corruptAt = uri.intParam("corrupt_at", -1, 0, 1L << 40);
+    for (const std::string* e : {&loop.error(), &stallAt.error(), &stallMs.error(),
+                                 &disconnectAt.error(), &reconnectMs.error(), &corruptAt.error()})
+        if (!e->empty()) return fail("camera " + *e);
+    auto scenario = loadScenario(uri.path);
+    if (!scenario) return fail("camera " + uri.text + ": " + scenario.error());
+    std::string assets = defaultAssetsDir();
+    if (auto it = uri.params.find("assets"); it != uri.params.end()) assets = it->second;
+    SyntheticCamera::Faults faults{*stallAt, *stallMs, *disconnectAt, *reconnectMs, *corruptAt};
+    return std::unique_ptr<Camera>(std::make_unique<SyntheticCamera>(
+        uri.text, std::move(*scenario), config, consumer, *loop, faults, std::move(assets)));
+}
+
+}  // namespace am::hal
