@@ -188,6 +188,7 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
     const double cx = principalX(image0.width()), cy = principalY(image0.height());
     const double cosMax = std::cos(params_.maxNormalAngleDeg * kDeg);
     const int levels = std::min(params_.levels, frame.levels());
+    const float rInv = static_cast<float>(1.0 / r);
 
     for (int level = levels - 1; level >= 0; --level) {
         const double scale = 1.0 / (1 << level);
@@ -197,11 +198,17 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
         const int n = (t.count + stride - 1) / stride;
         const std::vector<int16_t>& templ = t.intensity[static_cast<size_t>(level)];
         for (int iter = 0; iter < params_.iterations; ++iter) {
+            // Per point in float (mm and pixels: 24 bits are plenty); the sums below in double.
+            const Eigen::Matrix3f Rf = pose.R.cast<float>();
+            const Eigen::Vector3f Tf = pose.T.cast<float>();
+            const float flf = static_cast<float>(fl), cxf = static_cast<float>(cxl),
+                        cyf = static_cast<float>(cyl);
             for (int k = 0; k < n; ++k) {
-                const Vec3 Xc = pose.toCamera(t.points[static_cast<size_t>(k * stride)].cast<double>());
-                cam_[static_cast<size_t>(k)] = Xc.cast<float>();
-                uv_[static_cast<size_t>(k)] =
-                    Xc.z() > 1 ? project(Xc, fl, cxl, cyl).cast<float>() : Eigen::Vector2f(-1e6f, -1e6f);
+                const Eigen::Vector3f Xc = Rf * t.points[static_cast<size_t>(k * stride)] + Tf;
+                cam_[static_cast<size_t>(k)] = Xc;
+                const float iz = Xc.z() > 1 ? 1.0f / Xc.z() : 0.0f;
+                uv_[static_cast<size_t>(k)] = iz > 0 ? Eigen::Vector2f(flf * Xc.x() * iz + cxf, flf * Xc.y() * iz + cyf)
+                                                     : Eigen::Vector2f(-1e6f, -1e6f);
             }
             const auto span = [n](auto& v) { return std::span(v.data(), static_cast<size_t>(n)); };
             sampleIntensityGradients(frame.level(level), frame.gradX(level), frame.gradY(level),
@@ -217,8 +224,10 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
                 weight_[i] = 0;
                 if (!valid_[i]) continue;
                 const Eigen::Vector3f& X = t.points[static_cast<size_t>(k * stride)];
-                const Vec3 normal = pose.R * Vec3(X.x() / r, 0, X.z() / r);
-                const double c = normal.dot(-cam_[i].cast<double>().normalized());
+                // The surface normal (the cylinder's radial direction) against the ray.
+                const Eigen::Vector3f normal = Rf * Eigen::Vector3f(X.x() * rInv, 0, X.z() * rInv);
+                const Eigen::Vector3f& Xc = cam_[i];
+                const double c = -normal.dot(Xc) / Xc.norm();
                 if (c < cosMax) continue;
                 weight_[i] = static_cast<float>(c);
                 const double T = templ[static_cast<size_t>(k * stride)], I = sampled_[i];
@@ -248,25 +257,39 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
             const double sigma = std::max(1.4826 * sortScratch_[static_cast<size_t>(m / 2)], 2.0 * kI32);
             const double huber = params_.huberSigmas * sigma;
 
-            Mat66 H = Mat66::Zero();
-            Vec6 g = Vec6::Zero();
+            // The normal equations. Per point, J = [X x q, q] with q = dI/dX, the image
+            // gradient pulled back through the projection: (a, b, -(a x + b y) / z) with
+            // a = gx f / z, b = gy f / z (the same as gx F0 + gy F1 of projectionJacobian,
+            // without forming F). Only H's 21 distinct sums are accumulated.
+            double h[21] = {};
+            double g6[6] = {};
             double absSum = 0;
             int inliers = 0;
             for (int k = 0; k < n; ++k) {
                 const size_t i = static_cast<size_t>(k);
                 if (weight_[i] <= 0) continue;
                 const double res = residual_[i];
-                const double a = std::abs(res);
-                absSum += a;
-                inliers += a < kInlierGrey * kI32;
-                const double w = weight_[i] * (a <= huber ? 1.0 : huber / a);
-                const Mat26 F = projectionJacobian(cam_[i].cast<double>(), fl);
-                const Eigen::Matrix<double, 1, 6> J =
-                    static_cast<double>(gx_[i]) * F.row(0) + static_cast<double>(gy_[i]) * F.row(1);
-                H.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose(), w);
-                g += w * res * J.transpose();
+                const double ares = std::abs(res);
+                absSum += ares;
+                inliers += ares < kInlierGrey * kI32;
+                const double w = weight_[i] * (ares <= huber ? 1.0 : huber / ares);
+                const double x = cam_[i].x(), y = cam_[i].y(), z = cam_[i].z();
+                const double iz = 1.0 / z;
+                const double a = gx_[i] * fl * iz, b = gy_[i] * fl * iz, c = -(a * x + b * y) * iz;
+                const double J[6] = {y * c - z * b, z * a - x * c, x * b - y * a, a, b, c};
+                int e = 0;
+                for (int p = 0; p < 6; ++p) {
+                    const double wj = w * J[p];
+                    g6[p] += wj * res;
+                    for (int q = p; q < 6; ++q) h[e++] += wj * J[q];
+                }
             }
-            H.triangularView<Eigen::Upper>() = H.transpose();
+            Mat66 H;
+            Vec6 g;
+            for (int p = 0, e = 0; p < 6; ++p) {
+                g(p) = g6[p];
+                for (int q = p; q < 6; ++q, ++e) H(p, q) = H(q, p) = h[e];
+            }
             const Vec6 mu = -H.ldlt().solve(g);
             if (!mu.allFinite()) break;
             pose = compose(mu, pose);
