@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Cross-builds the firmware and its tests for aarch64 (CMake preset "aarch64", warnings as
-# errors) and runs the tests under qemu-aarch64 through ctest. Needs scripts/setup-cross.sh
-# first. Extra arguments go to ctest (e.g. -R Lk). Prints the time of each part.
+# errors) and runs the tests that need no GPU under qemu-aarch64 through ctest. Needs
+# scripts/setup-cross.sh first. Extra arguments go to ctest (e.g. -R Lk). Prints the time
+# of each part. The GL tests (golden images, headless runs) also pass under qemu with
+# Mesa's softpipe but take about 10 minutes more: ctest --preset aarch64-gl.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
