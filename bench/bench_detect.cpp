@@ -68,9 +68,12 @@ const std::vector<Yuv420Image>& frames() {
     return all;
 }
 
+// state.range(0): eigenfaces used (0: the default, DetectorParams::eigenCount).
 void BM_OursHtSkinEigenfaces(benchmark::State& state) {
     const std::string assets = std::string(AM_SOURCE_DIR) + "/assets";
-    auto det = FaceDetector::load(assets + "/skin_ht.bin", assets + "/eigenfaces.bin", DetectorParams{});
+    DetectorParams params;
+    if (state.range(0) > 0) params.eigenCount = static_cast<int>(state.range(0));
+    auto det = FaceDetector::load(assets + "/skin_ht.bin", assets + "/eigenfaces.bin", params);
     if (!det || frames().empty()) {
         state.SkipWithError(det ? "no frames" : det.error().c_str());
         return;
@@ -88,7 +91,7 @@ void BM_OursHtSkinEigenfaces(benchmark::State& state) {
     state.counters["faces/frame"] = benchmark::Counter(static_cast<double>(faces), benchmark::Counter::kAvgIterations);
     state.counters["windows/frame"] = benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kAvgIterations);
 }
-BENCHMARK(BM_OursHtSkinEigenfaces)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OursHtSkinEigenfaces)->Arg(0)->Arg(70)->Unit(benchmark::kMillisecond);
 
 #ifdef AM_HAVE_OPENCV
 void haar(benchmark::State& state, int minSize, int threads) {

@@ -2,6 +2,7 @@
 // basis (orthonormal, faces near face space, noise far from it).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -26,6 +27,65 @@ TEST(Eigenface, IntegralImageAndPatchSamplingAverageExactly) {
     samplePatch(ii, BoxF{0, 0, 8, 6}, 2, patch);  // four 4x3 cells
     EXPECT_FLOAT_EQ(patch[0], 10 * 1.5f + 1.0f);
     EXPECT_FLOAT_EQ(patch[3], 10 * 5.5f + 4.0f);
+}
+
+// kPatchPlane removes a lighting ramp: a checkerboard on a ramp comes out as the same
+// checkerboard normalised, and a pure ramp comes out flat (returned 0: no contrast left).
+TEST(Eigenface, PlaneFlagRemovesALightingRamp) {
+    const int n = 16;
+    std::vector<float> onRamp(n * n), alone(n * n), ramp(n * n);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+            const float check = ((x + y) % 2) ? 20.0f : -20.0f;
+            const float r = 4.0f * static_cast<float>(x) - 2.5f * static_cast<float>(y);
+            onRamp[y * n + x] = 100 + r + check;
+            alone[y * n + x] = 100 + check;
+            ramp[y * n + x] = 100 + r;
+        }
+    ASSERT_GT(preparePatch(onRamp, n, kPatchPlane), 0.0f);
+    ASSERT_GT(preparePatch(alone, n, 0), 0.0f);
+    double maxErr = 0;
+    for (int i = 0; i < n * n; ++i) maxErr = std::max(maxErr, std::fabs(static_cast<double>(onRamp[i] - alone[i])));
+    // The checkerboard has a tiny plane component itself (n even), hence not exactly 0.
+    EXPECT_LT(maxErr, 0.05);
+    EXPECT_EQ(preparePatch(ramp, n, kPatchPlane), 0.0f);
+}
+
+// With more training faces than pixels, PCA goes through the n x n covariance instead of
+// the m x m Gram matrix; both must find the same subspace.
+TEST(Eigenface, CovarianceAndGramPcaAgree) {
+    const int size = 8, n = size * size;
+    std::mt19937 rng(7);
+    std::normal_distribution<float> g(0.0f, 1.0f);
+    std::vector<std::vector<float>> dirs(3, std::vector<float>(n));
+    for (auto& d : dirs)
+        for (float& v : d) v = g(rng);
+    auto make = [&](int m) {
+        std::vector<std::vector<float>> faces;
+        std::mt19937 r2(11);
+        std::normal_distribution<float> c(0.0f, 1.0f);
+        for (int j = 0; j < m; ++j) {
+            std::vector<float> f(n, 0.0f);
+            const float a = 3 * c(r2), b = 2 * c(r2), e = c(r2);
+            for (int i = 0; i < n; ++i) f[i] = a * dirs[0][i] + b * dirs[1][i] + e * dirs[2][i] + 0.01f * c(r2);
+            faces.push_back(f);
+        }
+        return faces;
+    };
+    auto few = Eigenfaces::train(make(40), size, 3, 2, 0, BoxF{0, 0, 1, 1});     // 40 < 64: Gram
+    auto many = Eigenfaces::train(make(400), size, 3, 2, 0, BoxF{0, 0, 1, 1});  // 400 > 64: covariance
+    ASSERT_TRUE(few.ok()) << few.error();
+    ASSERT_TRUE(many.ok()) << many.error();
+    // Every basis vector of one lies in the span of the other.
+    for (int a = 0; a < 3; ++a) {
+        double inSpan = 0;
+        for (int b = 0; b < 3; ++b) {
+            double dot = 0;
+            for (int i = 0; i < n; ++i) dot += few->basis(a)[i] * many->basis(b)[i];
+            inSpan += dot * dot;
+        }
+        EXPECT_GT(inSpan, 0.99) << "eigenface " << a;
+    }
 }
 
 TEST(Eigenface, PreparePatchGivesZeroMeanUnitEnergy) {

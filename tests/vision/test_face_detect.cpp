@@ -4,6 +4,7 @@
 // in which the skin table never saw the image it is tested on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <functional>
@@ -82,27 +83,38 @@ struct Score {
     double falsesPerImage() const { return images ? static_cast<double>(falses) / images : 0; }
 };
 
-void accumulate(Score& s, const TestImage& img, const std::vector<Box>& found) {
+// Adds one image's result to s; with a name, also prints the image's own numbers.
+void accumulate(Score& s, const TestImage& img, const std::vector<Box>& found, const char* name = nullptr) {
     ++s.images;
+    int faces = 0, hits = 0, faces60 = 0, hits60 = 0, falses = 0;
     for (const LabelledFace& f : img.faces) {
         const Box gt = f.landmarkBox();
         bool hit = false;
         for (const Box& d : found) hit = hit || iou(d, gt) >= 0.5f;
-        ++s.faces;
-        s.found += hit;
+        ++faces;
+        hits += hit;
         if (gt.w >= 60) {
-            ++s.faces60;
-            s.found60 += hit;
+            ++faces60;
+            hits60 += hit;
         }
     }
     for (const Box& d : found) {
         float best = 0;
         for (const LabelledFace& f : img.faces) best = std::max(best, iou(d, f.landmarkBox()));
         for (const Box& u : img.unlabelled) best = std::max(best, iou(d, u));
-        if (best < 0.5f) {
-            ++s.falses;
-            if (img.faces.empty()) ++s.dogFalses;
-        }
+        falses += best < 0.5f;
+    }
+    s.faces += faces;
+    s.found += hits;
+    s.faces60 += faces60;
+    s.found60 += hits60;
+    s.falses += falses;
+    if (img.faces.empty()) s.dogFalses += falses;
+    if (name) {
+        const size_t slash = img.path.rfind('/');
+        std::printf("[%s]   %-22s recall %d/%d (faces >= 60 px: %d/%d), false detections %d\n", name,
+                    img.path.c_str() + (slash == std::string::npos ? 0 : slash + 1), hits, faces, hits60,
+                    faces60, falses);
     }
 }
 
@@ -146,13 +158,13 @@ TEST_F(FaceDetect, ShippedAssetsOnAnnotatedPhotos) {
     auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     Score s;
-    for (const TestImage& img : *images_) accumulate(s, img, runDetector(*det, img));
+    for (const TestImage& img : *images_) accumulate(s, img, runDetector(*det, img), "ours");
     print("ours, shipped skin table", s);
     RecordProperty("recall60", std::to_string(s.recall60()));
     RecordProperty("falsesPerImage", std::to_string(s.falsesPerImage()));
     EXPECT_EQ(s.faces60, 7);
-    EXPECT_GE(s.found60, 5);              // measured 5 of 7 (einstein.jpg is grey: no skin)
-    EXPECT_LE(s.falsesPerImage(), 1.5);   // measured 9 in 7 images
+    EXPECT_GE(s.found60, 6);              // measured 6 of 7 (einstein.jpg is grey: no skin)
+    EXPECT_LE(s.falses, 9);               // measured 9 in 7 images (the cascade: 11)
     EXPECT_LE(s.dogFalses, 1);            // measured 1
 }
 
@@ -177,7 +189,7 @@ TEST_F(FaceDetect, LeaveOneImageOutSkinTable) {
         ASSERT_TRUE(skin.ok()) << skin.error();
         auto det = FaceDetector::create(std::move(*skin), *eigen, DetectorParams{});
         ASSERT_TRUE(det.ok()) << det.error();
-        accumulate(s, (*images_)[test], runDetector(*det, (*images_)[test]));
+        accumulate(s, (*images_)[test], runDetector(*det, (*images_)[test]), "ours, leave-one-out");
     }
     print("ours, leave-one-image-out skin table", s);
     RecordProperty("recall60", std::to_string(s.recall60()));
@@ -210,6 +222,21 @@ TEST_F(FaceDetect, EigenScoresFacesBetterThanDogWindows) {
     std::printf("mean DFFS (K = %d): annotated faces %.3f, dogs.jpg windows %.3f\n",
                 det->params().eigenCount, faceDffs / nf, dogDffs / nd);
     EXPECT_LT(faceDffs / nf, dogDffs / nd);
+}
+
+// The saturation gate: H and T see only the chroma direction, so a bright wall faintly tinted
+// like skin (BU clip: Y 211, U 120, V 140, saturation 0.07) has a skin hue; the gate removes it
+// and keeps the face's skin (BU clip cheek: Y 105, U 108, V 156, saturation 0.39).
+TEST_F(FaceDetect, SaturationGateRejectsAPaleWallWithASkinHue) {
+    auto skin = SkinModel::load(kAssets + "/skin_ht.bin");
+    ASSERT_TRUE(skin.ok()) << skin.error();
+    EXPECT_GT(skin->probability(211, 120, 140), 0);
+    EXPECT_GT(skin->probability(105, 108, 156), 0);
+    skin->setMinSaturation(DetectorParams{}.skinMinSaturation);
+    EXPECT_EQ(skin->probability(211, 120, 140), 0);
+    EXPECT_GT(skin->probability(105, 108, 156), 0);
+    skin->setMinSaturation(0);
+    EXPECT_GT(skin->probability(211, 120, 140), 0);
 }
 
 TEST_F(FaceDetect, UniformAndGreyFramesGiveNothing) {
@@ -262,6 +289,19 @@ TEST_F(FaceDetect, OddTinyAndLargeFramesAreSafe) {
     }
 }
 
+// Issue 3's recall target: >= 90% at IoU >= 0.5 on the annotated faces >= 60 px wide, with
+// fewer false detections than the cascade (ComparedWithTheOpenCvCascade). NOT MET today: 6/7,
+// the miss is the grey einstein.jpg (no chroma, no skin; the whole-frame eigenface fallback,
+// DetectorParams::grayFallback, picks a background window there), so the test is disabled;
+// run it with --gtest_also_run_disabled_tests.
+TEST_F(FaceDetect, DISABLED_Issue3RecallTarget) {
+    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    ASSERT_TRUE(det.ok()) << det.error();
+    Score s;
+    for (const TestImage& img : *images_) accumulate(s, img, runDetector(*det, img), "ours");
+    print("ours", s);
+    EXPECT_GE(s.recall60(), 0.9);
+}
 TEST_F(FaceDetect, LoadNamesTheBadFile) {
     auto det = FaceDetector::load(kAssets + "/eigenfaces.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_FALSE(det.ok());
@@ -283,7 +323,7 @@ TEST_F(FaceDetect, ComparedWithTheOpenCvCascade) {
     ASSERT_TRUE(det.ok()) << det.error();
     Score ours, haar, haar40;
     for (const TestImage& img : *images_) {
-        accumulate(ours, img, runDetector(*det, img));
+        accumulate(ours, img, runDetector(*det, img), "ours");
         const cv::Mat y(img.yuv.y.height(), img.yuv.y.width(), CV_8U, const_cast<uint8_t*>(img.yuv.y.data()),
                         static_cast<size_t>(img.yuv.y.stride()));
         for (int minSize : {0, 40}) {
@@ -291,15 +331,80 @@ TEST_F(FaceDetect, ComparedWithTheOpenCvCascade) {
             cascade.detectMultiScale(y, rects, 1.1, 3, 0, cv::Size(minSize, minSize));
             std::vector<Box> boxes;
             for (const cv::Rect& r : rects) boxes.push_back(Box{r.x, r.y, r.width, r.height});
-            accumulate(minSize ? haar40 : haar, img, boxes);
+            accumulate(minSize ? haar40 : haar, img, boxes, minSize ? "haar minSize 40" : "haar");
         }
     }
     print("ours", ours);
     print("OpenCV Haar cascade", haar);
     print("OpenCV Haar cascade, minSize 40 (as our minFaceWidth)", haar40);
-    EXPECT_LE(ours.falses, haar.falses);
+    // Issue 3: fewer false detections than the cascade (measured 9 against 11).
+    EXPECT_LT(ours.falses, haar.falses);
 }
+
 #endif
+
+// The real BU head-tracking clip (tests/data/bu_ssm9/ssm9.mpg, 320x240 colour). test_vision
+// does not link hal, so the frames are decoded by the ffmpeg program into raw I420 (the same
+// libavcodec decoder hal's file camera uses; MPEG-1 is I420 already, so no conversion). The
+// face boxes were measured by hand on frames 0, 30, 60 and 90 (landmark-box convention: jaw
+// contour at eye level, brow top to chin), in 320x240 pixels.
+struct BuFrame {
+    int index;
+    Box face;
+};
+constexpr BuFrame kBuFrames[] = {
+    {0, Box{130, 110, 62, 72}}, {30, Box{108, 112, 75, 75}}, {60, Box{79, 115, 74, 75}}, {90, Box{115, 115, 77, 72}}};
+
+// Decodes the clip and runs detectBest on each of kBuFrames; ious receives the IoU of the best
+// box with the hand-measured face (0 without a detection). False when ffmpeg is missing.
+bool runOnBuClip(FaceDetector& det, std::vector<float>& ious) {
+    const std::string cmd = "ffmpeg -v error -i '" + test::dataPath("bu_ssm9/ssm9.mpg") +
+                            "' -f rawvideo -pix_fmt yuv420p - 2>/dev/null";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    if (!pipe) return false;
+    const int w = 320, h = 240, cw = 160, ch = 120;
+    std::vector<uint8_t> buf(static_cast<size_t>(w * h + 2 * cw * ch));
+    Yuv420Image yuv;
+    yuv.y.resize(w, h);
+    yuv.u.resize(cw, ch);
+    yuv.v.resize(cw, ch);
+    ious.clear();
+    size_t next = 0;
+    for (int frame = 0; next < std::size(kBuFrames) && std::fread(buf.data(), 1, buf.size(), pipe) == buf.size();
+         ++frame) {
+        if (frame != kBuFrames[next].index) continue;
+        for (int y = 0; y < h; ++y) std::copy_n(buf.data() + y * w, w, yuv.y.row(y));
+        for (int y = 0; y < ch; ++y) {
+            std::copy_n(buf.data() + w * h + y * cw, cw, yuv.u.row(y));
+            std::copy_n(buf.data() + w * h + cw * ch + y * cw, cw, yuv.v.row(y));
+        }
+        const auto best = det.detectBest(yuv.view());
+        const float overlap = best ? iou(best->box, kBuFrames[next].face) : 0.0f;
+        std::printf("[BU ssm9] frame %d: best box %d,%d,%d,%d score %.3f, IoU with the face %.2f\n", frame,
+                    best ? best->box.x : 0, best ? best->box.y : 0, best ? best->box.w : 0,
+                    best ? best->box.h : 0, best ? best->score : 0.0f, overlap);
+        ious.push_back(overlap);
+        ++next;
+    }
+    pclose(pipe);
+    return ious.size() == std::size(kBuFrames);
+}
+
+// The tracker's SEARCH state needs the detector's best box on the face, not the background
+// (before the saturation gate, DetectorParams::skinMinSaturation, the face's skin blob merged
+// with the warm white wall and the best boxes lay on the bookshelf).
+TEST_F(FaceDetect, BuClipBestBoxIsTheFace) {
+    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    ASSERT_TRUE(det.ok()) << det.error();
+    std::vector<float> ious;
+    if (!runOnBuClip(*det, ious)) FAIL() << "cannot decode ssm9.mpg with the ffmpeg program";
+    int onFace = 0;
+    for (float v : ious) onFace += v >= 0.5f;
+    std::printf("[BU ssm9] best box on the face (IoU >= 0.5) in %d of %zu frames\n", onFace, ious.size());
+    // Measured IoU 0.53, 0.66, 0.73, 0.66 (frame 0 is the closest: the box takes in the hair
+    // and the left ear).
+    for (size_t i = 0; i < ious.size(); ++i) EXPECT_GE(ious[i], 0.5f) << "frame " << kBuFrames[i].index;
+}
 
 }  // namespace
 }  // namespace am::vision

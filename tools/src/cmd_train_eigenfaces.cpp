@@ -66,6 +66,8 @@ int runTrainEigenfaces(std::span<char*> args) {
             flags |= vision::kPatchEllipse;
         } else if (a == "--equalise") {
             flags |= vision::kPatchEqualise;
+        } else if (a == "--plane") {
+            flags |= vision::kPatchPlane;
         } else if (a.starts_with("--")) {
             std::fprintf(stderr, "avatar-tool train-eigenfaces: unknown option %s\n", a.c_str());
             return 2;
@@ -82,6 +84,7 @@ int runTrainEigenfaces(std::span<char*> args) {
         std::fprintf(stderr,
                      "usage: avatar-tool train-eigenfaces [--out FILE] [--k 70] [--size 32] "
                      "[--templates 16] [--inner x,y,w,h] [--no-mirror] [--ellipse] [--equalise]\n"
+                     "       [--plane]\n"
                      "       DIR[:x,y,w,h]...\n"
                      "  x,y,w,h: the face box (68-landmark box) inside each crop, as fractions\n");
         return 2;

@@ -103,6 +103,25 @@ float preparePatch(std::span<float> patch, int size, uint16_t flags) {
         std::fill(patch.begin(), patch.end(), 0.0f);
         return 0;
     }
+    if (flags & kPatchPlane) {
+        // Side light is a brightness ramp across the face; remove the best-fitting plane
+        // (on the inside pixels; the grid is symmetric, so the three terms decouple).
+        double sx = 0, sy = 0, sxx = 0, syy = 0;
+        const float c = 0.5f * static_cast<float>(size - 1);
+        for (size_t i = 0; i < n; ++i) {
+            if (!insideAt(static_cast<int>(i))) continue;
+            const double dx = static_cast<double>(i % size) - c, dy = static_cast<double>(i / size) - c;
+            const double d = patch[i] - mean0;
+            sx += dx * d;
+            sy += dy * d;
+            sxx += dx * dx;
+            syy += dy * dy;
+        }
+        const float bx = sxx > 0 ? static_cast<float>(sx / sxx) : 0.0f;
+        const float by = syy > 0 ? static_cast<float>(sy / syy) : 0.0f;
+        for (size_t i = 0; i < n; ++i)
+            patch[i] -= bx * (static_cast<float>(i % size) - c) + by * (static_cast<float>(i / size) - c);
+    }
     if (flags & kPatchEqualise) {
         // Equalise on 256 grey levels: each pixel becomes its cumulative share.
         int hist[256] = {};
@@ -192,11 +211,9 @@ Result<Eigenfaces> Eigenfaces::train(const std::vector<std::vector<float>>& face
         for (int i = 0; i < n; ++i) A(i, j) = faces[j][i];
     const Eigen::VectorXd mean = A.rowwise().mean();
     A.colwise() -= mean;
-    // PCA through the m x m Gram matrix (Turk & Pentland): A^T A v = l v -> u = A v / sqrt(l).
-    const Eigen::MatrixXd G = A.transpose() * A;
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(G);
-    if (solver.info() != Eigen::Success) return fail("eigenfaces: eigen decomposition failed");
-    const Eigen::VectorXd& lambda = solver.eigenvalues();  // ascending
+    // PCA through the smaller of the m x m Gram matrix (Turk & Pentland: A^T A v = l v,
+    // u = A v / |A v|) and the n x n covariance A A^T (when there are more faces than pixels,
+    // e.g. 16x16 patches of the 788 shipped training faces).
     Eigenfaces e;
     e.size_ = size;
     e.count_ = k;
@@ -206,11 +223,18 @@ Result<Eigenfaces> Eigenfaces::train(const std::vector<std::vector<float>>& face
     for (int i = 0; i < n; ++i) e.mean_[i] = static_cast<float>(mean[i]);
     e.basis_.resize(static_cast<size_t>(k) * n);
     e.eigenvalues_.resize(k);
+    const bool gram = m <= n;
+    const Eigen::MatrixXd G = gram ? Eigen::MatrixXd(A.transpose() * A) : Eigen::MatrixXd(A * A.transpose());
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(G);
+    if (solver.info() != Eigen::Success) return fail("eigenfaces: eigen decomposition failed");
+    const Eigen::VectorXd& lambda = solver.eigenvalues();  // ascending
+    const int dims = static_cast<int>(lambda.size());
     for (int c = 0; c < k; ++c) {
-        const int col = m - 1 - c;
+        const int col = dims - 1 - c;
         const double l = lambda[col];
         if (l <= 1e-9) return fail("eigenfaces: training faces span fewer than K dimensions");
-        Eigen::VectorXd u = A * solver.eigenvectors().col(col);
+        Eigen::VectorXd u = gram ? Eigen::VectorXd(A * solver.eigenvectors().col(col))
+                                 : Eigen::VectorXd(solver.eigenvectors().col(col));
         u.normalize();
         for (int i = 0; i < n; ++i) e.basis_[static_cast<size_t>(c) * n + i] = static_cast<float>(u[i]);
         e.eigenvalues_[c] = static_cast<float>(l / (m - 1));
@@ -307,7 +331,7 @@ Result<Eigenfaces> Eigenfaces::fromBytes(std::span<const uint8_t> payload, const
     e.inner_.h = r.f32();
     if (!r.ok()) return fail(name + ": eigenface header truncated");
     if (e.size_ < 8 || e.size_ > 128 || e.count_ < 1 || e.count_ > e.size_ * e.size_ ||
-        (e.flags_ & ~(kPatchEllipse | kPatchEqualise)) != 0 || !(e.inner_.w > 0.05f) ||
+        (e.flags_ & ~(kPatchEllipse | kPatchEqualise | kPatchPlane)) != 0 || !(e.inner_.w > 0.05f) ||
         !(e.inner_.h > 0.05f) || !(e.inner_.w <= 2.0f) || !(e.inner_.h <= 2.0f) ||
         !(std::fabs(e.inner_.x) <= 1.0f) || !(std::fabs(e.inner_.y) <= 1.0f))
         return fail(name + ": eigenface header is implausible (size " + std::to_string(e.size_) +

@@ -20,6 +20,7 @@ Status setDetectorParam(DetectorParams& p, std::string_view key, std::string_vie
     const Field fields[] = {
         {"maskMaxWidth", &p.maskMaxWidth, nullptr},
         {"skinThreshold", &p.skinThreshold, nullptr},
+        {"skinMinSaturation", nullptr, &p.skinMinSaturation},
         {"morphRadius", &p.morphRadius, nullptr},
         {"minBlobArea", &p.minBlobArea, nullptr},
         {"maxBlobAspect", nullptr, &p.maxBlobAspect},
@@ -72,6 +73,7 @@ Result<FaceDetector> FaceDetector::create(SkinModel skin, Eigenfaces eigen,
     d.params_ = params;
     d.params_.eigenCount = std::clamp(params.eigenCount, 1, eigen.count());
     d.skin_ = std::move(skin);
+    d.skin_.setMinSaturation(params.skinMinSaturation);
     d.eigen_ = std::move(eigen);
     d.patch_.resize(static_cast<size_t>(d.eigen_.pixels()));
     d.weights_.resize(static_cast<size_t>(d.eigen_.count()));

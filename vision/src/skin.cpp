@@ -123,7 +123,20 @@ Result<SkinModel> SkinModel::fromTable(std::span<const uint8_t> table, const Ski
     return m;
 }
 
+void SkinModel::setMinSaturation(float s) {
+    minSaturation_ = std::max(0.0f, s);
+    maxLuma_.assign(65536, gate_.maxLuma);
+    if (minSaturation_ <= 0) return;
+    for (int u = 0; u < 256; ++u)
+        for (int v = 0; v < 256; ++v) {
+            const float c = chromaMagnitude(static_cast<uint8_t>(u), static_cast<uint8_t>(v));
+            const float top = std::min(static_cast<float>(gate_.maxLuma), 16.0f + c / minSaturation_);
+            maxLuma_[(u << 8) | v] = static_cast<uint8_t>(std::clamp(top, 0.0f, 255.0f));
+        }
+}
+
 void SkinModel::buildLut() {
+    setMinSaturation(minSaturation_);
     uvLut_.assign(65536, 0);
     for (int u = 0; u < 256; ++u)
         for (int v = 0; v < 256; ++v) {
@@ -191,6 +204,7 @@ void SkinModel::probabilityMap(const YuvView& frame, int step, GrayImage& out) c
     const int mw = frame.u.width() / step, mh = frame.u.height() / step;
     out.resize(mw, mh);
     const uint8_t* lut = uvLut_.data();
+    const uint8_t* maxLuma = maxLuma_.data();
     const int n = step * step;
     for (int my = 0; my < mh; ++my) {
         uint8_t* o = out.row(my);
@@ -205,8 +219,9 @@ void SkinModel::probabilityMap(const YuvView& frame, int step, GrayImage& out) c
                 for (int dx = 0; dx < step; ++dx) {
                     const int lx = std::min(2 * (mx * step + dx), frame.y.width() - 1);
                     const uint8_t yv = yl[lx];
-                    const bool lumaOk = yv >= gate_.minLuma && yv <= gate_.maxLuma;
-                    sum += lumaOk ? lut[(static_cast<unsigned>(u[dx]) << 8) | v[dx]] : 0u;
+                    const unsigned i = (static_cast<unsigned>(u[dx]) << 8) | v[dx];
+                    const bool lumaOk = yv >= gate_.minLuma && yv <= maxLuma[i];
+                    sum += lumaOk ? lut[i] : 0u;
                 }
             }
             o[mx] = static_cast<uint8_t>(sum / static_cast<unsigned>(n));

@@ -54,6 +54,7 @@ float normalisePatch(std::span<float> patch);
 enum PatchFlags : uint16_t {
     kPatchEllipse = 1,    // only the ellipse inscribed in the box counts (corners hold background)
     kPatchEqualise = 2,   // histogram-equalise the (ellipse) pixels before mean / contrast
+    kPatchPlane = 4,      // subtract the least-squares plane a + b x + c y (a lighting gradient)
 };
 // Applies `flags` then normalisePatch (on the ellipse pixels; the others become 0). Returns
 // the grey-level standard deviation of the patch before normalising (0: flat).

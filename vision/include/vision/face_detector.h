@@ -34,6 +34,9 @@ namespace am::vision {
 struct DetectorParams {
     // Skin mask width at most this many cells (chroma decimated by an integer step). 40..640.
     int maskMaxWidth = 160;
+    // Pixels less saturated than this (chroma magnitude / (Y - 16)) are not skin
+    // (SkinModel::setMinSaturation). 0..1; 0 is off.
+    float skinMinSaturation = 0.13f;
     // A mask cell is skin when its mean P(skin) * 255 is at least this. 1..255.
     int skinThreshold = 80;
     // Radius of the square structuring element of the open then close on the mask. 0..3.
@@ -66,8 +69,8 @@ struct DetectorParams {
     // Verification reads the luma decimated to at most this width. 160..4096.
     int lumaMaxWidth = 640;
     // Eigenfaces used, at most what the basis holds (the shipped basis has 70). 1..70.
-    // Default 10, not the slides' 70: on the annotated photos K = 70 gave the same recall
-    // with more false detections (13 against 9, see assets/README-vision.md).
+    // Default 10, not the slides' 70: on the annotated photos K = 70 gave the same or lower
+    // recall with more false detections (assets/README-vision.md, "K = 70").
     int eigenCount = 10;
     // Accept a window when DFFS (unexplained energy share) <= maxDffs ... 0..1.
     float maxDffs = 0.55f;

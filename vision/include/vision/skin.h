@@ -82,9 +82,17 @@ public:
     uint8_t tableProbability(const HueTint& ht) const;
     // P(skin) * 255 of one pixel, gate included.
     uint8_t probability(uint8_t y, uint8_t u, uint8_t v) const {
-        if (y < gate_.minLuma || y > gate_.maxLuma) return 0;
-        return uvLut_[(static_cast<unsigned>(u) << 8) | v];
+        const unsigned i = (static_cast<unsigned>(u) << 8) | v;
+        if (y < gate_.minLuma || y > maxLuma_[i]) return 0;
+        return uvLut_[i];
     }
+
+    // Saturation gate (a runtime setting, not stored in the asset): a pixel is skin only when
+    // chroma magnitude / (Y - 16) >= s. H and T carry no saturation, so a bright, faintly
+    // tinted wall has the hue of skin; its saturation does not (labelled skin of the training
+    // photos: 1st percentile 0.06, 5th 0.11; a warm white wall about 0.07). 0 turns it off.
+    void setMinSaturation(float s);
+    float minSaturation() const { return minSaturation_; }
 
     // out(x, y) = mean P(skin) * 255 over the step x step block of chroma pixels at
     // (x * step, y * step); out is (cw / step) x (ch / step) for chroma size cw x ch.
@@ -101,7 +109,9 @@ private:
 
     std::vector<uint8_t> table_;  // kHueBins * kTintBins
     std::vector<uint8_t> uvLut_;  // 65536, index (u << 8) | v, gate on chroma included
+    std::vector<uint8_t> maxLuma_;  // 65536, index (u << 8) | v: luma gate and saturation gate
     SkinGate gate_;
+    float minSaturation_ = 0;
 };
 
 // Accumulates labelled pixels and builds the table: P = smooth(skin) / smooth(all), scaled
