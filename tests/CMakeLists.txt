@@ -24,8 +24,8 @@ function(am_test_module name)
   # not survive gtest_discover_tests): llvmpipe leaks 112 bytes in its shader JIT at the
   # first draw, so the ASan run checks them with leak detection off (ctest -L gl / -LE gl
   # match labels by regular expression).
-  if(name STREQUAL "render")
-    set(label "render-gl")
+  if(name STREQUAL "render" OR name STREQUAL "integration")
+    set(label "${name}-gl")
   else()
     set(label "${name}")
   endif()
@@ -47,6 +47,8 @@ am_test_module(render am_render am_hal)
 am_test_module(hal am_hal)
 am_test_module(app am_app)
 am_test_module(tools am_core)
+# Whole stages together on the synthetic camera (it draws with Mesa).
+am_test_module(integration am_hal am_vision)
 # Tests that run the programs as a user would need them built first.
 foreach(t test_app test_hal test_render test_vision test_tools)
   if(TARGET ${t})

@@ -127,6 +127,11 @@ public:
         const hal::CameraInfo ci = camera_->info();
         log(LogLevel::Info, "camera %s: %dx%d %s at %.2f fps", config_.camera.uri.c_str(),
             ci.width, ci.height, std::string(toString(ci.format)).c_str(), ci.fps);
+        if (ci.focalPx > 0 && ci.focalPx != config_.tracker.focalPx) {
+            log(LogLevel::Info, "tracker: focal length %.1f px from the camera (config says %.1f)",
+                ci.focalPx, config_.tracker.focalPx);
+            tracker_->setFocalPx(ci.focalPx);
+        }
         if (auto s = button_->start(); !s) return failWith(s.error());
 
         if (display_->drawable() && config_.avatar.scene == "avatar") {
@@ -382,16 +387,26 @@ private:
         resultRing_.wake();
     }
 
-    // One log line when a face appears or goes, not one per frame.
+    // One log line when a face appears, is tracked, is lost or goes; not one per frame.
     void reportFace(const vision::TrackResult& r) {
+        if (r.state == vision::TrackState::Lost) {
+            log(LogLevel::Info, "tracker: lost the face (%s)", r.lostReason);
+            faceShown_ = false;
+            tracking_ = false;
+            return;
+        }
+        const bool tracking = r.state == vision::TrackState::Track;
         const bool found = r.face.w > 0;
-        if (found == faceShown_) return;
-        faceShown_ = found;
-        if (found)
+        if (tracking && !tracking_)
+            log(LogLevel::Info, "tracker: tracking the face at %d,%d %dx%d (score %.2f)",
+                r.face.x, r.face.y, r.face.w, r.face.h, static_cast<double>(r.confidence));
+        else if (found && !faceShown_ && !tracking)
             log(LogLevel::Info, "tracker: face at %d,%d %dx%d (score %.2f)", r.face.x, r.face.y,
                 r.face.w, r.face.h, static_cast<double>(r.confidence));
-        else
+        else if (!found && faceShown_)
             log(LogLevel::Info, "tracker: no face");
+        faceShown_ = found;
+        tracking_ = tracking;
     }
 
     // --- render thread ------------------------------------------------------------------
@@ -505,6 +520,7 @@ private:
     std::unique_ptr<vision::Tracker> tracker_;
     std::unique_ptr<render::Avatar> avatar_;  // GL objects made and freed on the render thread
     bool faceShown_ = false;
+    bool tracking_ = false;
     TrackCsv csv_;
     Notifier notifier_;
     Counters counters_;

@@ -14,8 +14,6 @@ constexpr double kI32 = 1 << kIntensityBits;  // fixed-point intensity scale (32
 // The share of the cylinder's diameter that a face box (the 68 landmarks' bounding box)
 // spans: cheek to cheek is about 140 mm on a head of 160 mm.
 constexpr double kFaceWidthShare = 0.875;
-// Half the angular extent of the face on the cylinder, measured from its front.
-constexpr double kFaceHalfAngleDeg = 75;
 // A residual below this many grey levels (after brightness matching) is an inlier.
 constexpr double kInlierGrey = 12;
 
@@ -122,7 +120,7 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
 
     // The image box of the face part of the cylinder at this pose.
     double u0 = image.width(), v0 = image.height(), u1 = 0, v1 = 0;
-    for (double a = -kFaceHalfAngleDeg; a <= kFaceHalfAngleDeg; a += kFaceHalfAngleDeg / 2)
+    for (double a = -params_.faceHalfAngleDeg; a <= params_.faceHalfAngleDeg; a += params_.faceHalfAngleDeg / 2)
         for (const double y : {static_cast<double>(yMinMm_), static_cast<double>(yMaxMm_)}) {
             const Vec3 Xc = pose.toCamera(Vec3(r * std::sin(a * kDeg), y, -r * std::cos(a * kDeg)));
             if (Xc.z() <= 1) continue;
@@ -141,7 +139,7 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
     const double area = (u1 - u0) * (v1 - v0);
     const double step = std::max<double>(params_.gridStep, std::sqrt(area / params_.maxPoints) * 1.05);
     const double cosMax = std::cos(params_.maxNormalAngleDeg * kDeg);
-    const double cosFace = std::cos(kFaceHalfAngleDeg * kDeg);
+    const double cosFace = std::cos(params_.faceHalfAngleDeg * kDeg);
 
     for (double v = v0; v <= v1; v += step)
         for (double u = u0; u <= u1; u += step) {

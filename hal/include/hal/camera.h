@@ -29,6 +29,8 @@ struct CameraInfo {
     double fps = 0;
     PixelFormat format = PixelFormat::I420;
     long frameCount = -1;  // frames in a clip, -1 for a live camera
+    double focalPx = 0;    // focal length in pixels when the camera knows it (the synthetic
+                           // one does); 0: unknown, the config's tracker.focal_px is used
 };
 
 enum class CaptureStatus {

@@ -115,6 +115,7 @@ public:
         info.fps = sc_.fps;
         info.format = PixelFormat::I420;
         info.frameCount = loop_ ? -1 : sc_.frameCount();
+        info.focalPx = sc_.focalPx;
         return info;
     }
 

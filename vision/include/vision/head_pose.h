@@ -36,6 +36,7 @@ struct HeadPoseParams {
     double focalPx = 500;          // focal length at pyramid level 0       [50, 10000]
     double cx = -1, cy = -1;       // principal point; -1: the image centre
     double radiusMm = 80;          // cylinder radius                        [40, 150]
+    double faceHalfAngleDeg = 75;  // the template spans this far around the front [20, 89]
     int gridStep = 3;              // template spacing in level-0 pixels      [1, 8]
     int maxPoints = 2500;          // template points at most                 [100, 20000]
     int levels = 3;                // pyramid levels used, coarse to fine     [1, 5]
