@@ -5,17 +5,7 @@
 
 namespace am::app {
 
-std::string TrackCsv::header() {
-    std::string h = "frame,t_us,state,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm";
-    for (std::string_view name : kFeatureNames) {
-        h += ",";
-        h += name;
-        h += "_x,";
-        h += name;
-        h += "_y";
-    }
-    return h;
-}
+std::string TrackCsv::header() { return trackCsvHeader(); }
 
 Status TrackCsv::open(const std::string& path) {
     path_ = path;

@@ -11,6 +11,7 @@
 
 #include "core/features.h"
 #include "core/image_io.h"
+#include "eval_output.h"
 #include "process.h"
 #include "test_data.h"
 
@@ -61,15 +62,6 @@ std::string write(const std::string& dir, const std::string& name, const std::st
     return path;
 }
 
-std::map<std::string, double> parse(const std::string& out) {
-    std::map<std::string, double> v;
-    std::istringstream in(out);
-    std::string key;
-    double value;
-    while (in >> key >> value) v[key] = value;
-    return v;
-}
-
 TEST(ToolEval, PoolsAbsoluteErrorsAfterZeroingTheFirstFrame) {
     const std::string dir = scratchDir("tool-eval-pool");
     // Truth turns 0..30 deg; the estimate starts 5 deg off (zeroed away), overshoots by 2
@@ -89,7 +81,7 @@ TEST(ToolEval, PoolsAbsoluteErrorsAfterZeroingTheFirstFrame) {
     const std::string plot = dir + "/plot.png";
     const ProcessResult r = runProcess({AM_TOOL_EXE, "eval", track, truth, "--plot", plot});
     ASSERT_EQ(r.exitCode, 0) << r.err;
-    auto v = parse(r.out);
+    auto v = parseEvalOutput(r.out);
     EXPECT_EQ(v["frames_truth"], 6);
     EXPECT_EQ(v["frames_in_view"], 5);
     EXPECT_EQ(v["frames_compared"], 4);
@@ -130,7 +122,7 @@ TEST(ToolEval, CombinedRotationsAreComparedAsRotationsNotAngleSums) {
     const std::string track = write(dir, "track.csv", csv(rows));
     const ProcessResult r = runProcess({AM_TOOL_EXE, "eval", track, truth});
     ASSERT_EQ(r.exitCode, 0) << r.err;
-    auto v = parse(r.out);
+    auto v = parseEvalOutput(r.out);
     EXPECT_LT(v["mean_mae_deg"], 1e-3);
     EXPECT_EQ(v["frames_compared"], 30);
 }

@@ -15,18 +15,6 @@ namespace {
 
 constexpr int kPoseColumns = 9;  // frame,t_us,state,yaw,pitch,roll,tx,ty,tz
 
-std::string expectedHeader() {
-    std::string h = "frame,t_us,state,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm";
-    for (std::string_view name : kFeatureNames) {
-        h += ",";
-        h += name;
-        h += "_x,";
-        h += name;
-        h += "_y";
-    }
-    return h;
-}
-
 std::vector<std::string> splitCsv(const std::string& line) {
     std::vector<std::string> cells;
     size_t start = 0;
@@ -62,7 +50,7 @@ Result<std::vector<TrackRow>> readTrackCsv(const std::string& path) {
     if (!std::getline(in, line)) return fail(path + ": empty file (expected a track CSV header)");
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::vector<std::string> header = splitCsv(line);
-    const std::vector<std::string> expected = splitCsv(expectedHeader());
+    const std::vector<std::string> expected = splitCsv(trackCsvHeader());
     for (size_t i = 0; i < expected.size(); ++i) {
         if (i >= header.size() || header[i] != expected[i])
             return fail(path + ":1: column " + std::to_string(i + 1) + " is '" +

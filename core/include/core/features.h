@@ -4,6 +4,7 @@
 
 #include <array>
 #include <optional>
+#include <string>
 #include <string_view>
 
 namespace am {
@@ -40,6 +41,20 @@ inline std::optional<Feature> featureFromName(std::string_view name) {
     for (int i = 0; i < kFeatureCount; ++i)
         if (kFeatureNames[i] == name) return static_cast<Feature>(i);
     return std::nullopt;
+}
+
+// The header line of --track-csv and --truth-csv (ARCHITECTURE.md): the pose columns, then
+// NAME_x,NAME_y for each feature in the order above.
+inline std::string trackCsvHeader() {
+    std::string h = "frame,t_us,state,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm";
+    for (std::string_view name : kFeatureNames) {
+        h += ",";
+        h += name;
+        h += "_x,";
+        h += name;
+        h += "_y";
+    }
+    return h;
 }
 
 }  // namespace am
