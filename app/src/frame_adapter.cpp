@@ -25,29 +25,22 @@ vision::YuvView FrameAdapter::adapt(const Frame& f) {
             view.v = v_.view();
             break;
         case PixelFormat::YUYV:
+        case PixelFormat::RGB24: {
+            // Packed formats: one conversion to the tracker's 4:2:0. RGB24 comes from a
+            // sensor without an ISP (vimc), converted as BT.601 limited range like the YUV
+            // cameras deliver; libyuv's "RAW" is R, G, B in memory.
             y_.resize(f.width, f.height);
             u_.resize(cw, ch);
             v_.resize(cw, ch);
-            libyuv::YUY2ToI420(f.planes[0].data, stride(0), y_.data(), static_cast<int>(y_.stride()),
-                               u_.data(), static_cast<int>(u_.stride()), v_.data(),
-                               static_cast<int>(v_.stride()), f.width, f.height);
+            const auto convert = f.format == PixelFormat::YUYV ? libyuv::YUY2ToI420 : libyuv::RAWToI420;
+            convert(f.planes[0].data, stride(0), y_.data(), static_cast<int>(y_.stride()), u_.data(),
+                    static_cast<int>(u_.stride()), v_.data(), static_cast<int>(v_.stride()), f.width,
+                    f.height);
             view.y = y_.view();
             view.u = u_.view();
             view.v = v_.view();
             break;
-        case PixelFormat::RGB24:
-            // A sensor without an ISP (vimc): one conversion to the tracker's 4:2:0, BT.601
-            // limited range as the YUV cameras deliver. libyuv's "RAW" is R, G, B in memory.
-            y_.resize(f.width, f.height);
-            u_.resize(cw, ch);
-            v_.resize(cw, ch);
-            libyuv::RAWToI420(f.planes[0].data, stride(0), y_.data(), static_cast<int>(y_.stride()),
-                              u_.data(), static_cast<int>(u_.stride()), v_.data(),
-                              static_cast<int>(v_.stride()), f.width, f.height);
-            view.y = y_.view();
-            view.u = u_.view();
-            view.v = v_.view();
-            break;
+        }
     }
     return view;
 }
