@@ -4,6 +4,7 @@ add_library(am_hal
   src/frame_pool.cpp
   src/module_loader.cpp
   src/uri.cpp
+  src/sim_timeline.cpp
   src/file/file_camera.cpp
   src/file/clip_reader.cpp
   src/headless/headless_display.cpp

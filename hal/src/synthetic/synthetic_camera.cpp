@@ -26,14 +26,13 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <thread>
 
 #include "backends.h"
-#include "core/clock.h"
 #include "core/image_io.h"
 #include "hal/frame_pool.h"
 #include "headless/egl_context.h"
 #include "render/synthetic_head.h"
+#include "sim_timeline.h"
 #include "synthetic/scenario.h"
 
 namespace am::hal {
@@ -48,16 +47,10 @@ std::string defaultAssetsDir() {
 
 class SyntheticCamera final : public Camera {
 public:
-    struct Faults {
-        long stallAt = -1, stallMs = 0;
-        long disconnectAt = -1, reconnectMs = 0;
-        long corruptAt = -1;
-    };
-
     SyntheticCamera(std::string uriText, Scenario scenario, const CameraConfig& config,
-                    bool consumerPace, bool loop, Faults faults, std::string assetsDir)
-        : uri_(std::move(uriText)), sc_(std::move(scenario)), config_(config),
-          consumerPace_(consumerPace), loop_(loop), faults_(faults), assetsDir_(std::move(assetsDir)) {}
+                    bool consumerPace, bool loop, SimFaults faults, std::string assetsDir)
+        : uri_(std::move(uriText)), sc_(std::move(scenario)), config_(config), loop_(loop),
+          assetsDir_(std::move(assetsDir)), timeline_(uri_, consumerPace, faults) {}
 
     ~SyntheticCamera() override {
         stop();
@@ -69,12 +62,7 @@ public:
     }
 
     Status start() override {
-        if (disconnectedAtUs_ != 0) {
-            const int64_t back = disconnectedAtUs_ + faults_.reconnectMs * 1000;
-            if (monotonicUs() < back)
-                return fail("camera " + uri_ + ": device not present (simulated disconnect)");
-            disconnectedAtUs_ = 0;
-        }
+        if (auto s = timeline_.reconnect(); !s) return s;
         if (!head_) {
             auto photo = loadRgb(sc_.texture);
             if (!photo) return fail("camera " + uri_ + ": " + sc_.path + ": texture: " + photo.error());
@@ -85,25 +73,21 @@ public:
             if (!head) return fail("camera " + uri_ + ": " + head.error());
             head_ = std::make_unique<render::SyntheticHead>(std::move(*head));
             pool_.configure(PixelFormat::I420, sc_.width, sc_.height,
-                            std::max(consumerPace_ ? 1 : 2, config_.bufferCount));
+                            timeline_.poolSlots(config_.bufferCount));
             rgba_.resize(static_cast<size_t>(sc_.width) * sc_.height * 4);
         }
         if (!config_.truthCsv.empty() && !truth_) {
             truth_ = std::fopen(config_.truthCsv.c_str(), "w");
             if (!truth_)
                 return fail("truth csv " + config_.truthCsv + ": cannot write: " + std::strerror(errno));
-            std::string h = "frame,t_us,state,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm";
-            for (std::string_view name : kFeatureNames)
-                h += "," + std::string(name) + "_x," + std::string(name) + "_y";
-            std::fprintf(truth_, "%s\n", h.c_str());
+            std::fprintf(truth_, "%s\n", trackCsvHeader().c_str());
         }
-        streaming_ = true;
-        nextDueUs_ = monotonicUs();
+        timeline_.start();
         return {};
     }
 
     void stop() override {
-        streaming_ = false;
+        timeline_.stop();
         if (truth_) std::fflush(truth_);
     }
 
@@ -123,49 +107,13 @@ public:
 
     CaptureStatus capture(FrameRef& out, int timeoutMs) override {
         out.reset();
-        if (disconnectedAtUs_ != 0 || !streaming_) {
-            error_ = "camera " + uri_ + ": device disconnected";
-            return disconnectedAtUs_ != 0 ? CaptureStatus::Disconnected : CaptureStatus::Error;
-        }
-        const int64_t now = monotonicUs();
-        const int64_t deadline = now + int64_t{timeoutMs} * 1000;
-        if (stallUntilUs_ != 0) {
-            if (now < stallUntilUs_) {
-                sleepUntil(std::min(deadline, stallUntilUs_));
-                if (monotonicUs() < stallUntilUs_) return CaptureStatus::Timeout;
-            }
-            stallUntilUs_ = 0;
-            nextDueUs_ = monotonicUs();
-        }
-        if (delivered_ == faults_.stallAt && !stalled_) {
-            stalled_ = true;
-            stallUntilUs_ = now + faults_.stallMs * 1000;
-            return capture(out, timeoutMs);
-        }
-        if (delivered_ == faults_.disconnectAt && !disconnected_) {
-            disconnected_ = true;
-            disconnectedAtUs_ = now;
-            streaming_ = false;
-            error_ = "camera " + uri_ + ": device disconnected (simulated)";
-            return CaptureStatus::Disconnected;
-        }
         const long total = sc_.frameCount();
-        if (!loop_ && delivered_ >= total) {
-            if (truth_) std::fflush(truth_);
-            return CaptureStatus::EndOfStream;
-        }
-
-        if (consumerPace_) {
-            if (!pool_.waitAllFree(timeoutMs)) return CaptureStatus::Timeout;
-        } else if (nextDueUs_ > now) {
-            if (nextDueUs_ > deadline) {
-                sleepUntil(deadline);
-                return CaptureStatus::Timeout;
-            }
-            sleepUntil(nextDueUs_);
-        }
-        FrameRef frame = pool_.acquire(std::max<int64_t>(0, (deadline - monotonicUs()) / 1000));
-        if (!frame) return CaptureStatus::Timeout;
+        const long n = timeline_.delivered();
+        FrameRef frame;
+        const CaptureStatus status =
+            timeline_.next(pool_, timeoutMs, !loop_ && n >= total, frame, error_);
+        if (status == CaptureStatus::EndOfStream && truth_) std::fflush(truth_);
+        if (status != CaptureStatus::Ok) return status;
 
         if (!gl_) {
             if (auto s = initGl(); !s) {
@@ -173,7 +121,7 @@ public:
                 return CaptureStatus::Error;
             }
         }
-        const long index = delivered_ % total;
+        const long index = n % total;
         const double t = static_cast<double>(index) / sc_.fps;
         const ScenarioState st = sc_.at(t);
         const Pose pose = Pose::fromEuler({st.yawDeg, st.pitchDeg, st.rollDeg},
@@ -184,14 +132,10 @@ public:
             error_ = "camera " + uri_ + ": " + s.error();
             return CaptureStatus::Error;
         }
-        if (delivered_ == faults_.corruptAt) damage(*frame);
-        frame->sequence = static_cast<uint64_t>(delivered_);
-        frame->timestampUs = monotonicUs();
-        if (truth_) writeTruth(pose, expr, static_cast<int64_t>(std::llround(
-                                              static_cast<double>(delivered_) * 1e6 / sc_.fps)));
-        ++delivered_;
-        nextDueUs_ = std::max(nextDueUs_, frame->timestampUs - 1000000) +
-                     static_cast<int64_t>(1e6 / sc_.fps);
+        timeline_.deliver(*frame, sc_.fps);
+        if (truth_)
+            writeTruth(n, pose, expr,
+                       static_cast<int64_t>(std::llround(static_cast<double>(n) * 1e6 / sc_.fps)));
         out = std::move(frame);
         return CaptureStatus::Ok;
     }
@@ -256,14 +200,14 @@ private:
         return {};
     }
 
-    void writeTruth(const Pose& pose, const render::HeadExpression& expr, int64_t tUs) {
+    void writeTruth(long frameNo, const Pose& pose, const render::HeadExpression& expr, int64_t tUs) {
         const auto pts = head_->project(pose, expr, sc_.focalPx, sc_.width, sc_.height);
         bool inView = true;
         for (const auto& p : pts)
             inView = inView && std::isfinite(p.x()) && p.x() >= 0 && p.y() >= 0 &&
                      p.x() <= sc_.width - 1 && p.y() <= sc_.height - 1;
         char row[2048];
-        int n = std::snprintf(row, sizeof row, "%ld,%lld,%s", delivered_, static_cast<long long>(tUs),
+        int n = std::snprintf(row, sizeof row, "%ld,%lld,%s", frameNo, static_cast<long long>(tUs),
                               inView ? "TRACK" : "SEARCH");
         if (inView) {
             const EulerDeg e = pose.euler();
@@ -278,26 +222,12 @@ private:
         std::fwrite(row, 1, static_cast<size_t>(n), truth_);
     }
 
-    static void damage(Frame& frame) {
-        frame.corrupt = true;
-        const Plane& y = frame.planes[0];
-        for (int row = frame.height / 2; row < frame.height; ++row)
-            for (int x = 0; x < frame.width; ++x)
-                y.data[row * y.stride + x] = static_cast<uint8_t>((x * 37 + row * 101) & 0xff);
-    }
-
-    static void sleepUntil(int64_t us) {
-        const int64_t now = monotonicUs();
-        if (us > now) std::this_thread::sleep_for(std::chrono::microseconds(us - now));
-    }
-
     std::string uri_;
     Scenario sc_;
     CameraConfig config_;
-    bool consumerPace_;
     bool loop_;
-    Faults faults_;
     std::string assetsDir_;
+    SimTimeline timeline_;  // after uri_, which it copies
 
     RgbImage photo_;
     std::unique_ptr<render::SyntheticHead> head_;
@@ -309,13 +239,6 @@ private:
     std::vector<uint8_t> rgba_;
     FramePool pool_;
     std::FILE* truth_ = nullptr;
-    bool streaming_ = false;
-    long delivered_ = 0;
-    int64_t nextDueUs_ = 0;
-    bool stalled_ = false;
-    int64_t stallUntilUs_ = 0;
-    bool disconnected_ = false;
-    int64_t disconnectedAtUs_ = 0;
     std::string error_;
 };
 
@@ -328,30 +251,18 @@ Result<std::unique_ptr<Camera>> openSyntheticCamera(const Uri& uri, const Camera
                                  "reconnect_ms", "corrupt_at", "assets"});
         !s)
         return fail("camera " + s.error());
-    bool consumer = true;
-    if (auto it = uri.params.find("pace"); it != uri.params.end()) {
-        if (it->second == "realtime")
-            consumer = false;
-        else if (it->second != "consumer")
-            return fail("camera '" + uri.text + "': pace='" + it->second +
-                        "' is not realtime or consumer");
-    }
+    auto consumer = parseSimPace(uri, true);
+    if (!consumer) return fail(consumer.error());
     auto loop = uri.boolParam("loop", false);
-    auto stallAt = uri.intParam("stall_at", -1, 0, 1L << 40);
-    auto stallMs = uri.intParam("stall_ms", 2000, 0, 600000);
-    auto disconnectAt = uri.intParam("disconnect_at", -1, 0, 1L << 40);
-    auto reconnectMs = uri.intParam("reconnect_ms", 1000, 0, 600000);
-    auto corruptAt = uri.intParam("corrupt_at", -1, 0, 1L << 40);
-    for (const std::string* e : {&loop.error(), &stallAt.error(), &stallMs.error(),
-                                 &disconnectAt.error(), &reconnectMs.error(), &corruptAt.error()})
-        if (!e->empty()) return fail("camera " + *e);
+    if (!loop) return fail("camera " + loop.error());
+    auto faults = parseSimFaults(uri);
+    if (!faults) return fail(faults.error());
     auto scenario = loadScenario(uri.path);
     if (!scenario) return fail("camera " + uri.text + ": " + scenario.error());
     std::string assets = defaultAssetsDir();
     if (auto it = uri.params.find("assets"); it != uri.params.end()) assets = it->second;
-    SyntheticCamera::Faults faults{*stallAt, *stallMs, *disconnectAt, *reconnectMs, *corruptAt};
     return std::unique_ptr<Camera>(std::make_unique<SyntheticCamera>(
-        uri.text, std::move(*scenario), config, consumer, *loop, faults, std::move(assets)));
+        uri.text, std::move(*scenario), config, *consumer, *loop, *faults, std::move(assets)));
 }
 
 }  // namespace am::hal

@@ -1,0 +1,128 @@
+#include "sim_timeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+#include <utility>
+
+#include "core/clock.h"
+
+namespace am::hal {
+namespace {
+
+void sleepUntil(int64_t us) {
+    const int64_t now = monotonicUs();
+    if (us > now) std::this_thread::sleep_for(std::chrono::microseconds(us - now));
+}
+
+// What a damaged transfer looks like: the lower part of the image is stripes of
+// garbage, and the device says so.
+void damage(Frame& frame) {
+    frame.corrupt = true;
+    const Plane& y = frame.planes[0];
+    for (int row = frame.height / 2; row < frame.height; ++row)
+        for (int x = 0; x < frame.width; ++x)
+            y.data[row * y.stride + x] = static_cast<uint8_t>((x * 37 + row * 101) & 0xff);
+}
+
+}  // namespace
+
+Result<bool> parseSimPace(const Uri& uri, bool consumerByDefault) {
+    const auto it = uri.params.find("pace");
+    if (it == uri.params.end()) return consumerByDefault;
+    if (it->second == "consumer") return true;
+    if (it->second == "realtime") return false;
+    return fail("camera '" + uri.text + "': pace='" + it->second + "' is not realtime or consumer");
+}
+
+Result<SimFaults> parseSimFaults(const Uri& uri) {
+    auto stallAt = uri.intParam("stall_at", -1, 0, 1L << 40);
+    auto stallMs = uri.intParam("stall_ms", 2000, 0, 600000);
+    auto disconnectAt = uri.intParam("disconnect_at", -1, 0, 1L << 40);
+    auto reconnectMs = uri.intParam("reconnect_ms", 1000, 0, 600000);
+    auto corruptAt = uri.intParam("corrupt_at", -1, 0, 1L << 40);
+    for (const std::string* e : {&stallAt.error(), &stallMs.error(), &disconnectAt.error(),
+                                 &reconnectMs.error(), &corruptAt.error()})
+        if (!e->empty()) return fail("camera " + *e);
+    return SimFaults{*stallAt, *stallMs, *disconnectAt, *reconnectMs, *corruptAt};
+}
+
+SimTimeline::SimTimeline(std::string uri, bool consumerPace, SimFaults faults)
+    : uri_(std::move(uri)), consumerPace_(consumerPace), faults_(faults) {}
+
+int SimTimeline::poolSlots(int bufferCount) const {
+    // Consumer pace hands out one frame at a time; realtime needs one in flight and one to fill.
+    return std::max(consumerPace_ ? 1 : 2, bufferCount);
+}
+
+Status SimTimeline::reconnect() {
+    if (disconnectedAtUs_ != 0) {
+        const int64_t back = disconnectedAtUs_ + faults_.reconnectMs * 1000;
+        if (monotonicUs() < back)
+            return fail("camera " + uri_ + ": device not present (simulated disconnect)");
+        disconnectedAtUs_ = 0;
+    }
+    return {};
+}
+
+void SimTimeline::start() {
+    streaming_ = true;
+    nextDueUs_ = monotonicUs();
+}
+
+CaptureStatus SimTimeline::next(FramePool& pool, int timeoutMs, bool exhausted, FrameRef& frame,
+                                std::string& error) {
+    if (disconnectedAtUs_ != 0 || !streaming_) {
+        error = "camera " + uri_ + ": device disconnected";
+        return disconnectedAtUs_ != 0 ? CaptureStatus::Disconnected : CaptureStatus::Error;
+    }
+    const int64_t now = monotonicUs();
+    const int64_t deadline = now + int64_t{timeoutMs} * 1000;
+    if (stallUntilUs_ != 0) {
+        if (now < stallUntilUs_) {
+            sleepUntil(std::min(deadline, stallUntilUs_));
+            if (monotonicUs() < stallUntilUs_) return CaptureStatus::Timeout;
+        }
+        stallUntilUs_ = 0;
+        nextDueUs_ = monotonicUs();
+    }
+    if (delivered_ == faults_.stallAt && !stalled_) {
+        stalled_ = true;
+        stallUntilUs_ = now + faults_.stallMs * 1000;
+        // The stall starts with this call, which waits it out up to its own timeout.
+        return next(pool, timeoutMs, exhausted, frame, error);
+    }
+    if (delivered_ == faults_.disconnectAt && !disconnected_) {
+        disconnected_ = true;
+        disconnectedAtUs_ = now;
+        streaming_ = false;
+        error = "camera " + uri_ + ": device disconnected (simulated)";
+        return CaptureStatus::Disconnected;
+    }
+    // After the faults, so that one due at the last frame still happens.
+    if (exhausted) return CaptureStatus::EndOfStream;
+
+    if (consumerPace_) {
+        if (!pool.waitAllFree(timeoutMs)) return CaptureStatus::Timeout;
+    } else if (nextDueUs_ > now) {
+        if (nextDueUs_ > deadline) {
+            sleepUntil(deadline);
+            return CaptureStatus::Timeout;
+        }
+        sleepUntil(nextDueUs_);
+    }
+    frame = pool.acquire(std::max<int64_t>(0, (deadline - monotonicUs()) / 1000));
+    if (!frame) return CaptureStatus::Timeout;  // every buffer is held downstream
+    return CaptureStatus::Ok;
+}
+
+void SimTimeline::deliver(Frame& frame, double fps) {
+    if (delivered_ == faults_.corruptAt) damage(frame);
+    frame.sequence = static_cast<uint64_t>(delivered_++);
+    frame.timestampUs = monotonicUs();
+    // Due one period after this frame, but never more than a second of catching up.
+    nextDueUs_ =
+        std::max(nextDueUs_, frame.timestampUs - 1000000) + static_cast<int64_t>(1e6 / fps);
+}
+
+}  // namespace am::hal

@@ -1,0 +1,69 @@
+// SimTimeline: what the simulated cameras (file:, synthetic:) share around making a frame:
+// when the next one is due (pace=realtime|consumer) and the faults a real camera has (stall,
+// disconnect and reconnect, a damaged frame), with the URI parameters that ask for them.
+// The camera only makes the pixels. Fault frame numbers count delivered frames from 0;
+// each fault happens once.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "core/frame.h"
+#include "core/result.h"
+#include "hal/camera.h"
+#include "hal/frame_pool.h"
+#include "hal/uri.h"
+
+namespace am::hal {
+
+struct SimFaults {
+    long stallAt = -1, stallMs = 0;
+    long disconnectAt = -1, reconnectMs = 0;
+    long corruptAt = -1;
+};
+
+// pace=realtime|consumer: true for consumer; absent, `consumerByDefault`.
+Result<bool> parseSimPace(const Uri& uri, bool consumerByDefault);
+// stall_at, stall_ms, disconnect_at, reconnect_ms, corrupt_at.
+Result<SimFaults> parseSimFaults(const Uri& uri);
+
+class SimTimeline {
+public:
+    // `uri` names the camera in error messages.
+    SimTimeline(std::string uri, bool consumerPace, SimFaults faults);
+
+    bool consumerPace() const { return consumerPace_; }
+    // Pool slots for the camera's FramePool given the configured buffer count.
+    int poolSlots(int bufferCount) const;
+    // Frames delivered so far: the next frame's sequence number.
+    long delivered() const { return delivered_; }
+
+    // Camera::start(), before opening anything: refused while the simulated device is away.
+    Status reconnect();
+    // Camera::start(), once open: streaming from now.
+    void start();
+    void stop() { streaming_ = false; }
+
+    // Camera::capture() up to the pixels: plays the faults due, then (unless `exhausted`,
+    // which gives EndOfStream) waits for the frame's time and takes a slot from `pool`.
+    // Ok: `frame` is the slot to fill. Disconnected and Error set `error`.
+    CaptureStatus next(FramePool& pool, int timeoutMs, bool exhausted, FrameRef& frame,
+                       std::string& error);
+    // After the pixels: damages the frame if asked, stamps it and schedules the next one.
+    void deliver(Frame& frame, double fps);
+
+private:
+    std::string uri_;
+    bool consumerPace_;
+    SimFaults faults_;
+
+    bool streaming_ = false;
+    long delivered_ = 0;
+    int64_t nextDueUs_ = 0;
+    bool stalled_ = false;
+    int64_t stallUntilUs_ = 0;
+    bool disconnected_ = false;
+    int64_t disconnectedAtUs_ = 0;
+};
+
+}  // namespace am::hal
