@@ -47,6 +47,9 @@ Pose poseAt(double yaw, double pitch, double roll, const Vec3& T) {
 HeadPoseParams params() {
     HeadPoseParams p;
     p.focalPx = kF;
+    // The scene is an exact circular cylinder whose box (boxFor) spans 0.875 of its width.
+    p.depthRatio = 1;
+    p.faceWidthShare = 0.875;
     return p;
 }
 

@@ -11,9 +11,6 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kI32 = 1 << kIntensityBits;  // fixed-point intensity scale (32)
-// The share of the cylinder's diameter that a face box (the 68 landmarks' bounding box)
-// spans: cheek to cheek is about 140 mm on a head of 160 mm.
-constexpr double kFaceWidthShare = 0.875;
 // A residual below this many grey levels (after brightness matching) is an inlier.
 constexpr double kInlierGrey = 12;
 
@@ -38,6 +35,8 @@ const char* toString(LostReason reason) {
 
 HeadPoseTracker::HeadPoseTracker(const HeadPoseParams& params) : params_(params) {
     params_.levels = std::clamp(params_.levels, 1, 5);
+    params_.depthRatio = std::clamp(params_.depthRatio, 1.0, 2.5);
+    params_.faceWidthShare = std::clamp(params_.faceWidthShare, 0.5, 2.0);
     params_.maxKeyframes = std::clamp(params_.maxKeyframes, 1, 32);
     const size_t n = static_cast<size_t>(std::max(params_.maxPoints, 1));
     allocate(current_);
@@ -88,15 +87,19 @@ Status HeadPoseTracker::init(const Pyramid& frame, const Box& box) {
         return fail("head pose: the pyramid needs gradients (PyramidParams::gradients)");
     if (box.w < 8 || box.h < 8) return fail("head pose: face box too small");
     const GrayView image = frame.level(0);
+    // A face cut by the picture's edge is not a frontal template: the part out of view
+    // comes in as the head moves, and the cut-off template read that as yaw.
+    if (box.x < 0 || box.y < 0 || box.x + box.w > image.width() || box.y + box.h > image.height())
+        return fail("head pose: face box not inside the picture");
     const double f = params_.focalPx, r = params_.radiusMm;
     const double cx = principalX(image.width()), cy = principalY(image.height());
     // Depth of the cylinder axis from the box width, then the axis through the box centre.
-    const double z = f * kFaceWidthShare * 2.0 * r / box.w;
+    const double z = f * params_.faceWidthShare * 2.0 * r / box.w;
     const double u = box.x + box.w * 0.5, v = box.y + box.h * 0.5;
     pose_.R = Mat3::Identity();
     pose_.T = Vec3((u - cx) * z / f, (v - cy) * z / f, z);
     // The face's extent along the axis, measured at the front of the cylinder.
-    const double frontZ = z - r;
+    const double frontZ = z - r * params_.depthRatio;
     yMinMm_ = static_cast<float>(-0.5 * box.h * frontZ / f);
     yMaxMm_ = static_cast<float>(0.5 * box.h * frontZ / f);
 
@@ -112,7 +115,7 @@ Status HeadPoseTracker::init(const Pyramid& frame, const Box& box) {
 
 void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
     const GrayView image = frame.level(0);
-    const double f = params_.focalPx, r = params_.radiusMm;
+    const double f = params_.focalPx, r = params_.radiusMm, k = params_.depthRatio;
     const double cx = principalX(image.width()), cy = principalY(image.height());
     const Pose& pose = t.pose;
     const Mat3 Rt = pose.R.transpose();
@@ -122,7 +125,7 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
     double u0 = image.width(), v0 = image.height(), u1 = 0, v1 = 0;
     for (double a = -params_.faceHalfAngleDeg; a <= params_.faceHalfAngleDeg; a += params_.faceHalfAngleDeg / 2)
         for (const double y : {static_cast<double>(yMinMm_), static_cast<double>(yMaxMm_)}) {
-            const Vec3 Xc = pose.toCamera(Vec3(r * std::sin(a * kDeg), y, -r * std::cos(a * kDeg)));
+            const Vec3 Xc = pose.toCamera(Vec3(r * std::sin(a * kDeg), y, -k * r * std::cos(a * kDeg)));
             if (Xc.z() <= 1) continue;
             const Eigen::Vector2d p = project(Xc, f, cx, cy);
             u0 = std::min(u0, p.x());
@@ -144,18 +147,21 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
     for (double v = v0; v <= v1; v += step)
         for (double u = u0; u <= u1; u += step) {
             if (t.count >= params_.maxPoints) break;
+            // The ray against the elliptic cylinder (x / r)^2 + (z / (k r))^2 = 1: a circle
+            // of radius r once z is divided by k.
             const Vec3 d = Rt * Vec3((u - cx) / f, (v - cy) / f, 1.0);
-            const double a = d.x() * d.x() + d.z() * d.z();
-            const double b = 2 * (origin.x() * d.x() + origin.z() * d.z());
-            const double c = origin.x() * origin.x() + origin.z() * origin.z() - r * r;
+            const double dz = d.z() / k, oz = origin.z() / k;
+            const double a = d.x() * d.x() + dz * dz;
+            const double b = 2 * (origin.x() * d.x() + oz * dz);
+            const double c = origin.x() * origin.x() + oz * oz - r * r;
             const double disc = b * b - 4 * a * c;
             if (a <= 0 || disc < 0) continue;
             const double s = (-b - std::sqrt(disc)) / (2 * a);
             if (s <= 0) continue;
             const Vec3 X = origin + s * d;
             if (X.y() < yMinMm_ || X.y() > yMaxMm_) continue;
-            if (-X.z() / r < cosFace) continue;  // beyond the face, toward the ears
-            const Vec3 normal = pose.R * Vec3(X.x() / r, 0, X.z() / r);
+            if (-X.z() / (k * r) < cosFace) continue;  // beyond the face, toward the ears
+            const Vec3 normal = pose.R * Vec3(X.x(), 0, X.z() / (k * k)).normalized();
             const Vec3 Xc = pose.toCamera(X);
             if (normal.dot(-Xc.normalized()) < cosMax) continue;
             t.points[static_cast<size_t>(t.count++)] = X.cast<float>();
@@ -182,11 +188,12 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
 PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Template& t, Pose& pose) {
     PoseUpdate result;
     const GrayView image0 = frame.level(0);
-    const double f = params_.focalPx, r = params_.radiusMm;
+    const double f = params_.focalPx;
     const double cx = principalX(image0.width()), cy = principalY(image0.height());
     const double cosMax = std::cos(params_.maxNormalAngleDeg * kDeg);
     const int levels = std::min(params_.levels, frame.levels());
-    const float rInv = static_cast<float>(1.0 / r);
+    // The elliptic cylinder's normal at (x, y, z) is along (x, 0, z / k^2).
+    const float normalZ = static_cast<float>(1.0 / (params_.depthRatio * params_.depthRatio));
 
     for (int level = levels - 1; level >= 0; --level) {
         const double scale = 1.0 / (1 << level);
@@ -222,8 +229,8 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
                 weight_[i] = 0;
                 if (!valid_[i]) continue;
                 const Eigen::Vector3f& X = t.points[static_cast<size_t>(k * stride)];
-                // The surface normal (the cylinder's radial direction) against the ray.
-                const Eigen::Vector3f normal = Rf * Eigen::Vector3f(X.x() * rInv, 0, X.z() * rInv);
+                // The surface normal against the ray.
+                const Eigen::Vector3f normal = Rf * Eigen::Vector3f(X.x(), 0, X.z() * normalZ).normalized();
                 const Eigen::Vector3f& Xc = cam_[i];
                 const double c = -normal.dot(Xc) / Xc.norm();
                 if (c < cosMax) continue;
@@ -308,7 +315,8 @@ PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {
     Pose pose = pose_;
     PoseUpdate update = registerTemplate(frame, current_, pose);
 
-    // Drift control: against the nearest key frame when the head is back near it.
+    // Drift control: against a key frame when the head is back near one; the frontal one
+    // (exact by definition) first when it is near, else the nearest.
     int nearest = -1;
     double nearestDeg = 1e9;
     for (int k = 0; k < keyframeCount_; ++k) {
@@ -318,10 +326,18 @@ PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {
             nearest = k;
         }
     }
-    if (nearest >= 0 && nearestDeg < params_.keyframeNearDeg) {
+    const int key = keyframeCount_ > 0 && rotationAngleDeg(pose.R, keyframes_[0].pose.R) < params_.keyframeNearDeg
+                        ? 0
+                        : nearestDeg < params_.keyframeNearDeg ? nearest : -1;
+    if (key >= 0) {
         Pose refined = pose;
-        const PoseUpdate byKey = registerTemplate(frame, keyframes_[static_cast<size_t>(nearest)], refined);
-        if (byKey.points >= 50 && byKey.inlierShare >= update.inlierShare * 0.9) {
+        const PoseUpdate byKey = registerTemplate(frame, keyframes_[static_cast<size_t>(key)], refined);
+        // Taken whenever it is a good registration by the LOST criteria. The key frame is
+        // older than the dynamic template, so it matches the frame less well (lighting,
+        // self-occlusion) even when its pose is better: requiring 0.9 of the dynamic
+        // template's inlier share rejected it on most frames and the pose drifted.
+        if (byKey.points >= 50 && byKey.inlierShare >= params_.minInlierShare &&
+            byKey.correlation >= params_.minCorrelation && byKey.meanResidualGrey <= params_.maxResidualGrey) {
             pose = refined;
             update = byKey;
             update.keyframeUsed = true;
@@ -349,7 +365,9 @@ PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {
     // The dynamic template: the face as this frame shows it, at its estimated pose.
     current_.pose = pose_;
     sampleTemplate(frame, current_);
-    if (nearestDeg > params_.keyframeSpacingDeg && keyframeCount_ < params_.maxKeyframes) {
+    // A new key frame only from a pose just registered against a key frame: one stored at
+    // a drifted pose would pull later frames toward that error.
+    if (update.keyframeUsed && nearestDeg > params_.keyframeSpacingDeg && keyframeCount_ < params_.maxKeyframes) {
         Template& k = keyframes_[static_cast<size_t>(keyframeCount_++)];
         k.pose = pose_;
         sampleTemplate(frame, k);

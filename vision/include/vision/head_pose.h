@@ -1,9 +1,10 @@
 // Head pose from one camera: the cylindrical head model tracker (METHOD.md section 3).
 //
-// The head is a vertical cylinder of radius r in the head frame (axis along y through the
-// origin, the face looking toward -z). At initialisation R = I and T follows from the face
-// box and the focal length. Each frame, the template (points on the cylinder surface with
-// their intensities) is registered to the new image by Gauss-Newton over the twist
+// The head is a vertical cylinder in the head frame (axis along y through the origin, the
+// face looking toward -z) with an elliptic cross-section: half width r across, depthRatio * r
+// toward the face (depthRatio 1: the circular cylinder). At initialisation R = I and T
+// follows from the face box and the focal length. Each frame, the template (points on the
+// cylinder surface with their intensities) is registered to the new image by Gauss-Newton over the twist
 // mu = [wx, wy, wz, tx, ty, tz], coarse to fine on the shared pyramid, with robust (Huber
 // IRLS) and geometric (surface angle, self-occlusion) weights; the pose is composed with
 // the exponential map. The template is then taken again from the new frame at its pose
@@ -35,8 +36,19 @@ using Mat66 = Eigen::Matrix<double, 6, 6>;
 struct HeadPoseParams {
     double focalPx = 500;          // focal length at pyramid level 0       [50, 10000]
     double cx = -1, cy = -1;       // principal point; -1: the image centre
-    double radiusMm = 80;          // cylinder radius                        [40, 150]
-    double faceHalfAngleDeg = 75;  // the template spans this far around the front [20, 89]
+    double radiusMm = 80;          // cylinder half width (radius across)     [40, 150]
+    // The cylinder's depth (front to axis) over its half width. A face is not round: its
+    // centre (eyes, nose, mouth) sits far in front of the axis it turns about, while its
+    // outline barely moves as it turns. A circular cylinder fitted to the face's width
+    // therefore predicts too little parallax between centre and sides, and the tracker
+    // made up for it with yaw (1.5x too much on the synthetic head); 1.6 measured best.
+    double depthRatio = 1.6;       //                                         [1, 2.5]
+    // The share of the cylinder's width that the face box spans. The box (the 68 landmarks'
+    // box, jaw to jaw) is wider than the part of the face that moves like a cylinder, so
+    // the cylinder is fitted narrower than the box: the template then holds the eyes,
+    // nose and mouth, not the cheeks' edge against the background (measured 1.3..1.6).
+    double faceWidthShare = 1.45;  //                                         [0.5, 2]
+    double faceHalfAngleDeg = 60;  // the template spans this far around the front [20, 89]
     int gridStep = 3;              // template spacing in level-0 pixels      [1, 8]
     int maxPoints = 2500;          // template points at most                 [100, 20000]
     int levels = 3;                // pyramid levels used, coarse to fine     [1, 5]
@@ -47,9 +59,14 @@ struct HeadPoseParams {
     double maxResidualGrey = 28;   // mean |residual| above this: LOST        [1, 255]
     double minVisibleShare = 0.5;  // fewer template points in view: LOST     [0, 1]
     double minCorrelation = 0.6;   // template/image correlation below: LOST  [0, 1]
-    double keyframeNearDeg = 12;   // register against a key frame this near  [0, 45]
-    double keyframeSpacingDeg = 15;  // a new key frame this far from the others [5, 90]
-    int maxKeyframes = 7;          // key frames kept                         [1, 32]
+    // Register against a key frame this near. The frontal key frame pulls the pose back
+    // from this far (25 measured; 35 converged to wrong minima on fast turns).
+    double keyframeNearDeg = 25;   //                                         [0, 45]
+    double keyframeSpacingDeg = 20;  // a new key frame this far from the others [5, 90]
+    // Key frames kept, the frontal one included. Further key frames are stored at
+    // estimated poses and so keep those poses' error: on the synthetic scenarios, with up
+    // to 7 the yaw error of slow turns was 2.2 deg against 1.2 with the frontal one alone.
+    int maxKeyframes = 1;          //                                         [1, 32]
 };
 
 // Why a frame was not tracked.
