@@ -338,6 +338,16 @@ PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {
         // template's inlier share rejected it on most frames and the pose drifted.
         if (byKey.points >= 50 && byKey.inlierShare >= params_.minInlierShare &&
             byKey.correlation >= params_.minCorrelation && byKey.meanResidualGrey <= params_.maxResidualGrey) {
+            // A key frame far from the dynamic estimate may have snapped to another minimum
+            // (seen on the BU clip: 20 deg in one frame); a real error is removed just as
+            // well a few degrees per frame, without the avatar's head jumping.
+            const Vec3 w = logSO3(refined.R * pose.R.transpose());
+            const double angleDeg = w.norm() / kDeg;
+            if (angleDeg > params_.maxKeyframeStepDeg) {
+                const double t = params_.maxKeyframeStepDeg / angleDeg;
+                refined.R = orthonormalize(expSO3(t * w) * pose.R);
+                refined.T = pose.T + t * (refined.T - pose.T);
+            }
             pose = refined;
             update = byKey;
             update.keyframeUsed = true;

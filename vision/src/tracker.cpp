@@ -74,9 +74,11 @@ void Tracker::search(const YuvView& frame) {
     result_.confidence = found->score;
     // Start the head model on this frame: the face is taken as frontal (R = I).
     if (!pyramid_.build(frame.y, pyramidParams_)) return;
-    if (!head_.init(pyramid_, found->box)) return;
-    initBox_ = found->box;
+    const Box box = fitToSkin(found->box, frame.y.width());
+    if (!head_.init(pyramid_, box)) return;
+    initBox_ = box;
     initT_ = head_.pose().T;
+    result_.face = box;
     result_.state = TrackState::Track;
     result_.pose = head_.pose();
 }
@@ -95,6 +97,41 @@ void Tracker::track() {
     result_.pose = head_.pose();
     result_.face = projectedBox();
     result_.confidence = static_cast<float>(std::clamp(update.correlation, 0.0, 1.0));
+}
+
+// The head model's size comes from the box width, so the box must span the face from cheek
+// to cheek (the 68-landmark convention it is tuned to), but the detector's best window may
+// hold a margin of background (about 1.35 face widths on the BU clip, 1.1 on the synthetic
+// head). The skin mask knows where the face ends: the median width of the skin run through
+// the box centre over the cheek rows (35-65 % of the height) gives the face's width and
+// centre; the box keeps its vertical centre and aspect. Boxes whose skin is not found, or
+// spans under half or over the whole box, are kept as they are.
+Box Tracker::fitToSkin(const Box& box, int frameWidth) const {
+    const GrayImage& mask = detector_.skinMask();
+    if (mask.empty() || box.w <= 0) return box;
+    const int cell = std::max(1, frameWidth / mask.width());
+    const int mx0 = std::max(0, box.x / cell), mx1 = std::min(mask.width() - 1, (box.x + box.w) / cell);
+    const int cx = std::clamp((box.x + box.w / 2) / cell, mx0, mx1);
+    int widths[64], centres[64], n = 0;
+    for (int k = 0; k < 64 && n < 64; ++k) {
+        const int y = (box.y + box.h * (35 + k * 30 / 63) / 100) / cell;
+        if (y < 0 || y >= mask.height()) continue;
+        const uint8_t* row = mask.row(y);
+        if (!row[cx]) continue;
+        int l = cx, r = cx;
+        while (l > mx0 && row[l - 1]) --l;
+        while (r < mx1 && row[r + 1]) ++r;
+        widths[n] = (r - l + 1) * cell;
+        centres[n] = (l + r + 1) * cell / 2;
+        ++n;
+    }
+    if (n < 8) return box;
+    std::nth_element(widths, widths + n / 2, widths + n);
+    std::nth_element(centres, centres + n / 2, centres + n);
+    const int w = widths[n / 2];
+    if (w < box.w / 2 || w >= box.w) return box;
+    const int h = box.h * w / box.w;
+    return Box{centres[n / 2] - w / 2, box.y + (box.h - h) / 2, w, h};
 }
 
 Box Tracker::projectedBox() const {

@@ -61,11 +61,12 @@ struct HeadPoseParams {
     double minCorrelation = 0.6;   // template/image correlation below: LOST  [0, 1]
     // Register against a key frame this near. The frontal key frame pulls the pose back
     // from this far (25 measured; 35 converged to wrong minima on fast turns).
-    double keyframeNearDeg = 25;   //                                         [0, 45]
+    double keyframeNearDeg = 20;   //                                         [0, 45]
     double keyframeSpacingDeg = 20;  // a new key frame this far from the others [5, 90]
     // Key frames kept, the frontal one included. Further key frames are stored at
     // estimated poses and so keep those poses' error: on the synthetic scenarios, with up
     // to 7 the yaw error of slow turns was 2.2 deg against 1.2 with the frontal one alone.
+    double maxKeyframeStepDeg = 2;  // a key frame moves the pose at most this much a frame [0.1, 45]
     int maxKeyframes = 1;          //                                         [1, 32]
 };
 

@@ -57,6 +57,8 @@ private:
     // The face box of the tracked head: the initial box moved and scaled with the head's
     // projected centre and depth.
     Box projectedBox() const;
+    // The detector's box narrowed to the face's skin at cheek height (see tracker.cpp).
+    Box fitToSkin(const Box& box, int frameWidth) const;
 
     TrackerParams params_;
     FaceDetector detector_;
