@@ -48,7 +48,7 @@ am_test_module(hal am_hal)
 am_test_module(app am_app)
 am_test_module(tools am_core)
 # Whole stages together on the synthetic camera (it draws with Mesa).
-am_test_module(integration am_hal am_vision)
+am_test_module(integration am_hal am_vision am_render)
 # Tests that run the programs as a user would need them built first.
 foreach(t test_app test_hal test_render test_vision test_tools)
   if(TARGET ${t})

@@ -19,65 +19,12 @@
 
 #include "core/features.h"
 #include "core/pose.h"
-#include "hal/camera.h"
-#include "test_data.h"
+#include "synthetic_truth.h"
 #include "vision/head_pose.h"
 #include "vision/pyramid.h"
 
 namespace am::test {
 namespace {
-
-struct TruthRow {
-    bool inView = false;
-    Pose pose;
-    std::array<Eigen::Vector2d, kFeatureCount> points;
-};
-
-std::vector<std::string> split(const std::string& line) {
-    std::vector<std::string> out;
-    size_t start = 0;
-    for (;;) {
-        const size_t c = line.find(',', start);
-        out.push_back(line.substr(start, c - start));
-        if (c == std::string::npos) return out;
-        start = c + 1;
-    }
-}
-
-std::vector<TruthRow> readTruth(const std::string& path) {
-    std::vector<TruthRow> rows;
-    std::ifstream in(path);
-    std::string line;
-    std::getline(in, line);  // header
-    while (std::getline(in, line)) {
-        const auto c = split(line);
-        TruthRow r;
-        r.inView = c.size() > 9 && c[2] == "TRACK";
-        if (r.inView) {
-            r.pose = Pose::fromEuler({std::stod(c[3]), std::stod(c[4]), std::stod(c[5])},
-                                     Vec3(std::stod(c[6]), std::stod(c[7]), std::stod(c[8])));
-            for (int k = 0; k < kFeatureCount; ++k)
-                r.points[static_cast<size_t>(k)] = {std::stod(c[static_cast<size_t>(9 + 2 * k)]),
-                                                    std::stod(c[static_cast<size_t>(10 + 2 * k)])};
-        }
-        rows.push_back(r);
-    }
-    return rows;
-}
-
-// The face box a detector trained on the 68-point boxes gives (jaw to jaw, brows to chin),
-// from the truth's points of a frontal face: 1.55 outer-eye distances wide, centred on the
-// eyes across and on the nose tip down.
-vision::Box faceBox(const TruthRow& t) {
-    const auto& p = t.points;
-    const Eigen::Vector2d r = p[static_cast<size_t>(Feature::REyeOuter)];
-    const Eigen::Vector2d l = p[static_cast<size_t>(Feature::LEyeOuter)];
-    const Eigen::Vector2d nose = p[static_cast<size_t>(Feature::NoseTip)];
-    const double w = 1.55 * (l - r).norm(), h = 1.1 * w;
-    const double cx = 0.5 * (r.x() + l.x()), cy = nose.y();
-    return {static_cast<int>(std::lround(cx - w / 2)), static_cast<int>(std::lround(cy - h / 2)),
-            static_cast<int>(std::lround(w)), static_cast<int>(std::lround(h))};
-}
 
 struct Figures {
     int frames = 0, inView = 0, tracked = 0, lost = 0, inits = 0;
@@ -91,28 +38,11 @@ double wrap(double a) { return a > 180 ? a - 360 : a < -180 ? a + 360 : a; }
 
 Figures runScenario(const std::string& name) {
     Figures fig;
-    const std::string dir = scratchDir("synthetic-pose-" + name);
-    hal::CameraConfig config;
-    config.truthCsv = dir + "/truth.csv";
-    auto cam = hal::openCamera("synthetic:" + dataPath("synthetic/" + name + ".toml"), config);
-    if (!cam) return fig.error = cam.error(), fig;
-    if (auto s = (*cam)->start(); !s) return fig.error = s.error(), fig;
-    const double focal = (*cam)->info().focalPx;
-    // Luma of every frame first: the truth file is complete once the camera stops.
-    std::vector<GrayImage> frames;
-    for (;;) {
-        FrameRef f;
-        const hal::CaptureStatus st = (*cam)->capture(f, 5000);
-        if (st == hal::CaptureStatus::EndOfStream) break;
-        if (st != hal::CaptureStatus::Ok) return fig.error = (*cam)->error(), fig;
-        GrayImage y;
-        extractLuma(*f, y);
-        frames.push_back(std::move(y));
-    }
-    (*cam)->stop();
-    cam->reset();
-    const std::vector<TruthRow> truth = readTruth(config.truthCsv);
-    if (truth.size() != frames.size()) return fig.error = "truth rows != frames", fig;
+    SyntheticRun run = runSyntheticCamera(name);
+    if (!run.error.empty()) return fig.error = run.error, fig;
+    const std::vector<GrayImage>& frames = run.frames;
+    const std::vector<TruthRow>& truth = run.truth;
+    const double focal = run.focalPx;
 
     vision::HeadPoseParams params;
     params.focalPx = focal;

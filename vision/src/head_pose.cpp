@@ -19,6 +19,20 @@ double rotationAngleDeg(const Mat3& a, const Mat3& b) {
     return std::acos(c) / kDeg;
 }
 
+// The ray origin + s * d (head frame) against the elliptic cylinder
+// (x / r)^2 + (z / (k r))^2 = 1, a circle of radius r once z is divided by k: the nearer
+// crossing's s, or -1 when the ray misses it or the crossing is behind the origin.
+double rayCylinder(const Vec3& origin, const Vec3& d, double r, double k) {
+    const double dz = d.z() / k, oz = origin.z() / k;
+    const double a = d.x() * d.x() + dz * dz;
+    const double b = 2 * (origin.x() * d.x() + oz * dz);
+    const double c = origin.x() * origin.x() + oz * oz - r * r;
+    const double disc = b * b - 4 * a * c;
+    if (a <= 0 || disc < 0) return -1;
+    const double s = (-b - std::sqrt(disc)) / (2 * a);
+    return s > 0 ? s : -1;
+}
+
 }  // namespace
 
 const char* toString(LostReason reason) {
@@ -62,6 +76,24 @@ void HeadPoseTracker::allocate(Template& t) const {
 
 Eigen::Vector2d HeadPoseTracker::project(const Vec3& X, double f, double cx, double cy) {
     return {f * X.x() / X.z() + cx, f * X.y() / X.z() + cy};
+}
+
+Eigen::Vector2d HeadPoseTracker::projectHead(const Vec3& pHead, int width, int height) const {
+    return project(pose_.toCamera(pHead), params_.focalPx, principalX(width), principalY(height));
+}
+
+Vec3 HeadPoseTracker::viewRay(const Eigen::Vector2d& uv, int width, int height) const {
+    const double f = params_.focalPx;
+    return Vec3((uv.x() - principalX(width)) / f, (uv.y() - principalY(height)) / f, 1.0);
+}
+
+std::optional<Vec3> HeadPoseTracker::backProject(const Eigen::Vector2d& uv, int width, int height) const {
+    const Mat3 Rt = pose_.R.transpose();
+    const Vec3 origin = -(Rt * pose_.T);
+    const Vec3 d = Rt * viewRay(uv, width, height);
+    const double s = rayCylinder(origin, d, params_.radiusMm, params_.depthRatio);
+    if (s <= 0) return std::nullopt;
+    return origin + s * d;
 }
 
 Mat26 HeadPoseTracker::projectionJacobian(const Vec3& X, double f) {
@@ -147,16 +179,8 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
     for (double v = v0; v <= v1; v += step)
         for (double u = u0; u <= u1; u += step) {
             if (t.count >= params_.maxPoints) break;
-            // The ray against the elliptic cylinder (x / r)^2 + (z / (k r))^2 = 1: a circle
-            // of radius r once z is divided by k.
             const Vec3 d = Rt * Vec3((u - cx) / f, (v - cy) / f, 1.0);
-            const double dz = d.z() / k, oz = origin.z() / k;
-            const double a = d.x() * d.x() + dz * dz;
-            const double b = 2 * (origin.x() * d.x() + oz * dz);
-            const double c = origin.x() * origin.x() + oz * oz - r * r;
-            const double disc = b * b - 4 * a * c;
-            if (a <= 0 || disc < 0) continue;
-            const double s = (-b - std::sqrt(disc)) / (2 * a);
+            const double s = rayCylinder(origin, d, r, k);
             if (s <= 0) continue;
             const Vec3 X = origin + s * d;
             if (X.y() < yMinMm_ || X.y() > yMaxMm_) continue;

@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "core/pose.h"
@@ -105,6 +106,15 @@ public:
     const Pose& pose() const { return pose_; }
     const HeadPoseParams& params() const { return params_; }
     int keyframes() const { return keyframeCount_; }
+
+    // The image point (level 0 of a width x height frame) of a head-frame point at the
+    // current pose.
+    Eigen::Vector2d projectHead(const Vec3& pHead, int width, int height) const;
+    // The camera-frame direction (z = 1) of the ray through image point uv.
+    Vec3 viewRay(const Eigen::Vector2d& uv, int width, int height) const;
+    // Where the ray through image point uv first meets the cylinder at the current pose, in
+    // the head frame (the face side when uv lies on the face), or nothing when it misses.
+    std::optional<Vec3> backProject(const Eigen::Vector2d& uv, int width, int height) const;
 
     // The projection of a camera-frame point X at focal f: u = f * (x, y) / z + c, and its
     // Jacobian with respect to mu at mu = 0 (METHOD.md: F_mu). Public for tests.

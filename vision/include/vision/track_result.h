@@ -23,8 +23,10 @@ struct Box {
 
 struct FeaturePoint {
     float x = 0, y = 0;    // image pixels
-    Vec3 dv = Vec3::Zero();  // expression displacement in the head frame, mm
-    float confidence = 0;  // 0: not tracked
+    // Expression displacement in the head frame, in mm of a face whose outer eye corners are
+    // 90 mm apart (feature_tracker.h), no z part.
+    Vec3 dv = Vec3::Zero();
+    float confidence = 0;  // 0: not tracked; 0.25: re-found from its neighbours; else 0.3..1
 };
 
 struct TrackResult {

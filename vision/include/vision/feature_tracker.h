@@ -1,0 +1,166 @@
+// Facial feature points after initialisation (METHOD.md section 4): tracked each frame with
+// the shared LK, predicted by the head's motion, and turned into expression displacements
+// dv in the head frame with the head motion removed.
+//
+// Init. The 17 points found at detection (landmarks.h) are back-projected onto the head
+// model at the initial pose: each ray meets the cylinder at a point, and the point is moved
+// along its ray to the depth an average face puts that feature at relative to the others
+// (kFeatureDepth below: the nose tip stands out of the face, the inner eye corners sit
+// in it). These are v_0, the neutral face in the head frame.
+//
+// Each frame, with the head pose already registered on the frame:
+//  1. prediction: v_0 + dv of the last frame, placed by the new pose and projected;
+//  2. LK from the last frame's pyramid, from the last positions, starting at the
+//     prediction, with a forward-backward check;
+//  3. near the pose it started at, each point is also tracked from the first frame (the
+//     anchor), so that frame-to-frame drift does not accumulate while the face is near its
+//     neutral view; the anchored result is taken when it agrees with the tracked one;
+//  4. back-projection: the ray through the tracked point meets the feature's plane (through
+//     v_0, facing the head's z axis) at the current pose: v_f = R^-1 (v_p - T), dv = v_f - v_0.
+//     The plane is a choice: one camera sees no depth, so dv has no head-z part and the
+//     unobservable direction cannot drift;
+//  5. outliers (|dv| beyond a share of the eye distance) and LK failures are re-found from
+//     the face geometry: the mean dv of the point's neighbours (its eye, its brow, the
+//     mouth) where they were tracked, else its own last dv fading to neutral; their
+//     confidence is low and LK starts from there on the next frame;
+//  6. smoothing: a One Euro filter per point on dv (Casiez et al. 2012): a low cutoff when
+//     the point is still (jitter removed), rising with its speed (no lag when a mouth
+//     opens or an eye closes).
+//
+// Units: the head tracker's millimetres follow from the head size it assumes, so dv is given
+// in the millimetres of a face whose outer eye corners are kOuterEyeMm apart (an adult's
+// typical 90 mm): the avatar's retargeting scales from there.
+//
+// All buffers are the object's: track() allocates nothing.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "core/features.h"
+#include "core/result.h"
+#include "vision/head_pose.h"
+#include "vision/lk.h"
+#include "vision/pyramid.h"
+#include "vision/track_result.h"
+
+namespace am::vision {
+
+inline constexpr double kOuterEyeMm = 90;
+
+// One Euro filter parameters (per feature point, on dv in head-frame mm).
+struct OneEuroParams {
+    double minCutoffHz = 1.0;  // cutoff of a still point                        [0.01, 30]
+    double beta = 0.3;         // cutoff rise per mm/s of speed                 [0, 10]
+    double dCutoffHz = 1.0;    // cutoff of the speed estimate                  [0.01, 30]
+};
+
+struct FeatureTrackerParams {
+    LkParams lk = defaultLk();
+    // The LK window in units of the outer-eye distance (clamped to 7..31 px): the window
+    // follows the face's size in the picture. Small, because a feature's neighbourhood
+    // does not move with it (the lip moves, the chin below it less): on the synthetic
+    // expressions a 0.22 window followed 54 % of a mouth opening, 0.1 (7 px) 73 %.
+    double windowShare = 0.1;      //                                         [0.05, 1]
+    // Track from the first frame too while the pose is this near its initial one (0: off).
+    double anchorNearDeg = 12;     //                                         [0, 45]
+    // The anchored result is taken when it lies this near the tracked one (px).
+    double anchorAgreePx = 2.0;    //                                         [0.1, 20]
+    // How far each feature can move, as a multiple of a face's range of motion (eye corners
+    // and nose 6 % of the outer-eye distance, lids 12 %, brows 15 %, mouth corners 25 %,
+    // upper lip 20 %, lower lip 45 %): a |dv| beyond it is an outlier.
+    double maxDvScale = 1.0;       //                                         [0.2, 5]
+    // A point whose surface (an average face's normal there) is seen more obliquely than
+    // this is re-found from its neighbours instead of tracked.
+    double maxViewAngleDeg = 75;   //                                         [30, 90]
+    OneEuroParams smoothing;
+    bool smooth = true;
+    // Take the head pose's remaining error out of dv, from the points an expression hardly
+    // moves (eye corners, nose tip).
+    bool stabilise = true;
+
+    static LkParams defaultLk() {
+        LkParams p;
+        p.maxLevel = 2;
+        p.forwardBackward = true;
+        p.fbThreshold = 1.0f;
+        p.maxResidual = 40;
+        return p;
+    }
+};
+
+// A One Euro filter on a 3-vector: one cutoff for the three components, from the
+// vector's speed.
+class OneEuroFilter3 {
+public:
+    void reset() { primed_ = false; }
+    Vec3 filter(const Vec3& x, double dtS, const OneEuroParams& p);
+
+private:
+    Vec3 x_ = Vec3::Zero();
+    Vec3 dx_ = Vec3::Zero();
+    bool primed_ = false;
+};
+
+// Per-point flags of the last frame (for tests and the stats).
+enum class FeatureStatus : uint8_t { Tracked, Anchored, Refound };
+
+class FeatureTracker {
+public:
+    explicit FeatureTracker(const FeatureTrackerParams& params = {});
+
+    // Starts on the frame the head tracker was initialised on: `points` are the 17 feature
+    // points in that frame (core/features.h order). Fails when a point's ray misses the
+    // head model or the points are degenerate (eyes on top of each other).
+    Status init(const Pyramid& frame, const HeadPoseTracker& head,
+                const std::array<Eigen::Vector2f, kFeatureCount>& points);
+
+    // Tracks the points from `prev` (the last frame given) to `next`, the head pose being
+    // already registered on `next`. dtS: time since the last frame. Writes x, y, dv and
+    // confidence of every point.
+    void track(const Pyramid& prev, const Pyramid& next, const HeadPoseTracker& head, double dtS,
+               std::array<FeaturePoint, kFeatureCount>& out);
+
+    // The initial points as a result (dv 0), for the frame init() was called on.
+    void initial(std::array<FeaturePoint, kFeatureCount>& out) const;
+
+    bool initialised() const { return initialised_; }
+    void reset() { initialised_ = false; }
+    const FeatureTrackerParams& params() const { return params_; }
+    // The neutral points v_0 (head frame, mm) and the head's outer-eye distance (mm).
+    const std::array<Vec3, kFeatureCount>& neutral() const { return v0_; }
+    double eyeDistanceMm() const { return eyeDistMm_; }
+    const std::array<FeatureStatus, kFeatureCount>& status() const { return flags_; }
+
+private:
+    // Whether point i faces the camera within maxViewAngleDeg at this pose.
+    bool visible(int i, const Pose& pose) const;
+    void stabilise(const std::array<bool, kFeatureCount>& ok, std::array<Vec3, kFeatureCount>& dv) const;
+    // dv of image point uv at the current pose: the ray against point i's plane.
+    bool displacement(int i, const HeadPoseTracker& head, const Eigen::Vector2f& uv, int width, int height,
+                      Vec3& dv) const;
+
+    FeatureTrackerParams params_;
+    LkTracker lk_;
+    Pyramid anchor_;  // the first frame
+    Pose anchorPose_;
+    bool initialised_ = false;
+    double eyeDistMm_ = 0;
+    std::array<Vec3, kFeatureCount> v0_{};
+    std::array<Vec3, kFeatureCount> dv_{};        // last dv, unsmoothed
+    std::array<Vec3, kFeatureCount> dvSmooth_{};
+    std::array<OneEuroFilter3, kFeatureCount> filters_{};
+    std::array<FeatureStatus, kFeatureCount> flags_{};
+    std::array<Eigen::Vector2f, kFeatureCount> anchorPts_{};  // positions in the first frame
+    std::array<Eigen::Vector2f, kFeatureCount> prevPts_{};
+    std::array<Eigen::Vector2f, kFeatureCount> nextPts_{};
+    std::array<Eigen::Vector2f, kFeatureCount> anchorNext_{};
+    std::array<LkStatus, kFeatureCount> lkStatus_{};
+    std::array<LkStatus, kFeatureCount> anchorStatus_{};
+    std::array<float, kFeatureCount> residual_{};
+    std::array<float, kFeatureCount> anchorResidual_{};
+};
+
+}  // namespace am::vision
