@@ -1,5 +1,9 @@
 # One Google Benchmark program per bench/bench_*.cpp. OpenCV and dlib appear here only as
 # the peers we measure against; they are never linked into the firmware.
+# dlib (Debian libdlib-dev, model in libdlib-data) is the peer of bench_landmarks only; when
+# it is absent that bench builds without its dlib part.
+pkg_check_modules(DLIB QUIET dlib-1)
+find_file(AM_DLIB_SHAPE_MODEL shape_predictor_68_face_landmarks.dat PATHS /usr/share/dlib)
 file(GLOB AM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 foreach(source ${AM_BENCH_SOURCES})
   get_filename_component(name ${source} NAME_WE)
@@ -14,5 +18,10 @@ foreach(source ${AM_BENCH_SOURCES})
     AM_HAAR_CASCADE="${AM_HAAR_CASCADE}")
   if(OpenCV_FOUND)
     target_compile_definitions(${name} PRIVATE AM_HAVE_OPENCV)
+  endif()
+  if(name STREQUAL "bench_landmarks" AND DLIB_FOUND AND AM_DLIB_SHAPE_MODEL)
+    # DLIB_LDFLAGS, not an imported target: that would drop the absolute BLAS/LAPACK paths.
+    target_link_libraries(${name} PRIVATE ${DLIB_LDFLAGS})
+    target_compile_definitions(${name} PRIVATE AM_HAVE_DLIB AM_DLIB_SHAPE_MODEL="${AM_DLIB_SHAPE_MODEL}")
   endif()
 endforeach()

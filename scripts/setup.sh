@@ -15,6 +15,7 @@ packages=(
   # tests and benchmarks (references and tools, never linked into the firmware)
   googletest libgtest-dev libgmock-dev libbenchmark-dev ffmpeg
   libopencv-core-dev libopencv-imgproc-dev libopencv-video-dev libopencv-objdetect-dev opencv-data
+  libdlib-dev libdlib-data
   valgrind
 )
 

@@ -46,7 +46,7 @@ am_test_module(vision am_vision ${AM_TEST_OPENCV})
 am_test_module(render am_render am_hal)
 am_test_module(hal am_hal)
 am_test_module(app am_app)
-am_test_module(tools am_core)
+am_test_module(tools am_core am_vision)
 # Whole stages together on the synthetic camera (it draws with Mesa).
 am_test_module(integration am_hal am_vision am_render)
 # Tests that run the programs as a user would need them built first.

@@ -8,24 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "assets.h"
 #include "command.h"
 #include "core/image_io.h"
 #include "vision/face_detector.h"
 
 namespace am::tool {
 namespace {
-
-// The shipped assets: --assets DIR, else $AM_ASSET_DIR, else ./assets, else the install dir.
-std::string findAsset(const std::string& dir, const std::string& name) {
-    if (!dir.empty()) return dir + "/" + name;  // an explicit folder is used as given
-    std::vector<std::string> dirs;
-    if (const char* env = std::getenv("AM_ASSET_DIR")) dirs.emplace_back(env);
-    dirs.emplace_back("assets");
-    dirs.emplace_back("/usr/share/avatar-mirror/assets");
-    for (const std::string& d : dirs)
-        if (std::filesystem::exists(d + "/" + name)) return d + "/" + name;
-    return (dirs.front()) + "/" + name;
-}
 
 void drawBox(RgbImage& img, const vision::Box& b, uint8_t r, uint8_t g, uint8_t bl, int t) {
     auto put = [&](int x, int y) {

@@ -1,0 +1,699 @@
+// 68-point facial landmarks by a supervised-descent cascade (Xiong & De la Torre, "Supervised
+// Descent Method", CVPR 2013), sized for the 20 labelled faces we have.
+//
+// Geometry. Everything is normalised to the face box: a shape is 68 points in box units
+// (u = (x - x0) / w with x0 = box.x - 0.5, the left edge of the box's first pixel; likewise
+// v), and the image is resampled once per fit into a canonical crop in which the box is
+// canonical x canonical pixels with a margin around it. So the descriptors, the regressors
+// and the training targets do not depend on the face's size in the picture; a 40 px face
+// and a 400 px one look the same to the cascade. Shrinking crops are area-averaged first
+// (integer blocks), then bilinearly sampled, so big faces do not alias.
+//
+// Descriptor. In the crop, the gradient (central differences) of every pixel votes its
+// magnitude into `bins` signed orientation channels (split linearly between the two nearest
+// bins); each channel gets an integral image. Around each current point, cells x cells
+// square cells each give one histogram: a cell sum is four bilinear look-ups of the integral
+// images, which is the exact area integral of the piecewise-constant channel over a cell at
+// a sub-pixel position, so the descriptor moves smoothly with the point (SDM needs that: it
+// learns a linearised descent direction). Each point's histogram block is normalised by
+// sqrt(|h|^2 + eps^2), eps = 0.2 x the mean block norm of the face: contrast does not matter,
+// and flat skin does not blow its noise up to unit length. Cells are large at the first
+// stage (the start can be 15% of the box away) and shrink at later stages.
+//
+// Regressors. Stage s: shape += B_s^T (W_s^T phi(shape) + b_s), where B_s are the first
+// `modes` principal directions of the stage's training targets (true shape - current shape)
+// and W_s their ridge regression on the descriptors (Eigen, the dual N x N system when there
+// are fewer samples than descriptor dimensions). Regressing a few directions, not 136
+// coordinates, keeps the model small and the updates shape-like with so few faces.
+//
+// Training data (trainLandmarks): every face, and its mirror image (a reflected crop frame
+// plus the left/right permutation of the points, kIbug68Mirror), from many random boxes:
+// the landmark box shifted, scaled, stretched and rotated as a detector's box would be. The
+// weights are quantised (int8 or int16, one scale per mode) before each stage's training
+// shapes are updated, so the trained cascade is exactly what a reload gives.
+//
+// Runtime cost (per face): the crop resample (C^2 bilinear samples, C = canonical + 2 margin,
+// plus an area pass over the box region when it shrinks), C^2 gradients and bins x C^2
+// integral-image adds, then per stage 68 x (cells + 1)^2 x bins bilinear look-ups and a
+// descriptor x modes matrix-vector product. No allocation: every buffer is sized at load.
+// Accuracy and time as measured: assets/README-vision.md ("landmarks.bin").
+#include "vision/landmarks.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "core/image_io.h"
+#include "vision/asset_file.h"
+
+namespace am::vision {
+namespace {
+
+constexpr int kPoints = 68;
+constexpr int kCoords = 2 * kPoints;
+constexpr int kMaxBins = 16;
+constexpr int kMaxCells = 4;
+
+// atan2 in [-pi, pi] to about 0.004 rad (a polynomial on the first octant): exact angles do
+// not matter for histograms of 8 to 16 bins, and it keeps the per-pixel work cheap.
+float fastAtan2(float y, float x) {
+    const float ax = std::fabs(x), ay = std::fabs(y);
+    const float mx = std::max(ax, ay);
+    if (mx == 0) return 0;
+    const float t = std::min(ax, ay) / mx;
+    constexpr float kPi4 = std::numbers::pi_v<float> / 4;
+    float a = kPi4 * t + 0.273f * t * (1 - t);
+    if (ay > ax) a = std::numbers::pi_v<float> / 2 - a;
+    if (x < 0) a = std::numbers::pi_v<float> - a;
+    return y < 0 ? -a : a;
+}
+
+// Deterministic uniform in [-1, 1] (std:: distributions differ between library versions).
+struct Rng {
+    uint64_t state;
+    explicit Rng(uint32_t seed) : state(0x9E3779B97F4A7C15ull ^ seed) {}
+    uint32_t next() {  // splitmix64
+        uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+        return static_cast<uint32_t>((z ^ (z >> 31)) >> 32);
+    }
+    float symmetric() { return static_cast<float>(next() >> 8) * (2.0f / 16777216.0f) - 1.0f; }
+};
+
+}  // namespace
+
+std::array<Eigen::Vector2f, kFeatureCount> featurePoints(const Shape68& shape) {
+    std::array<Eigen::Vector2f, kFeatureCount> out;
+    for (int i = 0; i < kFeatureCount; ++i) {
+        const Ibug68Source s = kFeatureFromIbug68[i];
+        out[i] = 0.5f * (shape[s.a] + shape[s.b]);
+    }
+    return out;
+}
+
+float landmarkNme(const Shape68& estimate, const Shape68& truth, std::span<const int> points) {
+    const float iod = (truth[36] - truth[45]).norm();
+    if (!(iod > 0)) return 0;
+    double sum = 0;
+    int n = 0;
+    auto add = [&](int i) {
+        sum += (estimate[i] - truth[i]).norm();
+        ++n;
+    };
+    if (points.empty())
+        for (int i = 0; i < kPoints; ++i) add(i);
+    else
+        for (int i : points) add(i);
+    return n ? static_cast<float>(sum / n) / iod : 0.0f;
+}
+
+bool LandmarkDetector::loaded() const { return !stages_.empty() && !mean_.empty(); }
+
+void LandmarkDetector::allocateScratch() {
+    const int c = cropSize();
+    shrunk_.assign(static_cast<size_t>(3 * c) * (3 * c), 0);
+    crop_.assign(static_cast<size_t>(c) * c, 0);
+    integral_.assign(static_cast<size_t>(c + 1) * (c + 1) * bins_, 0.0f);
+    descriptor_.assign(descriptorSize(), 0.0f);
+    int modes = 1;
+    for (const Stage& s : stages_) modes = std::max(modes, s.modes);
+    modes_.assign(modes, 0.0f);
+    shape_.assign(kCoords, 0.0f);
+    rawNorm_.assign(kPoints, 0.0f);
+}
+
+bool LandmarkDetector::prepareCrop(GrayView grey, const Frame& frame) {
+    const int c = cropSize();
+    const int W = grey.width(), H = grey.height();
+    // The image region the crop covers (its corner pixels' outer edges), clipped.
+    float minX = 1e30f, minY = 1e30f, maxX = -1e30f, maxY = -1e30f;
+    for (float qy : {-0.5f, c - 0.5f})
+        for (float qx : {-0.5f, c - 0.5f}) {
+            const Eigen::Vector2f p = frame.a * Eigen::Vector2f(qx, qy) + frame.t;
+            minX = std::min(minX, p.x());
+            maxX = std::max(maxX, p.x());
+            minY = std::min(minY, p.y());
+            maxY = std::max(maxY, p.y());
+        }
+    if (!(maxX >= 0 && maxY >= 0 && minX <= W - 1 && minY <= H - 1)) return false;
+    const int x0 = std::clamp(static_cast<int>(std::floor(minX)), 0, W - 1);
+    const int x1 = std::clamp(static_cast<int>(std::ceil(maxX)), 0, W - 1);
+    const int y0 = std::clamp(static_cast<int>(std::floor(minY)), 0, H - 1);
+    const int y1 = std::clamp(static_cast<int>(std::ceil(maxY)), 0, H - 1);
+    // Shrink by k x k blocks when one crop pixel spans k or more image pixels.
+    const float step = std::min(frame.a.col(0).norm(), frame.a.col(1).norm());
+    const int k = std::clamp(static_cast<int>(std::floor(step)), 1, 64);
+    const int sw = (x1 - x0 + k) / k, sh = (y1 - y0 + k) / k;
+    const size_t need = static_cast<size_t>(sw) * sh;
+    if (need > shrunk_.size()) shrunk_.resize(need);  // only a rotated training frame gets here
+    for (int j = 0; j < sh; ++j) {
+        const int ya = y0 + j * k, yb = std::min(ya + k, y1 + 1);
+        uint8_t* dst = shrunk_.data() + static_cast<size_t>(j) * sw;
+        if (k == 1) {
+            std::copy_n(grey.row(ya) + x0, sw, dst);
+            continue;
+        }
+        for (int i = 0; i < sw; ++i) {
+            const int xa = x0 + i * k, xb = std::min(xa + k, x1 + 1);
+            uint32_t sum = 0;
+            for (int y = ya; y < yb; ++y) {
+                const uint8_t* row = grey.row(y);
+                for (int x = xa; x < xb; ++x) sum += row[x];
+            }
+            const uint32_t n = static_cast<uint32_t>((yb - ya) * (xb - xa));
+            dst[i] = static_cast<uint8_t>((sum + n / 2) / n);
+        }
+    }
+    // Bilinear samples of the shrunk region at every crop pixel (edges replicated). Shrunk
+    // pixel i covers image pixels x0 + k i .. x0 + k i + k - 1: its centre is at
+    // x0 + k i + (k - 1) / 2.
+    const float inv = 1.0f / static_cast<float>(k);
+    const float offX = x0 + 0.5f * static_cast<float>(k - 1), offY = y0 + 0.5f * static_cast<float>(k - 1);
+    const Eigen::Vector2f dx = frame.a.col(0) * inv;
+    for (int j = 0; j < c; ++j) {
+        const Eigen::Vector2f p0 = frame.a * Eigen::Vector2f(0.0f, static_cast<float>(j)) + frame.t;
+        float sx = (p0.x() - offX) * inv, sy = (p0.y() - offY) * inv;
+        uint8_t* out = crop_.data() + static_cast<size_t>(j) * c;
+        for (int i = 0; i < c; ++i, sx += dx.x(), sy += dx.y()) {
+            const float cx = std::clamp(sx, 0.0f, static_cast<float>(sw - 1));
+            const float cy = std::clamp(sy, 0.0f, static_cast<float>(sh - 1));
+            const int ix = std::min(static_cast<int>(cx), sw - 2 < 0 ? 0 : sw - 2);
+            const int iy = std::min(static_cast<int>(cy), sh - 2 < 0 ? 0 : sh - 2);
+            const float fx = sw > 1 ? cx - static_cast<float>(ix) : 0.0f;
+            const float fy = sh > 1 ? cy - static_cast<float>(iy) : 0.0f;
+            const uint8_t* r0 = shrunk_.data() + static_cast<size_t>(iy) * sw + ix;
+            const uint8_t* r1 = sh > 1 ? r0 + sw : r0;
+            const int dxs = sw > 1 ? 1 : 0;
+            const float top = r0[0] + fx * static_cast<float>(r0[dxs] - r0[0]);
+            const float bot = r1[0] + fx * static_cast<float>(r1[dxs] - r1[0]);
+            out[i] = static_cast<uint8_t>(std::lround(top + fy * (bot - top)));
+        }
+    }
+    // Orientation channels and their integral images, channel-interleaved: entry
+    // ((y * (c + 1)) + x) * bins + b sums channel b over crop pixels [0, x) x [0, y).
+    const int nb = bins_;
+    const size_t rowLen = static_cast<size_t>(c + 1) * nb;
+    std::fill_n(integral_.begin(), rowLen, 0.0f);
+    const float binScale = static_cast<float>(nb) / (2.0f * std::numbers::pi_v<float>);
+    for (int y = 0; y < c; ++y) {
+        float acc[kMaxBins] = {};
+        const float* above = integral_.data() + static_cast<size_t>(y) * rowLen;
+        float* row = integral_.data() + static_cast<size_t>(y + 1) * rowLen;
+        std::fill_n(row, nb, 0.0f);
+        const uint8_t* cur = crop_.data() + static_cast<size_t>(y) * c;
+        const uint8_t* up = y > 0 ? cur - c : cur;
+        const uint8_t* down = y + 1 < c ? cur + c : cur;
+        for (int x = 0; x < c; ++x) {
+            if (x > 0 && x + 1 < c && y > 0 && y + 1 < c) {
+                const float gx = static_cast<float>(cur[x + 1]) - static_cast<float>(cur[x - 1]);
+                const float gy = static_cast<float>(down[x]) - static_cast<float>(up[x]);
+                const float mag = std::sqrt(gx * gx + gy * gy);
+                if (mag > 0) {
+                    float pos = fastAtan2(gy, gx) * binScale;
+                    if (pos < 0) pos += static_cast<float>(nb);
+                    int b0 = static_cast<int>(pos);
+                    const float f = pos - static_cast<float>(b0);
+                    if (b0 >= nb) b0 -= nb;
+                    const int b1 = b0 + 1 == nb ? 0 : b0 + 1;
+                    acc[b0] += mag * (1 - f);
+                    acc[b1] += mag * f;
+                }
+            }
+            const float* a = above + static_cast<size_t>(x + 1) * nb;
+            float* o = row + static_cast<size_t>(x + 1) * nb;
+            for (int b = 0; b < nb; ++b) o[b] = a[b] + acc[b];
+        }
+    }
+    return true;
+}
+
+void LandmarkDetector::describe(std::span<const float> shape, float cell, std::span<float> out) {
+    const int c = cropSize(), nb = bins_, nc = cells_;
+    const int stride = (c + 1) * nb;
+    const int block = nc * nc * nb;
+    const float lim = static_cast<float>(c);
+    // Integral-image value of every channel at a continuous crop position (pixel centres at
+    // integers, so table index = position + 0.5), bilinear, clamped to the crop.
+    auto lookup = [&](float x, float y, float* v) {
+        const float tx = std::clamp(x + 0.5f, 0.0f, lim), ty = std::clamp(y + 0.5f, 0.0f, lim);
+        const int ix = std::min(static_cast<int>(tx), c - 1), iy = std::min(static_cast<int>(ty), c - 1);
+        const float fx = tx - static_cast<float>(ix), fy = ty - static_cast<float>(iy);
+        const float* p00 = integral_.data() + static_cast<size_t>(iy) * stride + static_cast<size_t>(ix) * nb;
+        const float* p01 = p00 + nb;
+        const float* p10 = p00 + stride;
+        const float* p11 = p10 + nb;
+        const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy, w11 = fx * fy;
+        for (int b = 0; b < nb; ++b) v[b] = w00 * p00[b] + w01 * p01[b] + w10 * p10[b] + w11 * p11[b];
+    };
+    const float half = 0.5f * cell * static_cast<float>(nc);
+    const float scale = static_cast<float>(canonical_), off = static_cast<float>(margin_);
+    float corner[(kMaxCells + 1) * (kMaxCells + 1)][kMaxBins];
+    double normSum = 0;
+    for (int n = 0; n < kPoints; ++n) {
+        const float qx = off + scale * shape[2 * n], qy = off + scale * shape[2 * n + 1];
+        for (int b = 0; b <= nc; ++b)
+            for (int a = 0; a <= nc; ++a)
+                lookup(qx - half + cell * static_cast<float>(a), qy - half + cell * static_cast<float>(b),
+                       corner[b * (nc + 1) + a]);
+        float* h = out.data() + static_cast<size_t>(n) * block;
+        float norm2 = 0;
+        for (int b = 0; b < nc; ++b)
+            for (int a = 0; a < nc; ++a) {
+                const float* c00 = corner[b * (nc + 1) + a];
+                const float* c01 = corner[b * (nc + 1) + a + 1];
+                const float* c10 = corner[(b + 1) * (nc + 1) + a];
+                const float* c11 = corner[(b + 1) * (nc + 1) + a + 1];
+                float* o = h + (b * nc + a) * nb;
+                for (int k = 0; k < nb; ++k) {
+                    o[k] = std::max(0.0f, c11[k] - c01[k] - c10[k] + c00[k]);
+                    norm2 += o[k] * o[k];
+                }
+            }
+        rawNorm_[n] = std::sqrt(norm2);
+        normSum += rawNorm_[n];
+    }
+    const float eps = 0.2f * static_cast<float>(normSum / kPoints) + 1e-3f;
+    for (int n = 0; n < kPoints; ++n) {
+        const float inv = 1.0f / std::sqrt(rawNorm_[n] * rawNorm_[n] + eps * eps);
+        float* h = out.data() + static_cast<size_t>(n) * block;
+        for (int k = 0; k < block; ++k) h[k] *= inv;
+    }
+}
+
+void LandmarkDetector::applyStage(const Stage& stage, std::span<const float> descriptor,
+                                  std::span<float> shape) {
+    const int m = stage.modes, d = descriptorSize();
+    float* y = modes_.data();
+    std::copy_n(stage.bias.data(), m, y);
+    const float* w = stage.weights.data();
+    for (int i = 0; i < d; ++i, w += m) {
+        const float x = descriptor[i];
+        for (int j = 0; j < m; ++j) y[j] += x * w[j];
+    }
+    const float* basis = stage.basis.data();
+    for (int j = 0; j < m; ++j, basis += kCoords)
+        for (int i = 0; i < kCoords; ++i) shape[i] += y[j] * basis[i];
+    // A point far outside the crop sees only replicated edge pixels; keep it in reach.
+    const float lo = -static_cast<float>(margin_) / static_cast<float>(canonical_), hi = 1 - lo;
+    for (int i = 0; i < kCoords; ++i) shape[i] = std::clamp(shape[i], lo, hi);
+}
+
+Shape68 LandmarkDetector::meanShapeIn(const Box& face) const {
+    Shape68 out{};
+    if (mean_.size() != kCoords) return out;
+    for (int n = 0; n < kPoints; ++n)
+        out[n] = {static_cast<float>(face.x) - 0.5f + mean_[2 * n] * static_cast<float>(face.w),
+                  static_cast<float>(face.y) - 0.5f + mean_[2 * n + 1] * static_cast<float>(face.h)};
+    return out;
+}
+
+Status LandmarkDetector::fit(GrayView grey, const Box& face, Shape68& out) {
+    if (!loaded()) return fail("landmarks: no model loaded");
+    if (grey.empty()) return fail("landmarks: empty image");
+    if (face.w < 8 || face.h < 8)
+        return fail("landmarks: face box " + std::to_string(face.w) + "x" + std::to_string(face.h) +
+                    " is too small (at least 8x8)");
+    // At least half of the box must be inside the image: beyond that the crop is mostly
+    // replicated edge pixels and the fit is a guess.
+    const long ix = std::max(0, std::min(face.x + face.w, grey.width()) - std::max(face.x, 0));
+    const long iy = std::max(0, std::min(face.y + face.h, grey.height()) - std::max(face.y, 0));
+    if (2 * ix * iy < static_cast<long>(face.w) * face.h)
+        return fail("landmarks: face box " + std::to_string(face.x) + "," + std::to_string(face.y) + " " +
+                    std::to_string(face.w) + "x" + std::to_string(face.h) + " is mostly outside the " +
+                    std::to_string(grey.width()) + "x" + std::to_string(grey.height()) + " image");
+    float x0 = static_cast<float>(face.x) - 0.5f, y0 = static_cast<float>(face.y) - 0.5f;
+    float w = static_cast<float>(face.w), h = static_cast<float>(face.h);
+    for (int pass = 0; pass < passes_; ++pass) {
+        if (pass > 0) {
+            // Re-box: the next pass starts from the bounding box of this pass's points, which
+            // is much nearer the true landmark box than a detector's box is.
+            float ax = 1e30f, ay = 1e30f, bx = -1e30f, by = -1e30f;
+            for (const Eigen::Vector2f& p : out) {
+                ax = std::min(ax, p.x());
+                bx = std::max(bx, p.x());
+                ay = std::min(ay, p.y());
+                by = std::max(by, p.y());
+            }
+            if (!(bx - ax >= 8 && by - ay >= 8)) break;
+            x0 = ax - 0.5f;
+            y0 = ay - 0.5f;
+            w = bx - ax;
+            h = by - ay;
+        }
+        Frame frame;
+        const float sx = w / static_cast<float>(canonical_), sy = h / static_cast<float>(canonical_);
+        frame.a = Eigen::Vector2f(sx, sy).asDiagonal();
+        frame.t = {x0 - static_cast<float>(margin_) * sx, y0 - static_cast<float>(margin_) * sy};
+        if (!prepareCrop(grey, frame)) return fail("landmarks: face box is outside the image");
+        std::copy(mean_.begin(), mean_.end(), shape_.begin());
+        for (const Stage& stage : stages_) {
+            describe(shape_, stage.cell, descriptor_);
+            applyStage(stage, descriptor_, shape_);
+        }
+        for (int n = 0; n < kPoints; ++n) out[n] = {x0 + shape_[2 * n] * w, y0 + shape_[2 * n + 1] * h};
+    }
+    return {};
+}
+
+// Payload (version 1), little-endian:
+//   u16 canonical, margin, cells, bins, stages, weight bits (8 or 16), passes
+//   f32 x 136 mean shape (box units, x y interleaved)
+//   per stage: f32 cell, u16 modes, f32 x modes x 136 basis, f32 x modes bias,
+//              f32 x modes weight scales, int8/int16 x descriptor x modes weights (row-major)
+std::vector<uint8_t> LandmarkDetector::toBytes() const {
+    ByteWriter w;
+    w.u16(static_cast<uint16_t>(canonical_));
+    w.u16(static_cast<uint16_t>(margin_));
+    w.u16(static_cast<uint16_t>(cells_));
+    w.u16(static_cast<uint16_t>(bins_));
+    w.u16(static_cast<uint16_t>(stages_.size()));
+    w.u16(static_cast<uint16_t>(weightBits_));
+    w.u16(static_cast<uint16_t>(passes_));
+    for (float v : mean_) w.f32(v);
+    const int d = descriptorSize();
+    const float qmax = weightBits_ == 8 ? 127.0f : 32767.0f;
+    for (const Stage& s : stages_) {
+        w.f32(s.cell);
+        w.u16(static_cast<uint16_t>(s.modes));
+        for (float v : s.basis) w.f32(v);
+        for (float v : s.bias) w.f32(v);
+        std::vector<float> scale(s.modes, 0.0f);
+        for (int i = 0; i < d; ++i)
+            for (int j = 0; j < s.modes; ++j)
+                scale[j] = std::max(scale[j], std::fabs(s.weights[static_cast<size_t>(i) * s.modes + j]));
+        for (float& v : scale) {
+            v = v > 0 ? v / qmax : 1.0f;
+            w.f32(v);
+        }
+        for (int i = 0; i < d; ++i)
+            for (int j = 0; j < s.modes; ++j) {
+                const long q = std::lround(s.weights[static_cast<size_t>(i) * s.modes + j] / scale[j]);
+                if (weightBits_ == 8)
+                    w.u8(static_cast<uint8_t>(static_cast<int8_t>(std::clamp(q, -127L, 127L))));
+                else
+                    w.i16(static_cast<int16_t>(std::clamp(q, -32767L, 32767L)));
+            }
+    }
+    return w.bytes();
+}
+
+Result<LandmarkDetector> LandmarkDetector::fromBytes(std::span<const uint8_t> payload,
+                                                     const std::string& name) {
+    ByteReader r(payload);
+    LandmarkDetector m;
+    m.canonical_ = r.u16();
+    m.margin_ = r.u16();
+    m.cells_ = r.u16();
+    m.bins_ = r.u16();
+    const int stages = r.u16();
+    m.weightBits_ = r.u16();
+    m.passes_ = r.u16();
+    if (!r.ok()) return fail(name + ": landmark model header truncated");
+    if (m.canonical_ < 24 || m.canonical_ > 160 || m.margin_ < 4 || m.margin_ > 64 || m.cells_ < 1 ||
+        m.cells_ > kMaxCells || m.bins_ < 4 || m.bins_ > kMaxBins || stages < 1 || stages > 10 ||
+        (m.weightBits_ != 8 && m.weightBits_ != 16) || m.passes_ < 1 || m.passes_ > 3)
+        return fail(name + ": landmark model header is implausible (crop " + std::to_string(m.canonical_) +
+                    ", cells " + std::to_string(m.cells_) + ", bins " + std::to_string(m.bins_) +
+                    ", stages " + std::to_string(stages) + ")");
+    m.mean_.resize(kCoords);
+    for (float& v : m.mean_) v = r.f32();
+    const int d = m.descriptorSize();
+    const float span = static_cast<float>(m.margin_) / static_cast<float>(m.canonical_);
+    for (int s = 0; s < stages; ++s) {
+        Stage st;
+        st.cell = r.f32();
+        st.modes = r.u16();
+        if (!r.ok()) return fail(name + ": landmark model truncated in stage " + std::to_string(s));
+        if (!(st.cell >= 0.5f && st.cell <= 64.0f) || st.modes < 1 || st.modes > kCoords)
+            return fail(name + ": landmark stage " + std::to_string(s) + " is implausible (cell " +
+                        std::to_string(st.cell) + ", modes " + std::to_string(st.modes) + ")");
+        const size_t need = static_cast<size_t>(st.modes) * (kCoords + 2) * 4 +
+                            static_cast<size_t>(d) * st.modes * (m.weightBits_ / 8);
+        if (r.remaining() < need)
+            return fail(name + ": landmark model truncated in stage " + std::to_string(s));
+        st.basis.resize(static_cast<size_t>(st.modes) * kCoords);
+        for (float& v : st.basis) v = r.f32();
+        st.bias.resize(st.modes);
+        for (float& v : st.bias) v = r.f32();
+        std::vector<float> scale(st.modes);
+        for (float& v : scale) {
+            v = r.f32();
+            if (!std::isfinite(v) || v <= 0 || v > 1e3f)
+                return fail(name + ": landmark stage " + std::to_string(s) + " has a bad weight scale");
+        }
+        st.weights.resize(static_cast<size_t>(d) * st.modes);
+        for (int i = 0; i < d; ++i)
+            for (int j = 0; j < st.modes; ++j) {
+                const float q = m.weightBits_ == 8 ? static_cast<float>(static_cast<int8_t>(r.u8()))
+                                                   : static_cast<float>(r.i16());
+                st.weights[static_cast<size_t>(i) * st.modes + j] = q * scale[j];
+            }
+        for (float v : st.basis)
+            if (!std::isfinite(v) || std::fabs(v) > 1.001f)
+                return fail(name + ": landmark stage " + std::to_string(s) + " has a bad shape basis");
+        for (float v : st.bias)
+            if (!std::isfinite(v) || std::fabs(v) > 10.0f)
+                return fail(name + ": landmark stage " + std::to_string(s) + " has a bad bias");
+        m.stages_.push_back(std::move(st));
+    }
+    if (!r.ok()) return fail(name + ": landmark model truncated");
+    if (r.remaining() != 0)
+        return fail(name + ": landmark model has " + std::to_string(r.remaining()) + " unexpected trailing bytes");
+    for (float v : m.mean_)
+        if (!std::isfinite(v) || v < -span || v > 1 + span)
+            return fail(name + ": landmark mean shape is implausible");
+    m.allocateScratch();
+    return m;
+}
+
+Result<LandmarkDetector> LandmarkDetector::load(const std::string& path) {
+    auto payload = readAssetFile(path, kKind, kVersion);
+    if (!payload) return fail(payload.error());
+    return fromBytes(*payload, path);
+}
+
+Status LandmarkDetector::save(const std::string& path) const {
+    if (!loaded()) return fail(path + ": no landmark model to save");
+    return writeAssetFile(path, kKind, kVersion, toBytes());
+}
+
+// ---- training ----
+
+namespace {
+
+struct TrainFace {
+    int image;                   // index into the loaded images
+    std::array<float, kCoords> points;  // image pixels
+};
+
+}  // namespace
+
+Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images,
+                                        const LandmarkTrainParams& p) {
+    if (p.stages < 1 || p.stages > 10) return fail("train-landmarks: stages must be 1..10");
+    if (p.perturbations < 1 || p.perturbations > 1000) return fail("train-landmarks: perturbations must be 1..1000");
+    if (p.modes < 1 || p.modes > kCoords) return fail("train-landmarks: modes must be 1..136");
+    if (!(p.ridge > 0)) return fail("train-landmarks: ridge must be > 0");
+    if (p.canonical < 24 || p.canonical > 160 || p.margin < 4 || p.margin > 64 || p.cells < 1 ||
+        p.cells > kMaxCells || p.bins < 4 || p.bins > kMaxBins || !(p.cellFirst >= 1 && p.cellFirst <= 32) ||
+        !(p.cellLast >= 1 && p.cellLast <= 32) || (p.weightBits != 8 && p.weightBits != 16) || p.passes < 1 || p.passes > 3)
+        return fail("train-landmarks: descriptor parameters out of range");
+    if (!(p.shift >= 0 && p.shift <= 0.5f) || !(p.scale >= 0 && p.scale <= 0.5f) ||
+        !(p.aspect >= 0 && p.aspect <= 0.3f) || !(p.rotateDeg >= 0 && p.rotateDeg <= 45))
+        return fail("train-landmarks: perturbation parameters out of range");
+
+    // Grey images and the faces with 68 points.
+    std::vector<GrayImage> greys;
+    std::vector<TrainFace> faces;
+    for (const LabelledImage& li : images) {
+        bool any = false;
+        for (const LabelledFace& f : li.faces) any = any || f.points.size() == kPoints;
+        if (!any) continue;
+        auto g = loadGray(li.path);
+        if (!g) return fail("train-landmarks: " + g.error());
+        greys.push_back(std::move(*g));
+        for (const LabelledFace& f : li.faces) {
+            if (f.points.size() != kPoints) continue;
+            TrainFace t;
+            t.image = static_cast<int>(greys.size()) - 1;
+            for (int n = 0; n < kPoints; ++n) {
+                t.points[2 * n] = f.points[n][0];
+                t.points[2 * n + 1] = f.points[n][1];
+            }
+            faces.push_back(t);
+        }
+    }
+    if (faces.size() < 2) return fail("train-landmarks: need at least 2 faces with 68 points, got " +
+                                      std::to_string(faces.size()));
+
+    LandmarkDetector m;
+    m.canonical_ = p.canonical;
+    m.margin_ = p.margin;
+    m.cells_ = p.cells;
+    m.bins_ = p.bins;
+    m.weightBits_ = p.weightBits;
+    m.passes_ = p.passes;
+    const int copies = p.mirror ? 2 : 1;
+    const int samples = static_cast<int>(faces.size()) * copies * p.perturbations;
+    const int d = m.descriptorSize();
+    const int c = m.cropSize();
+    const float S = static_cast<float>(p.canonical), M = static_cast<float>(p.margin);
+
+    // Mean shape: every face (and mirror) in its own landmark box.
+    m.mean_.assign(kCoords, 0.0f);
+    for (const TrainFace& f : faces) {
+        float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+        for (int n = 0; n < kPoints; ++n) {
+            x0 = std::min(x0, f.points[2 * n]);
+            x1 = std::max(x1, f.points[2 * n]);
+            y0 = std::min(y0, f.points[2 * n + 1]);
+            y1 = std::max(y1, f.points[2 * n + 1]);
+        }
+        const float w = std::max(1.0f, x1 - x0), h = std::max(1.0f, y1 - y0);
+        for (int copy = 0; copy < copies; ++copy)
+            for (int n = 0; n < kPoints; ++n) {
+                const int dst = copy ? kIbug68Mirror[n] : n;
+                float u = (f.points[2 * n] - x0) / w;
+                if (copy) u = 1 - u;
+                m.mean_[2 * dst] += u;
+                m.mean_[2 * dst + 1] += (f.points[2 * n + 1] - y0) / h;
+            }
+    }
+    for (float& v : m.mean_) v /= static_cast<float>(faces.size() * copies);
+    m.allocateScratch();
+
+    // Samples: a perturbed crop frame each, the crop pixels and the true shape in it.
+    Rng rng(p.seed);
+    std::vector<uint8_t> crops(static_cast<size_t>(samples) * c * c);
+    Eigen::MatrixXf truth(samples, kCoords), current(samples, kCoords);
+    int si = 0;
+    for (const TrainFace& f : faces) {
+        float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+        for (int n = 0; n < kPoints; ++n) {
+            x0 = std::min(x0, f.points[2 * n]);
+            x1 = std::max(x1, f.points[2 * n]);
+            y0 = std::min(y0, f.points[2 * n + 1]);
+            y1 = std::max(y1, f.points[2 * n + 1]);
+        }
+        // The box a detector would give, as fit() reads an integer box (left edge x - 0.5).
+        const float bw = std::max(8.0f, x1 - x0), bh = std::max(8.0f, y1 - y0);
+        const Eigen::Vector2f centre(x0 - 0.5f + 0.5f * bw, y0 - 0.5f + 0.5f * bh);
+        for (int copy = 0; copy < copies; ++copy)
+            for (int k = 0; k < p.perturbations; ++k, ++si) {
+                const float s = 1 + p.scale * rng.symmetric();
+                const float asp = 1 + p.aspect * rng.symmetric();
+                const float dx = p.shift * rng.symmetric(), dy = p.shift * rng.symmetric();
+                const float th = p.rotateDeg * std::numbers::pi_v<float> / 180.0f * rng.symmetric();
+                const float w = bw * s * asp, h = bh * s / asp;
+                Eigen::Matrix2f rot;
+                rot << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
+                LandmarkDetector::Frame fr;
+                fr.a = rot * Eigen::Vector2f(copy ? -w / S : w / S, h / S).asDiagonal();
+                const Eigen::Vector2f cc = centre + Eigen::Vector2f(dx * bw, dy * bh);
+                fr.t = cc - fr.a * Eigen::Vector2f(M + 0.5f * S, M + 0.5f * S);
+                if (!m.prepareCrop(greys[f.image].view(), fr))
+                    return fail("train-landmarks: a face box lies outside its image");
+                std::copy(m.crop_.begin(), m.crop_.end(), crops.begin() + static_cast<std::ptrdiff_t>(si) * c * c);
+                const Eigen::Matrix2f ainv = fr.a.inverse();
+                for (int n = 0; n < kPoints; ++n) {
+                    const Eigen::Vector2f q =
+                        ainv * (Eigen::Vector2f(f.points[2 * n], f.points[2 * n + 1]) - fr.t);
+                    const int dst = copy ? kIbug68Mirror[n] : n;
+                    truth(si, 2 * dst) = (q.x() - M) / S;
+                    truth(si, 2 * dst + 1) = (q.y() - M) / S;
+                }
+                for (int i = 0; i < kCoords; ++i) current(si, i) = m.mean_[i];
+            }
+    }
+
+    // The crop_ -> integral_ part of prepareCrop for a stored crop: resample an identity
+    // frame of the stored crop itself (exact: k = 1, integer sample positions).
+    auto loadCrop = [&](int i) {
+        const GrayView view(crops.data() + static_cast<size_t>(i) * c * c, c, c, c);
+        LandmarkDetector::Frame id;
+        (void)m.prepareCrop(view, id);
+    };
+
+    auto meanError = [&]() {  // mean point error in box units
+        double e = 0;
+        for (int i = 0; i < samples; ++i)
+            for (int n = 0; n < kPoints; ++n)
+                e += std::hypot(truth(i, 2 * n) - current(i, 2 * n), truth(i, 2 * n + 1) - current(i, 2 * n + 1));
+        return e / (static_cast<double>(samples) * kPoints);
+    };
+    if (p.verbose)
+        std::printf("train-landmarks: %zu faces, %d samples, descriptor %d; start error %.4f box\n",
+                    faces.size(), samples, d, meanError());
+
+    Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> X(samples, d);
+    std::vector<float> row(kCoords);
+    for (int s = 0; s < p.stages; ++s) {
+        LandmarkDetector::Stage st;
+        st.cell = p.stages == 1 ? p.cellFirst
+                                : p.cellFirst + (p.cellLast - p.cellFirst) * static_cast<float>(s) /
+                                                    static_cast<float>(p.stages - 1);
+        for (int i = 0; i < samples; ++i) {
+            loadCrop(i);
+            for (int k = 0; k < kCoords; ++k) row[k] = current(i, k);
+            m.describe(row, st.cell, m.descriptor_);
+            X.row(i) = Eigen::Map<const Eigen::RowVectorXf>(m.descriptor_.data(), d);
+        }
+        // Targets and their principal directions (uncentred: the mean update matters too).
+        const Eigen::MatrixXd Y = (truth - current).cast<double>();
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> pca(Y.transpose() * Y);
+        if (pca.info() != Eigen::Success) return fail("train-landmarks: PCA of the targets failed");
+        st.modes = p.modes;
+        Eigen::MatrixXd B(st.modes, kCoords);
+        for (int j = 0; j < st.modes; ++j) B.row(j) = pca.eigenvectors().col(kCoords - 1 - j).transpose();
+        const Eigen::MatrixXd Ym = Y * B.transpose();  // samples x modes
+        // Ridge regression on centred descriptors; the bias absorbs the means.
+        const Eigen::RowVectorXd mx = X.cast<double>().colwise().mean();
+        const Eigen::RowVectorXd my = Ym.colwise().mean();
+        Eigen::MatrixXf Xc = X;  // column-major for the products
+        Xc.rowwise() -= mx.cast<float>();
+        const Eigen::MatrixXd Yc = Ym.rowwise() - my;
+        const double lambda = static_cast<double>(p.ridge) * samples;
+        Eigen::MatrixXd Wd;
+        if (samples < d) {  // dual: W = Xc^T (Xc Xc^T + lambda I)^-1 Yc
+            Eigen::MatrixXd K = (Xc * Xc.transpose()).cast<double>();
+            K.diagonal().array() += lambda;
+            const Eigen::LLT<Eigen::MatrixXd> llt(K);
+            if (llt.info() != Eigen::Success) return fail("train-landmarks: ridge system is singular");
+            const Eigen::MatrixXf A = llt.solve(Yc).cast<float>();
+            Wd = (Xc.transpose() * A).cast<double>();
+        } else {
+            Eigen::MatrixXd K = (Xc.transpose() * Xc).cast<double>();
+            K.diagonal().array() += lambda;
+            const Eigen::LLT<Eigen::MatrixXd> llt(K);
+            if (llt.info() != Eigen::Success) return fail("train-landmarks: ridge system is singular");
+            Wd = llt.solve((Xc.transpose() * Yc.cast<float>()).cast<double>());
+        }
+        const Eigen::RowVectorXd bias = my - mx * Wd;
+        st.weights.resize(static_cast<size_t>(d) * st.modes);
+        for (int i = 0; i < d; ++i)
+            for (int j = 0; j < st.modes; ++j) st.weights[static_cast<size_t>(i) * st.modes + j] = static_cast<float>(Wd(i, j));
+        st.bias.resize(st.modes);
+        for (int j = 0; j < st.modes; ++j) st.bias[j] = static_cast<float>(bias[j]);
+        st.basis.resize(static_cast<size_t>(st.modes) * kCoords);
+        for (int j = 0; j < st.modes; ++j)
+            for (int k = 0; k < kCoords; ++k) st.basis[static_cast<size_t>(j) * kCoords + k] = static_cast<float>(B(j, k));
+        m.stages_.push_back(std::move(st));
+        // Quantise as the file stores it, then move the training shapes with that stage.
+        auto reloaded = LandmarkDetector::fromBytes(m.toBytes(), "train-landmarks");
+        if (!reloaded) return fail(reloaded.error());
+        m.stages_.back() = reloaded->stages_.back();
+        m.allocateScratch();
+        for (int i = 0; i < samples; ++i) {
+            for (int k = 0; k < kCoords; ++k) row[k] = current(i, k);
+            m.applyStage(m.stages_.back(), std::span<const float>(X.data() + static_cast<size_t>(i) * d, d), row);
+            for (int k = 0; k < kCoords; ++k) current(i, k) = row[k];
+        }
+        if (p.verbose) std::printf("train-landmarks: stage %d (cell %.1f px): error %.4f box\n", s, m.stages_.back().cell, meanError());
+    }
+    return m;
+}
+
+}  // namespace am::vision
