@@ -14,60 +14,22 @@
 namespace {
 
 using namespace am;
-constexpr int kW = 640, kH = 480;
-constexpr double kF = 500;
+constexpr double kF = test::CylinderPair::kF;
 
-// The 17 feature points of an average face (MediaPipe canonical mesh) in outer-eye
-// distances from the eye centres, y down.
-constexpr double kLayout[kFeatureCount][2] = {
-    {-0.500, -0.003}, {-0.209, 0.006}, {-0.360, -0.034}, {-0.360, 0.034},  //
-    {0.500, -0.003},  {0.209, 0.006},  {0.360, -0.034},  {0.360, 0.034},   //
-    {-0.717, -0.241}, {-0.157, -0.267}, {0.717, -0.241}, {0.157, -0.267},  //
-    {-0.276, 0.785},  {0.276, 0.785},  {0.000, 0.680},   {0.000, 0.900},   //
-    {0.000, 0.349},
-};
-
-struct Fixture {
-    GrayImage a, b;
-    vision::Pyramid pa, pb;
-    Fixture() {
-        const Vec3 T(0, 0, 600);
-        a = test::renderCylinder({Pose::fromEuler({0, 0, 0}, T)}, kW, kH, kF, 80);
-        b = test::renderCylinder({Pose::fromEuler({3, -2, 1}, T + Vec3(3, -2, 5))}, kW, kH, kF, 80);
-        vision::PyramidParams p;
-        p.gradients = true;
-        (void)pa.build(a.view(), p);
-        (void)pb.build(b.view(), p);
-    }
-    vision::Box box() const {
-        const int w = static_cast<int>(kF * 0.875 * 160 / 600);
-        return {kW / 2 - w / 2, kH / 2 - w * 11 / 20, w, w * 11 / 10};
-    }
-    std::array<Eigen::Vector2f, kFeatureCount> points() const {
-        const vision::Box fb = box();
-        const double eye = fb.w / 1.55, cx = fb.x + fb.w / 2.0, cy = fb.y + fb.h * 0.35;
-        std::array<Eigen::Vector2f, kFeatureCount> p;
-        for (int i = 0; i < kFeatureCount; ++i)
-            p[static_cast<size_t>(i)] = Eigen::Vector2f(static_cast<float>(cx + kLayout[i][0] * eye),
-                                                        static_cast<float>(cy + kLayout[i][1] * eye));
-        return p;
-    }
-};
-
-Fixture& fixture() {
-    static Fixture f;
+test::CylinderPair& fixture() {
+    static test::CylinderPair f;
     return f;
 }
 
 void featureStep(benchmark::State& state, bool affine) {
-    Fixture& f = fixture();
+    test::CylinderPair& f = fixture();
     vision::HeadPoseParams hp;
     hp.focalPx = kF;
     vision::HeadPoseTracker head(hp);
     vision::FeatureTrackerParams fp;
     fp.lk.affine = affine;
     vision::FeatureTracker features(fp);
-    if (!head.init(f.pa, f.box()) || !features.init(f.pa, head, f.points())) {
+    if (!head.init(f.pa, f.box()) || !features.init(f.pa, head, f.featurePoints())) {
         state.SkipWithError("init failed");
         return;
     }

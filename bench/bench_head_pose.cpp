@@ -11,26 +11,9 @@
 namespace {
 
 using namespace am;
-constexpr int kW = 640, kH = 480;
-constexpr double kF = 500;
+constexpr double kF = test::CylinderPair::kF;
 
-struct Fixture {
-    GrayImage a, b;
-    vision::Pyramid pa, pb;
-    Fixture() {
-        const Vec3 T(0, 0, 600);
-        a = test::renderCylinder({Pose::fromEuler({0, 0, 0}, T)}, kW, kH, kF, 80);
-        b = test::renderCylinder({Pose::fromEuler({3, -2, 1}, T + Vec3(3, -2, 5))}, kW, kH, kF, 80);
-        vision::PyramidParams p;
-        p.gradients = true;
-        (void)pa.build(a.view(), p);
-        (void)pb.build(b.view(), p);
-    }
-    vision::Box box() const {
-        const int w = static_cast<int>(kF * 0.875 * 160 / 600);
-        return {kW / 2 - w / 2, kH / 2 - w * 11 / 20, w, w * 11 / 10};
-    }
-};
+using Fixture = test::CylinderPair;
 
 Fixture& fixture() {
     static Fixture f;

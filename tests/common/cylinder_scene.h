@@ -4,10 +4,14 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
+#include "core/features.h"
 #include "core/image.h"
 #include "core/pose.h"
+#include "vision/pyramid.h"
+#include "vision/track_result.h"
 
 namespace am::test {
 
@@ -52,5 +56,50 @@ inline GrayImage renderCylinder(const Scene& s, int w, int h, double f, double r
         }
     return image;
 }
+
+// The 17 feature points of an average face (MediaPipe canonical mesh), in outer-eye
+// distances from the eye centres, x right, y down (core/features.h order).
+inline constexpr double kAverageFaceLayout[kFeatureCount][2] = {
+    {-0.500, -0.003}, {-0.209, 0.006}, {-0.360, -0.034}, {-0.360, 0.034},  //
+    {0.500, -0.003},  {0.209, 0.006},  {0.360, -0.034},  {0.360, 0.034},   //
+    {-0.717, -0.241}, {-0.157, -0.267}, {0.717, -0.241}, {0.157, -0.267},  //
+    {-0.276, 0.785},  {0.276, 0.785},  {0.000, 0.680},   {0.000, 0.900},   //
+    {0.000, 0.349},
+};
+
+// Two frames of the cylinder 600 mm from a 640x480 camera with f = 500 px, the second 3 deg
+// and a few mm away from the first (benchmarks alternate between them so that every call
+// tracks a real motion), with their pyramids (gradients on), the face box a detector would
+// give (117 px wide) and the feature points of an average face in it.
+struct CylinderPair {
+    static constexpr int kW = 640, kH = 480;
+    static constexpr double kF = 500;
+    GrayImage a, b;
+    vision::Pyramid pa, pb;
+
+    explicit CylinderPair(int maxLevel = 3) {
+        const Vec3 T(0, 0, 600);
+        a = renderCylinder({Pose::fromEuler({0, 0, 0}, T)}, kW, kH, kF, 80);
+        b = renderCylinder({Pose::fromEuler({3, -2, 1}, T + Vec3(3, -2, 5))}, kW, kH, kF, 80);
+        vision::PyramidParams p;
+        p.gradients = true;
+        p.maxLevel = maxLevel;
+        (void)pa.build(a.view(), p);
+        (void)pb.build(b.view(), p);
+    }
+    static vision::Box box() {
+        const int w = static_cast<int>(kF * 0.875 * 160 / 600);
+        return {kW / 2 - w / 2, kH / 2 - w * 11 / 20, w, w * 11 / 10};
+    }
+    static std::array<Eigen::Vector2f, kFeatureCount> featurePoints() {
+        const vision::Box fb = box();
+        const double eye = fb.w / 1.55, cx = fb.x + fb.w / 2.0, cy = fb.y + fb.h * 0.35;
+        std::array<Eigen::Vector2f, kFeatureCount> p;
+        for (int i = 0; i < kFeatureCount; ++i)
+            p[static_cast<size_t>(i)] = Eigen::Vector2f(static_cast<float>(cx + kAverageFaceLayout[i][0] * eye),
+                                                        static_cast<float>(cy + kAverageFaceLayout[i][1] * eye));
+        return p;
+    }
+};
 
 }  // namespace am::test

@@ -17,18 +17,9 @@
 namespace am::vision {
 namespace {
 
-constexpr int kW = 640, kH = 480;
-constexpr double kF = 500;
+constexpr int kW = test::CylinderPair::kW, kH = test::CylinderPair::kH;
+constexpr double kF = test::CylinderPair::kF;
 constexpr size_t kN = static_cast<size_t>(kFeatureCount);
-
-// The 17 points of an average face (outer-eye distances from the eye centres, y down).
-constexpr double kLayout[kFeatureCount][2] = {
-    {-0.500, -0.003}, {-0.209, 0.006}, {-0.360, -0.034}, {-0.360, 0.034},  //
-    {0.500, -0.003},  {0.209, 0.006},  {0.360, -0.034},  {0.360, 0.034},   //
-    {-0.717, -0.241}, {-0.157, -0.267}, {0.717, -0.241}, {0.157, -0.267},  //
-    {-0.276, 0.785},  {0.276, 0.785},  {0.000, 0.680},   {0.000, 0.900},   //
-    {0.000, 0.349},
-};
 
 struct Scene {
     GrayImage image;
@@ -41,12 +32,8 @@ struct Scene {
         p.gradients = true;
         p.maxLevel = 2;
         (void)pyramid.build(image.view(), p);
-        const int w = static_cast<int>(kF * 0.875 * 160 / 600);
-        box = {kW / 2 - w / 2, kH / 2 - w * 11 / 20, w, w * 11 / 10};
-        const double eye = box.w / 1.55, cx = box.x + box.w / 2.0, cy = box.y + box.h * 0.35;
-        for (size_t i = 0; i < kN; ++i)
-            points[i] = Eigen::Vector2f(static_cast<float>(cx + kLayout[i][0] * eye),
-                                        static_cast<float>(cy + kLayout[i][1] * eye));
+        box = test::CylinderPair::box();
+        points = test::CylinderPair::featurePoints();
     }
     void rebuild() {
         PyramidParams p;
@@ -101,6 +88,7 @@ TEST(FeatureTracker, ImageShiftBecomesDisplacementOnEachPointsPlane) {
     FeatureTrackerParams params;
     params.smooth = false;
     params.anchorNearDeg = 0;
+    params.stabilise = false;  // it would take the common shift for a pose error (below)
     FeatureTracker features(params);
     ASSERT_TRUE(features.init(a.pyramid, head, a.points));
     std::array<FeaturePoint, kN> out{};
@@ -116,9 +104,28 @@ TEST(FeatureTracker, ImageShiftBecomesDisplacementOnEachPointsPlane) {
     }
 }
 
+// The same shift with the stabilisation on: every point moved alike, the eye corners and
+// the nose with them, which is the head pose being wrong by a small motion, not an
+// expression: it is taken out of every point (the 2 px were worth 2.5 mm).
+TEST(FeatureTracker, StabilisationTakesOutWhatThePoseMissed) {
+    Scene a(frontal());
+    Scene b(shifted(a.image, 2));
+    HeadPoseTracker head(headParams());
+    ASSERT_TRUE(head.init(a.pyramid, a.box));
+    FeatureTrackerParams params;
+    params.smooth = false;
+    params.anchorNearDeg = 0;
+    FeatureTracker features(params);
+    ASSERT_TRUE(features.init(a.pyramid, head, a.points));
+    std::array<FeaturePoint, kN> out{};
+    features.track(a.pyramid, b.pyramid, head, 1.0 / 30, out);
+    for (size_t i = 0; i < kN; ++i) EXPECT_LT(out[i].dv.norm(), 0.1) << kFeatureNames[i];
+}
+
 // A flat patch over the nose tip in the next frame: LK finds no texture there, the point
 // is re-found from the head model (the nose has no neighbours: its last dv, here 0) with a
-// low confidence, and the others are unaffected.
+// low confidence, and the others are unaffected. (The stabilisation then works from the
+// four eye corners alone.)
 TEST(FeatureTracker, UntrackablePointIsRefoundWithLowConfidence) {
     Scene a(frontal());
     Scene b(frontal());
@@ -135,8 +142,8 @@ TEST(FeatureTracker, UntrackablePointIsRefoundWithLowConfidence) {
     const size_t k = static_cast<size_t>(Feature::NoseTip);
     EXPECT_EQ(features.status()[k], FeatureStatus::Refound);
     EXPECT_FLOAT_EQ(out[k].confidence, 0.25f);
-    EXPECT_LT(out[k].dv.norm(), 1e-9);
-    EXPECT_NEAR(out[k].x, nose.x(), 0.01);
+    EXPECT_LT(out[k].dv.norm(), 0.05);  // its last dv, 0, less the stabilisation's few um
+    EXPECT_NEAR(out[k].x, nose.x(), 0.03);
     int refound = 0;
     for (const FeatureStatus s : features.status()) refound += s == FeatureStatus::Refound;
     EXPECT_EQ(refound, 1);
