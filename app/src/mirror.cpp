@@ -107,6 +107,9 @@ public:
         trackerParams.focalPx = config_.tracker.focalPx;
         trackerParams.headRadiusMm = config_.tracker.headRadiusMm;
         trackerParams.detector.eigenCount = config_.tracker.eigenCount;
+        trackerParams.features.smooth = config_.features.smoothing;
+        trackerParams.features.smoothing = {config_.features.minCutoffHz, config_.features.beta,
+                                            config_.features.dCutoffHz};
         auto tracker = vision::Tracker::create(assets, trackerParams);
         if (!tracker) return failWith(tracker.error());
         tracker_ = std::move(*tracker);

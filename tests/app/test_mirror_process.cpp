@@ -182,17 +182,44 @@ TEST(MirrorProcess, FollowsTheSyntheticHeadAsTheTruthSays) {
     std::printf("%s", e.out.c_str());
     auto v = test::parseEvalOutput(e.out);
     EXPECT_EQ(v["frames_in_view"], 120);
-    EXPECT_GE(v["track_share"], 0.95) << "found on the first frames and kept";
-    // One LOST allowed: the detector's best window on the first frame can be the evenly lit
-    // neck, which the head tracker gives up on the next frame ("too few face points").
-    EXPECT_LE(v["frames_lost"], 1);
-    // Measured: yaw 5.4, pitch 0.8, roll 0.3 deg. Issue 5's 1.5 deg target is NOT met end to
-    // end (the tracker alone reaches 2.4/0.6/0.4 from a landmark box, tests/integration):
-    // the yaw bound is the measured figure + 25 %.
-    EXPECT_LT(v["yaw_mae_deg"], 6.7);
+    EXPECT_GE(v["track_share"], 0.99) << "found on the first frame and kept";
+    // The detector's best window on the first frame is the evenly lit neck; its fitted
+    // landmarks have no dark eyes (eye contrast 0.007), so the tracker takes the next
+    // candidate, the face, and never loses it.
+    EXPECT_EQ(v["frames_lost"], 0);
+    // Measured: yaw 1.67, pitch 1.19, roll 0.43 deg (yaw 5.4 while the neck was taken on the
+    // first frame). Issue 5's 1.5 deg target is NOT met end to end on yaw: the bound is the
+    // measured figure + 25 %.
+    EXPECT_LT(v["yaw_mae_deg"], 2.1);
     EXPECT_LT(v["pitch_mae_deg"], 1.5);
     EXPECT_LT(v["roll_mae_deg"], 1.5);
+    // The feature points through +-45 deg of yaw: measured 2.4 px mean, NME 0.059.
+    EXPECT_EQ(v["point_samples"], 17 * v["frames_compared"]);
+    EXPECT_LT(v["point_nme"], 0.075);
     EXPECT_TRUE(std::filesystem::exists(dir + "/plot.png"));
+}
+
+// The feature points end to end: detected by the landmark model in the detector's box on
+// the first frame, tracked through the expressions (mouth, smile, brows, eyes, then with
+// +-30 deg yaw) and written to the track CSV, scored by avatar-tool eval against the
+// projected truth. Measured: 2.5 px mean, NME 0.045 (outer-eye distance ~54 px). The
+// synthetic head's photo is one of the landmark model's 20 training faces, so this is not
+// a held-out figure (tests/vision/test_landmarks.cpp holds faces out).
+TEST(MirrorProcess, TracksTheFeaturePointsOfTheSyntheticExpressions) {
+    const std::string dir = test::scratchDir("mirror_expressions");
+    const auto r = mirror({"--camera", "synthetic:" + test::dataPath("synthetic/expressions.toml"),
+                           "--display", "none", "--track-csv", dir + "/track.csv", "--truth-csv",
+                           dir + "/truth.csv"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto e = test::runProcess({AM_TOOL_EXE, "eval", dir + "/track.csv", dir + "/truth.csv"});
+    ASSERT_EQ(e.exitCode, 0) << e.err;
+    std::printf("%s", e.out.c_str());
+    auto v = test::parseEvalOutput(e.out);
+    EXPECT_GE(v["track_share"], 0.95);
+    // Every tracked frame carries all 17 points.
+    EXPECT_EQ(v["point_samples"], 17 * v["frames_compared"]);
+    EXPECT_LT(v["point_mean_px"], 3.5);
+    EXPECT_LT(v["point_nme"], 0.06);
 }
 
 // The real visitor of the BU clip (no pose truth): tracked through the whole clip, the pose

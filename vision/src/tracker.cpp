@@ -1,10 +1,14 @@
 #include "vision/tracker.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace am::vision {
 namespace {
+
+// Detector candidates tried per SEARCH frame at most.
+constexpr size_t kMaxCandidates = 4;
 
 HeadPoseParams headPoseParams(const TrackerParams& p) {
     HeadPoseParams h = p.headPose;
@@ -20,11 +24,17 @@ Result<std::unique_ptr<Tracker>> Tracker::create(const std::string& assetsDir,
     auto detector = FaceDetector::load(assetsDir + "/skin_ht.bin", assetsDir + "/eigenfaces.bin",
                                        params.detector);
     if (!detector) return Error{"tracker: " + detector.error()};
-    return std::unique_ptr<Tracker>(new Tracker(params, std::move(*detector)));
+    auto landmarks = LandmarkDetector::load(assetsDir + "/landmarks.bin");
+    if (!landmarks) return Error{"tracker: " + landmarks.error()};
+    return std::unique_ptr<Tracker>(new Tracker(params, std::move(*detector), std::move(*landmarks)));
 }
 
-Tracker::Tracker(const TrackerParams& params, FaceDetector detector)
-    : params_(params), detector_(std::move(detector)), head_(headPoseParams(params)) {
+Tracker::Tracker(const TrackerParams& params, FaceDetector detector, LandmarkDetector landmarks)
+    : params_(params),
+      detector_(std::move(detector)),
+      landmarks_(std::move(landmarks)),
+      features_(params.features),
+      head_(headPoseParams(params)) {
     pyramidParams_.maxLevel = std::max(0, head_.params().levels - 1);
     pyramidParams_.gradients = true;
 }
@@ -38,6 +48,7 @@ const TrackResult& Tracker::process(const YuvView& frame, uint64_t sequence) {
     if (reinit_) {
         reinit_ = false;
         head_.reset();
+        features_.reset();
         result_ = TrackResult{};
         framesInSearch_ = 0;
     }
@@ -45,14 +56,16 @@ const TrackResult& Tracker::process(const YuvView& frame, uint64_t sequence) {
     result_.sequence = sequence;
     result_.lostReason = "";
     if (head_.initialised()) {
-        if (Status st = pyramid_.build(frame.y, pyramidParams_); !st) {
+        cur_ = 1 - cur_;
+        if (Status st = pyramids_[cur_].build(frame.y, pyramidParams_); !st) {
             head_.reset();
+            features_.reset();
             result_.state = TrackState::Lost;
             result_.lostReason = "empty frame";
             framesInSearch_ = 0;
             return result_;
         }
-        track();
+        track(frame.timestampUs);
     } else {
         search(frame);
     }
@@ -64,29 +77,70 @@ void Tracker::search(const YuvView& frame) {
     // The detector is the expensive part of SEARCH: run it on every detectEvery-th frame
     // and keep its last answer in between.
     if (framesInSearch_++ % static_cast<uint64_t>(params_.detectEvery) != 0) return;
-    const auto found = detector_.detectBest(frame);
-    if (!found) {
-        result_.face = Box{};
+    std::array<Detection, kMaxCandidates> found;
+    const int n = detector_.detect(frame, found);
+    result_.face = n > 0 ? found[0].box : Box{};
+    result_.confidence = n > 0 ? found[0].score : 0;
+    if (n == 0) return;
+    // Start the head model on this frame: the face is taken as frontal (R = I).
+    if (!pyramids_[cur_].build(frame.y, pyramidParams_)) return;
+    // The candidates best first. Each one's landmarks are fitted first: a window whose
+    // fitted eyes are not darker than its nose and cheeks is not a face (an evenly lit neck
+    // or wall that the skin model and the eigenfaces let through), and the next is tried.
+    Box box;
+    bool fitted = false, started = false;
+    for (int i = 0; i < n && !started; ++i) {
+        box = fitToSkin(found[static_cast<size_t>(i)].box, frame.y.width());
+        fitted = static_cast<bool>(landmarks_.fit(frame.y, box, shape_));
+        lastEyeContrast_ = fitted ? eyeContrast(frame.y, shape_) : 0;
+        if (fitted && lastEyeContrast_ < params_.minEyeContrast) continue;
+        started = static_cast<bool>(head_.init(pyramids_[cur_], box));
+        if (started) result_.confidence = found[static_cast<size_t>(i)].score;
+    }
+    if (!started) {
         result_.confidence = 0;
         return;
     }
-    result_.face = found->box;
-    result_.confidence = found->score;
-    // Start the head model on this frame: the face is taken as frontal (R = I).
-    if (!pyramid_.build(frame.y, pyramidParams_)) return;
-    const Box box = fitToSkin(found->box, frame.y.width());
-    if (!head_.init(pyramid_, box)) return;
     initBox_ = box;
     initT_ = head_.pose().T;
     result_.face = box;
     result_.state = TrackState::Track;
     result_.pose = head_.pose();
+    lastUs_ = frame.timestampUs;
+    features_.reset();
+    if (fitted && features_.init(current(), head_, featurePoints(shape_))) {
+        features_.initial(result_.features);
+    } else {
+        for (FeaturePoint& p : result_.features) p = FeaturePoint{};
+    }
 }
 
-void Tracker::track() {
-    const PoseUpdate update = head_.track(pyramid_);
+// (mean grey of the nose ridge and cheeks - mean grey of the eyes) / the former, each point
+// a 3x3 mean. On the 20 labelled faces of tests/data/faces, at the fitted landmarks:
+// 0.04..0.51 (median 0.24); an evenly lit surface gives about 0.
+double Tracker::eyeContrast(GrayView grey, const Shape68& s) {
+    auto at = [&](const Eigen::Vector2f& p) {
+        const int x = std::clamp(static_cast<int>(std::lround(p.x())), 1, grey.width() - 2);
+        const int y = std::clamp(static_cast<int>(std::lround(p.y())), 1, grey.height() - 2);
+        int sum = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) sum += grey.row(y + dy)[x + dx];
+        return sum / 9.0;
+    };
+    double eyes = 0;
+    for (int i = 36; i < 48; ++i) eyes += at(s[static_cast<size_t>(i)]) / 12;
+    double ref = 0;
+    for (int i : {27, 28, 29, 30}) ref += at(s[static_cast<size_t>(i)]) / 6;
+    ref += at((s[2] + s[31]) / 2) / 6 + at((s[14] + s[35]) / 2) / 6;
+    return (ref - eyes) / std::max(ref, 1.0);
+}
+
+void Tracker::track(int64_t timestampUs) {
+    const PoseUpdate update = head_.track(current());
     if (!update.tracked) {
         head_.reset();
+        features_.reset();
+        for (FeaturePoint& p : result_.features) p = FeaturePoint{};
         result_.state = TrackState::Lost;
         result_.lostReason = toString(update.reason);
         result_.confidence = 0;
@@ -97,6 +151,10 @@ void Tracker::track() {
     result_.pose = head_.pose();
     result_.face = projectedBox();
     result_.confidence = static_cast<float>(std::clamp(update.correlation, 0.0, 1.0));
+    // A camera's clock may stall or jump: the filters see a sane step either way.
+    const double dtS = std::clamp(static_cast<double>(timestampUs - lastUs_) * 1e-6, 1e-3, 0.5);
+    lastUs_ = timestampUs;
+    features_.track(pyramids_[1 - cur_], current(), head_, dtS, result_.features);
 }
 
 // The head model's size comes from the box width, so the box must span the face from cheek

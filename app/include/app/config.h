@@ -40,6 +40,14 @@ struct TrackerSection {
     int eigenCount = 10;      // eigenfaces used to verify a face candidate
 };
 
+// The feature points' smoothing (a One Euro filter on each point's dv, feature_tracker.h).
+struct FeaturesSection {
+    bool smoothing = true;
+    double minCutoffHz = 1.0;  // cutoff of a still point
+    double beta = 0.3;         // cutoff rise per mm/s of the point's speed
+    double dCutoffHz = 1.0;    // cutoff of the speed estimate
+};
+
 using Colour = std::array<double, 3>;  // r, g, b in 0..1
 
 struct AvatarSection {
@@ -65,6 +73,7 @@ struct Config {
     DisplaySection display;
     ButtonSection button;
     TrackerSection tracker;
+    FeaturesSection features;
     AvatarSection avatar;
     LogSection log;
     std::string assetsDir;  // empty: the installed assets, else the source tree's

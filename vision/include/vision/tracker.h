@@ -7,8 +7,11 @@
 // cylinder head tracker on that frame (taken as frontal), and the state is TRACK from that
 // frame on: each frame the pose is registered on the frame's pyramid, the detector does not
 // run. When registration fails the frame is LOST with the reason, and the next frame is
-// back in SEARCH with the detector. The feature points (METHOD.md section 4) are not built
-// yet: their confidence stays 0.
+// back in SEARCH with the detector. On the frame the head tracker starts, the 68 landmarks
+// are fitted in the face box and the 17 feature points start from them (METHOD.md section 4,
+// feature_tracker.h); from then on they are tracked each frame after the pose, and their
+// dv is the expression. A face whose landmarks cannot be fitted is still tracked, its
+// feature points with confidence 0.
 #pragma once
 
 #include <cstdint>
@@ -17,7 +20,9 @@
 
 #include "core/result.h"
 #include "vision/face_detector.h"
+#include "vision/feature_tracker.h"
 #include "vision/head_pose.h"
+#include "vision/landmarks.h"
 #include "vision/pyramid.h"
 #include "vision/track_result.h"
 #include "vision/yuv.h"
@@ -28,14 +33,18 @@ struct TrackerParams {
     double focalPx = 500;        // camera focal length in pixels      [50, 10000]
     double headRadiusMm = 80;    // cylinder radius of the head model   [40, 150]
     int detectEvery = 3;         // in SEARCH, run the detector on every Nth frame [1, 30]
+    // A detection whose fitted landmarks show eyes less this much darker than the nose and
+    // cheeks (a share of their grey) is not taken for a face (see eyeContrast()). [0, 1]
+    double minEyeContrast = 0.02;
     DetectorParams detector;
     HeadPoseParams headPose;     // focalPx and radiusMm are taken from the two above
+    FeatureTrackerParams features;
 };
 
 class Tracker {
 public:
-    // Loads the trained skin table and eigenfaces from assetsDir (skin_ht.bin,
-    // eigenfaces.bin); fails naming the file and the reason.
+    // Loads the trained skin table, eigenfaces and landmark model from assetsDir
+    // (skin_ht.bin, eigenfaces.bin, landmarks.bin); fails naming the file and the reason.
     static Result<std::unique_ptr<Tracker>> create(const std::string& assetsDir,
                                                    const TrackerParams& params);
 
@@ -45,15 +54,22 @@ public:
     // detector finds it in (the detector runs on that next frame).
     void requestReinit() { reinit_ = true; }
     const TrackerParams& params() const { return params_; }
+    // How much darker the eyes of a 68-point shape are than its nose ridge and cheeks:
+    // (their mean grey - the eyes') / theirs. A face's is well above 0, an evenly lit
+    // surface's about 0 (TrackerParams::minEyeContrast).
+    static double eyeContrast(GrayView grey, const Shape68& shape);
+    // The eye contrast of the last detection's landmarks (0 before any).
+    double lastEyeContrast() const { return lastEyeContrast_; }
     // The camera's focal length, when the camera knows it better than the config (before
     // the first frame: it re-makes the head tracker's buffers).
     void setFocalPx(double focalPx);
 
 private:
-    Tracker(const TrackerParams& params, FaceDetector detector);
+    Tracker(const TrackerParams& params, FaceDetector detector, LandmarkDetector landmarks);
 
     void search(const YuvView& frame);
-    void track();
+    void track(int64_t timestampUs);
+    const Pyramid& current() const { return pyramids_[cur_]; }
     // The face box of the tracked head: the initial box moved and scaled with the head's
     // projected centre and depth.
     Box projectedBox() const;
@@ -62,7 +78,13 @@ private:
 
     TrackerParams params_;
     FaceDetector detector_;
-    Pyramid pyramid_;
+    LandmarkDetector landmarks_;
+    FeatureTracker features_;
+    Shape68 shape_{};
+    Pyramid pyramids_[2];  // this frame's and the last one's (feature LK runs between them)
+    int cur_ = 0;
+    int64_t lastUs_ = 0;
+    double lastEyeContrast_ = 0;
     PyramidParams pyramidParams_;
     HeadPoseTracker head_;
     Box initBox_;
