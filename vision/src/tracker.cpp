@@ -116,8 +116,10 @@ void Tracker::search(const YuvView& frame) {
 }
 
 // (mean grey of the nose ridge and cheeks - mean grey of the eyes) / the former, each point
-// a 3x3 mean. On the 20 labelled faces of tests/data/faces, at the fitted landmarks:
-// 0.04..0.51 (median 0.24); an evenly lit surface gives about 0.
+// a 3x3 mean. On the 20 labelled faces of tests/data/faces, at their labelled points: 0.071
+// (einstein, an old grey photo) to 0.51 on the 8 faces at least 48 px wide, down to 0.04 on
+// the smaller ones; the synthetic head's evenly lit neck 0.007, a box half over a flat
+// patch and half over a cheek and an ear 0.035.
 double Tracker::eyeContrast(GrayView grey, const Shape68& s) {
     auto at = [&](const Eigen::Vector2f& p) {
         const int x = std::clamp(static_cast<int>(std::lround(p.x())), 1, grey.width() - 2);

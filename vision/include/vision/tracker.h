@@ -34,8 +34,9 @@ struct TrackerParams {
     double headRadiusMm = 80;    // cylinder radius of the head model   [40, 150]
     int detectEvery = 3;         // in SEARCH, run the detector on every Nth frame [1, 30]
     // A detection whose fitted landmarks show eyes less this much darker than the nose and
-    // cheeks (a share of their grey) is not taken for a face (see eyeContrast()). [0, 1]
-    double minEyeContrast = 0.02;
+    // cheeks (a share of their grey) is not taken for a face (see eyeContrast(): faces big
+    // enough to track measured 0.071 and more, non-faces 0.035 and less).         [0, 1]
+    double minEyeContrast = 0.05;
     DetectorParams detector;
     HeadPoseParams headPose;     // focalPx and radiusMm are taken from the two above
     FeatureTrackerParams features;
