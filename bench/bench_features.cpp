@@ -1,6 +1,6 @@
-// Time per frame of the feature points (vision/feature_tracker.h): LK of the 17 points
-// from the last frame (and from the first while near it), back-projection, dv and
-// smoothing, at 640x480 on the textured cylinder of bench_head_pose (face box 117 px, outer
+// Time per frame of the feature points (vision/feature_tracker.h): the brightness-matched
+// copy of the frame and its pyramid, LK of the 17 points from the last frame (and from the
+// first while near it), back-projection, stabilisation, dv and smoothing, at 640x480 on the textured cylinder of bench_head_pose (face box 117 px, outer
 // eye corners 75 px apart), alternating between two poses 3 degrees apart so that every
 // call tracks a real motion. The head pose is registered before each timed call and is not
 // part of the time (bench_head_pose measures it). Variants: translation LK (the default)

@@ -67,7 +67,10 @@ ExpressionTruth expressionTruth(const std::string& name, size_t frames) {
     return t;
 }
 
-// Exploration knobs (not used by CI): AM_FEATURE_ANCHOR, AM_FEATURE_SMOOTH=0/1.
+// Exploration knobs (not used by CI; the figures in the comments are the defaults'):
+// AM_FEATURE_ANCHOR, _SMOOTH, _WINDOW, _AFFINE, _MAXDV, _STAB, _GAIN, _AGREE, _BETA,
+// _MINCUT override FeatureTrackerParams; AM_SCEN runs the leak tests on another scenario;
+// AM_FEATURE_TRACE prints per frame.
 vision::FeatureTrackerParams exploreParams() {
     vision::FeatureTrackerParams p;
     if (const char* a = std::getenv("AM_FEATURE_ANCHOR")) p.anchorNearDeg = std::atof(a);
@@ -76,6 +79,8 @@ vision::FeatureTrackerParams exploreParams() {
     if (const char* a = std::getenv("AM_FEATURE_AFFINE")) p.lk.affine = std::atoi(a) != 0;
     if (const char* a = std::getenv("AM_FEATURE_MAXDV")) p.maxDvScale = std::atof(a);
     if (const char* a = std::getenv("AM_FEATURE_STAB")) p.stabilise = std::atoi(a) != 0;
+    if (const char* a = std::getenv("AM_FEATURE_GAIN")) p.matchBrightness = std::atoi(a) != 0;
+    if (const char* a = std::getenv("AM_FEATURE_AGREE")) p.anchorAgreePx = std::atof(a);
     if (const char* a = std::getenv("AM_FEATURE_VIEW")) p.maxViewAngleDeg = std::atof(a);
     if (const char* a = std::getenv("AM_FEATURE_BETA")) p.smoothing.beta = std::atof(a);
     if (const char* a = std::getenv("AM_FEATURE_MINCUT")) p.smoothing.minCutoffHz = std::atof(a);
@@ -160,14 +165,23 @@ bool trace() { return std::getenv("AM_FEATURE_TRACE") != nullptr; }
 
 
 
-TEST(SyntheticFeatures, PureYawLeaksLittleExpression) {
-    const SyntheticRun run = runSyntheticCamera("yaw30");
-    ASSERT_EQ(run.error, "");
+// The leak of a scenario with a neutral face: every dv is head motion (or light) read as
+// expression. Returns mean and 95th percentile of |dv| over all points and frames, as
+// shares of a full mouth opening's dv (expressions.toml's lip_bottom).
+struct Leak {
+    double mean = 0, p95 = 0;
+    std::string error;
+};
+
+Leak measureLeak(const std::string& name) {
+    Leak result;
+    const SyntheticRun run = runSyntheticCamera(std::getenv("AM_SCEN") ? std::getenv("AM_SCEN") : name);
+    if (!run.error.empty()) return result.error = run.error, result;
     const ExpressionTruth truth = expressionTruth("expressions", 1);
-    ASSERT_EQ(truth.error, "");
+    if (!truth.error.empty()) return result.error = truth.error, result;
     const FeatureRun r = trackScenario(run);
-    ASSERT_EQ(r.error, "");
-    EXPECT_EQ(r.lost, 0);
+    if (!r.error.empty()) return result.error = r.error, result;
+    if (r.lost != 0) return result.error = "head lost", result;
     const double mouth = truth.mouthOpenDv.head<2>().norm();
     std::vector<double> leak;      // every point of every frame, mm
     std::vector<double> frameMax;  // the largest of each frame
@@ -185,7 +199,7 @@ TEST(SyntheticFeatures, PureYawLeaksLittleExpression) {
             size_t worst = 0;
             for (size_t k = 0; k < kF; ++k)
                 if (estimatedDv(r, truth, row, k).norm() > estimatedDv(r, truth, row, worst).norm()) worst = k;
-            std::printf("yaw30 frame %zu max leak %.2f mm (%s, status %d)\n", r.frame[row], m,
+            std::printf("%s frame %zu max leak %.2f mm (%s, status %d)\n", name.c_str(), r.frame[row], m,
                         std::string(kFeatureNames[worst]).c_str(), static_cast<int>(r.status[row][worst]));
         }
         if (trace() && (r.frame[row] == 39 || r.frame[row] == 91))
@@ -196,17 +210,35 @@ TEST(SyntheticFeatures, PureYawLeaksLittleExpression) {
     }
     double mean = 0;
     for (double d : leak) mean += d / static_cast<double>(leak.size());
-    std::printf("yaw30: full mouth opening %.1f mm; leaked dv mean %.2f mm (%.1f %%), 95th pct "
+    std::printf("%s: full mouth opening %.1f mm; leaked dv mean %.2f mm (%.1f %%), 95th pct "
                 "%.2f (%.1f %%), worst frame's worst point %.2f (%.1f %%)\n",
-                mouth, mean, 100 * mean / mouth, percentile(leak, 0.95), 100 * percentile(leak, 0.95) / mouth,
+                name.c_str(), mouth, mean, 100 * mean / mouth, percentile(leak, 0.95), 100 * percentile(leak, 0.95) / mouth,
                 percentile(frameMax, 1.0), 100 * percentile(frameMax, 1.0) / mouth);
     for (size_t k = 0; k < kF; ++k)
         std::printf("  %-13s worst %.2f mm\n", std::string(kFeatureNames[k]).c_str(), pointMax[k]);
-    // Issue 6's target: below 10 % of a full mouth opening. Met on the mean (measured
-    // 9.2 %); NOT met in the tail: the 95th percentile is 30 % (4.3 mm), mostly the brows
-    // (behind this face's glasses rims) and the outer brow facing the camera at 30 deg.
-    EXPECT_LT(mean, 0.10 * mouth);
-    EXPECT_LT(percentile(leak, 0.95), 0.38 * mouth);
+    result.mean = mean / mouth;
+    result.p95 = percentile(leak, 0.95) / mouth;
+    return result;
+}
+
+// Issue 6's target: below 10 % of a full mouth opening. Met on the mean (measured 8.1 %);
+// NOT met in the tail: the 95th percentile is 26 % (3.6 mm), mostly the brows (behind this
+// face's glasses rims) and the outer brow facing the camera at 30 deg.
+TEST(SyntheticFeatures, PureYawLeaksLittleExpression) {
+    const Leak leak = measureLeak("yaw30");
+    ASSERT_EQ(leak.error, "");
+    EXPECT_LT(leak.mean, 0.10);
+    EXPECT_LT(leak.p95, 0.33);
+}
+
+// The light falls to 0.45 and rises to 1.4 while the head turns +-30 deg (lighting.toml):
+// measured 7.2 % mean, 26 % at the 95th percentile (before the brightness matching: 26 %
+// mean, drifting lips and mouth corners).
+TEST(SyntheticFeatures, LightChangeLeaksLittleExpression) {
+    const Leak leak = measureLeak("lighting");
+    ASSERT_EQ(leak.error, "");
+    EXPECT_LT(leak.mean, 0.10);
+    EXPECT_LT(leak.p95, 0.33);
 }
 
 TEST(SyntheticFeatures, ExpressionsComeThrough) {

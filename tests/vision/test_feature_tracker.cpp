@@ -120,6 +120,55 @@ TEST(FeatureTracker, StabilisationTakesOutWhatThePoseMissed) {
     std::array<FeaturePoint, kN> out{};
     features.track(a.pyramid, b.pyramid, head, 1.0 / 30, out);
     for (size_t i = 0; i < kN; ++i) EXPECT_LT(out[i].dv.norm(), 0.1) << kFeatureNames[i];
+    // What it took out at each stable point: the shift, 2 px at that point's depth (a shift
+    // of the whole picture is a small turn about the camera: a rotation and a translation
+    // in the head frame).
+    for (const Feature f : {Feature::REyeOuter, Feature::LEyeInner, Feature::NoseTip}) {
+        const Vec3& v = features.neutral()[static_cast<size_t>(f)];
+        const double z = head.pose().toCamera(v).z();
+        const Vec3 removed = features.correctionT() + features.correctionW().cross(v);
+        EXPECT_NEAR(removed.x(), 2.0 * z / kF, 0.05 * 2.0 * z / kF) << kFeatureNames[static_cast<size_t>(f)];
+        EXPECT_NEAR(removed.y(), 0.0, 0.05 * 2.0 * z / kF) << kFeatureNames[static_cast<size_t>(f)];
+    }
+}
+
+// The light falls to 60 % with nothing moving. LK compares grey levels: unmatched, the
+// windows no longer fit (residual beyond the limit) and the points are lost, re-found from
+// the head model alone; matched to the first frame's brightness they are tracked and stay
+// put (the 0.2 mm is the rounding of the darker image's grey levels).
+TEST(FeatureTracker, LightChangeIsNotMotion) {
+    Scene a(frontal());
+    GrayImage darker = a.image;
+    for (int y = 0; y < darker.height(); ++y)
+        for (int x = 0; x < darker.width(); ++x) darker(x, y) = static_cast<uint8_t>(std::lround(a.image(x, y) * 0.6));
+    Scene b(darker);
+    struct Outcome {
+        double gain = 0, worstDv = 0;
+        int refound = 0;
+    };
+    auto run = [&](bool match) {
+        Outcome o;
+        HeadPoseTracker head(headParams());
+        EXPECT_TRUE(head.init(a.pyramid, a.box));
+        FeatureTrackerParams params;
+        params.smooth = false;
+        params.matchBrightness = match;
+        FeatureTracker features(params);
+        EXPECT_TRUE(features.init(a.pyramid, head, a.points));
+        std::array<FeaturePoint, kN> out{};
+        features.track(a.pyramid, b.pyramid, head, 1.0 / 30, out);
+        o.gain = features.gain();
+        for (const FeaturePoint& p : out) o.worstDv = std::max(o.worstDv, p.dv.norm());
+        for (const FeatureStatus st : features.status()) o.refound += st == FeatureStatus::Refound;
+        return o;
+    };
+    const Outcome matched = run(true), raw = run(false);
+    std::printf("light to 60 %%: gain %.3f; matched: %d of 17 re-found, worst |dv| %.3f mm; unmatched: %d re-found\n",
+                matched.gain, matched.refound, matched.worstDv, raw.refound);
+    EXPECT_NEAR(matched.gain, 0.6, 0.01);
+    EXPECT_EQ(matched.refound, 0);
+    EXPECT_LT(matched.worstDv, 0.3);
+    EXPECT_GE(raw.refound, 12);
 }
 
 // A flat patch over the nose tip in the next frame: LK finds no texture there, the point

@@ -62,6 +62,12 @@ constexpr std::array<std::array<int8_t, 4>, kFeatureCount> kNeighbours = {{
     {-1, -1, -1, -1},                                                   // nose tip
 }};
 
+// The stabilisation corrects the head pose by at most this rotation.
+constexpr double kMaxCorrectionDeg = 5;
+
+// Brightness changes smaller than this are not matched (see track()).
+constexpr double kGainDeadBand = 0.04;
+
 // A lost point's last dv fades to neutral by this factor a frame.
 constexpr double kFade = 0.9;
 
@@ -130,12 +136,20 @@ Status FeatureTracker::init(const Pyramid& frame, const HeadPoseTracker& head,
     lk.windowSize = std::clamp(static_cast<int>(std::lround(params_.windowShare * eyePx)) | 1, 7, 31);
     lk.maxLevel = std::min(lk.maxLevel, frame.levels() - 1);
     if (Status s = lk_.setParams(lk); !s) return fail("features: " + s.error());
-    if (params_.anchorNearDeg > 0) {
+    if (params_.anchorNearDeg > 0 || params_.matchBrightness) {
         PyramidParams pp;
         pp.maxLevel = lk.maxLevel;
         if (Status s = anchor_.build(frame.level(0), pp); !s) return fail("features: " + s.error());
         anchorPose_ = pose;
+        if (params_.matchBrightness) {
+            // The first frame is its own match; the buffers are made here, not per frame.
+            if (Status s = matched_[0].build(frame.level(0), pp); !s) return fail("features: " + s.error());
+            if (Status s = matched_[1].build(frame.level(0), pp); !s) return fail("features: " + s.error());
+            matchedCur_ = 0;
+            if (scaled_.width() != w || scaled_.height() != h) scaled_ = GrayImage(w, h);
+        }
     }
+    gain_ = 1;
     initialised_ = true;
     return {};
 }
@@ -177,9 +191,9 @@ bool FeatureTracker::displacement(int i, const HeadPoseTracker& head, const Eige
 // The points that an expression hardly moves (the eye corners and the nose tip) move with
 // the skull: their dv is what the head pose got wrong, a small rigid motion. Its least-
 // squares estimate, dv_i = t + w x v0_i in x and y (five unknowns: t_x, t_y, w), is taken
-// out of every point. The stable points' depths differ (the nose stands 0.5 eye distances
+// out of every point found (the re-found ones take theirs from these). The stable points' depths differ (the nose stands 0.5 eye distances
 // in front of the eye corners), which is what separates a small turn from a shift.
-void FeatureTracker::stabilise(const std::array<bool, kFeatureCount>& ok, std::array<Vec3, kFeatureCount>& dv) const {
+void FeatureTracker::stabilise(const std::array<bool, kFeatureCount>& ok, std::array<Vec3, kFeatureCount>& dv) {
     constexpr std::array<Feature, 5> stable = {Feature::REyeOuter, Feature::REyeInner, Feature::LEyeOuter,
                                                Feature::LEyeInner, Feature::NoseTip};
     Eigen::Matrix<double, 10, 5> A = Eigen::Matrix<double, 10, 5>::Zero();
@@ -196,14 +210,53 @@ void FeatureTracker::stabilise(const std::array<bool, kFeatureCount>& ok, std::a
         b(2 * n + 1) = dv[k].y();
         ++n;
     }
+    correctionT_.setZero();
+    correctionW_.setZero();
     if (n < 4) return;  // too few to tell a turn from a shift
     const Eigen::Matrix<double, 5, 1> x = (A.transpose() * A).ldlt().solve(A.transpose() * b);
     const Vec3 t(x(0), x(1), 0), w(x(2), x(3), x(4));
+    // A head pose off by more than a few degrees or a tenth of the eye distance is not what
+    // this corrects: then the stable points themselves are wrong (LK misled), and taking
+    // their motion out would move every point with them.
+    if (!(w.norm() <= kMaxCorrectionDeg * kDeg && t.norm() <= 0.1 * eyeDistMm_)) return;
+    correctionT_ = t;
+    correctionW_ = w;
     for (int i = 0; i < kFeatureCount; ++i) {
+        if (!ok[static_cast<size_t>(i)]) continue;
         Vec3& d = dv[static_cast<size_t>(i)];
         d -= t + w.cross(v0_[static_cast<size_t>(i)]);
         d.z() = 0;
     }
+}
+
+// The mean grey of the central face now (the box of the eye corners, mouth corners and lips
+// at their predicted places) over the same box in the first frame. A box this big (the face
+// between the eyes and below the mouth) is hardly changed by its texture moving, by an eye
+// closing or a mouth opening; a wrong gain would bias LK as a light change does.
+double FeatureTracker::estimateGain(GrayView next) const {
+    constexpr std::array<Feature, 7> corners = {Feature::REyeOuter, Feature::LEyeOuter, Feature::REyeInner,
+                                                Feature::LEyeInner, Feature::MouthRight, Feature::MouthLeft,
+                                                Feature::LipBottom};
+    auto boxMean = [&](GrayView g, const std::array<Eigen::Vector2f, kFeatureCount>& pts) {
+        float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;
+        for (const Feature f : corners) {
+            const Eigen::Vector2f& p = pts[static_cast<size_t>(f)];
+            x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y());
+            x1 = std::max(x1, p.x()), y1 = std::max(y1, p.y());
+        }
+        const int ax = std::clamp(static_cast<int>(x0), 0, g.width() - 1), bx = std::clamp(static_cast<int>(x1), 0, g.width() - 1);
+        const int ay = std::clamp(static_cast<int>(y0), 0, g.height() - 1), by = std::clamp(static_cast<int>(y1), 0, g.height() - 1);
+        long sum = 0, n = 0;
+        for (int y = ay; y <= by; y += 2) {  // every other row: plenty of pixels
+            const uint8_t* row = g.row(y);
+            for (int x = ax; x <= bx; ++x) sum += row[x];
+            n += bx - ax + 1;
+        }
+        return n > 0 ? static_cast<double>(sum) / static_cast<double>(n) : 0.0;
+    };
+    const double a = boxMean(anchor_.level(0), anchorPts_);
+    if (a < 16) return gain_;  // too dark to tell
+    return std::clamp(boxMean(next, nextPts_) / a, 0.25, 4.0);
 }
 
 void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadPoseTracker& head, double dtS,
@@ -218,9 +271,35 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
         const Eigen::Vector2d q = head.projectHead(v0_[static_cast<size_t>(i)] + dv_[static_cast<size_t>(i)], w, h);
         nextPts_[static_cast<size_t>(i)] = q.cast<float>();
     }
+    // The frames LK compares: as they are, or brightness matched to the first frame.
+    const Pyramid* from = &prev;
+    const Pyramid* to = &next;
+    if (params_.matchBrightness && !anchor_.empty() && next.level(0).width() == scaled_.width() &&
+        next.level(0).height() == scaled_.height()) {
+        // A gain near 1 is taken as 1: the estimate's own error (texture moving through the
+        // box) would bias LK more than a light change that small does.
+        const double g = estimateGain(next.level(0));
+        gain_ = std::abs(g - 1) < kGainDeadBand ? 1.0 : g;
+        std::array<uint8_t, 256> lut;
+        for (int v = 0; v < 256; ++v) lut[static_cast<size_t>(v)] = static_cast<uint8_t>(std::clamp(std::lround(v / gain_), 0L, 255L));
+        const GrayView src = next.level(0);
+        for (int y = 0; y < h; ++y) {
+            const uint8_t* in = src.row(y);
+            uint8_t* o = scaled_.row(y);
+            for (int x = 0; x < w; ++x) o[x] = lut[in[x]];
+        }
+        PyramidParams pp;
+        pp.maxLevel = lk_.params().maxLevel;
+        Pyramid& m = matched_[1 - matchedCur_];
+        if (m.build(scaled_.view(), pp)) {
+            from = &matched_[matchedCur_];
+            to = &m;
+            matchedCur_ = 1 - matchedCur_;
+        }
+    }
     // 2. Frame to frame.
     // (LK fails only on bad arguments, such as pyramids of two sizes: then nothing is found.)
-    if (!lk_.track(prev, next, prevPts_, nextPts_, lkStatus_, residual_, /*useInitialGuess=*/true))
+    if (!lk_.track(*from, *to, prevPts_, nextPts_, lkStatus_, residual_, /*useInitialGuess=*/true))
         lkStatus_.fill(LkStatus::OutOfImage);
 
     // 3. From the first frame, while the view is near it: drift-free when it agrees.
@@ -228,7 +307,7 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
                           angleBetweenDeg(anchorPose_.R, head.pose().R) < params_.anchorNearDeg;
     if (anchored) {
         anchorNext_ = nextPts_;
-        if (!lk_.track(anchor_, next, anchorPts_, anchorNext_, anchorStatus_, anchorResidual_, true))
+        if (!lk_.track(anchor_, *to, anchorPts_, anchorNext_, anchorStatus_, anchorResidual_, true))
             anchorStatus_.fill(LkStatus::OutOfImage);
     }
 
@@ -256,7 +335,11 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
             nextPts_[k] = q;
         }
     }
-    // 5. The others from their neighbours, else fading to neutral.
+    // 5. What the head pose got wrong, out of every point found (see stabilise()).
+    if (params_.stabilise) stabilise(ok, dv);
+
+    // 6. The others from their neighbours, else fading to neutral (values that already had
+    // the pose's error taken out: it is not taken out again).
     for (int i = 0; i < kFeatureCount; ++i) {
         const size_t k = static_cast<size_t>(i);
         if (ok[k]) continue;
@@ -271,8 +354,6 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
         nextPts_[k] = head.projectHead(v0_[k] + dv[k], w, h).cast<float>();
         flags_[k] = FeatureStatus::Refound;
     }
-    // 6. What the head pose got wrong, out of every point (see stabilise()).
-    if (params_.stabilise) stabilise(ok, dv);
 
     // 7. Smoothing and the result.
     for (int i = 0; i < kFeatureCount; ++i) {

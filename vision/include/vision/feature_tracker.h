@@ -2,16 +2,17 @@
 // the shared LK, predicted by the head's motion, and turned into expression displacements
 // dv in the head frame with the head motion removed.
 //
-// Init. The 17 points found at detection (landmarks.h) are back-projected onto the head
-// model at the initial pose: each ray meets the cylinder at a point, and the point is moved
-// along its ray to the depth an average face puts that feature at relative to the others
-// (kFeatureDepth below: the nose tip stands out of the face, the inner eye corners sit
-// in it). These are v_0, the neutral face in the head frame.
+// Init. The 17 points found at detection (landmarks.h) are back-projected at the initial
+// pose: each ray is cut at the depth an average face puts that feature at, relative to the
+// front of the head model's cylinder (kFeatureDepth in feature_tracker.cpp: the nose tip
+// stands out of the face, the eye corners and outer brows sit behind its front). These
+// are v_0, the neutral face in the head frame.
 //
 // Each frame, with the head pose already registered on the frame:
 //  1. prediction: v_0 + dv of the last frame, placed by the new pose and projected;
-//  2. LK from the last frame's pyramid, from the last positions, starting at the
-//     prediction, with a forward-backward check;
+//  2. LK from the last frame, from the last positions, starting at the prediction, with a
+//     forward-backward check, on frames brightness-matched to the first one (the central
+//     face's mean grey; LK compares grey levels, so a light change would read as motion);
 //  3. near the pose it started at, each point is also tracked from the first frame (the
 //     anchor), so that frame-to-frame drift does not accumulate while the face is near its
 //     neutral view; the anchored result is taken when it agrees with the tracked one;
@@ -19,11 +20,13 @@
 //     v_0, facing the head's z axis) at the current pose: v_f = R^-1 (v_p - T), dv = v_f - v_0.
 //     The plane is a choice: one camera sees no depth, so dv has no head-z part and the
 //     unobservable direction cannot drift;
-//  5. outliers (|dv| beyond a share of the eye distance) and LK failures are re-found from
-//     the face geometry: the mean dv of the point's neighbours (its eye, its brow, the
-//     mouth) where they were tracked, else its own last dv fading to neutral; their
-//     confidence is low and LK starts from there on the next frame;
-//  6. smoothing: a One Euro filter per point on dv (Casiez et al. 2012): a low cutoff when
+//  5. outliers (|dv| beyond the feature's range of motion, points facing away) and LK
+//     failures are left out; the eye corners and the nose tip, which an expression hardly
+//     moves, give the small rigid motion the head pose missed, taken out of the others;
+//  6. the points left out are re-found from the face geometry: the mean dv of the point's
+//     neighbours (its eye, its brow, the mouth) where they were tracked, else its own last
+//     dv fading to neutral; their confidence is low and LK starts from there next frame;
+//  7. smoothing: a One Euro filter per point on dv (Casiez et al. 2012): a low cutoff when
 //     the point is still (jitter removed), rising with its speed (no lag when a mouth
 //     opens or an eye closes).
 //
@@ -65,13 +68,17 @@ struct FeatureTrackerParams {
     // expressions a 0.22 window followed 54 % of a mouth opening, 0.1 (7 px) 73 %.
     double windowShare = 0.1;      //                                         [0.05, 1]
     // Track from the first frame too while the pose is this near its initial one (0: off).
-    double anchorNearDeg = 12;     //                                         [0, 45]
+    double anchorNearDeg = 20;     //                                         [0, 45]
     // The anchored result is taken when it lies this near the tracked one (px).
-    double anchorAgreePx = 2.0;    //                                         [0.1, 20]
+    double anchorAgreePx = 4.0;    //                                         [0.1, 20]
     // How far each feature can move, as a multiple of a face's range of motion (eye corners
     // and nose 6 % of the outer-eye distance, lids 12 %, brows 15 %, mouth corners 25 %,
     // upper lip 20 %, lower lip 45 %): a |dv| beyond it is an outlier.
     double maxDvScale = 1.0;       //                                         [0.2, 5]
+    // Track on frames whose brightness is matched to the first frame's (a gain from the
+    // feature points' surroundings): LK compares raw grey levels, so a light change reads
+    // as motion, and the first frame's view could never be taken again once it came.
+    bool matchBrightness = true;
     // A point whose surface (an average face's normal there) is seen more obliquely than
     // this is re-found from its neighbours instead of tracked.
     double maxViewAngleDeg = 75;   //                                         [30, 90]
@@ -133,22 +140,35 @@ public:
     const std::array<Vec3, kFeatureCount>& neutral() const { return v0_; }
     double eyeDistanceMm() const { return eyeDistMm_; }
     const std::array<FeatureStatus, kFeatureCount>& status() const { return flags_; }
+    double gain() const { return gain_; }  // the last frame's brightness over the first's
+    // The last frame's stabilisation: the small rigid motion (head frame: rotation vector w,
+    // translation t, tracker mm) that the stable points showed on top of the head pose.
+    const Vec3& correctionW() const { return correctionW_; }
+    const Vec3& correctionT() const { return correctionT_; }
 
 private:
     // Whether point i faces the camera within maxViewAngleDeg at this pose.
     bool visible(int i, const Pose& pose) const;
-    void stabilise(const std::array<bool, kFeatureCount>& ok, std::array<Vec3, kFeatureCount>& dv) const;
+    void stabilise(const std::array<bool, kFeatureCount>& ok, std::array<Vec3, kFeatureCount>& dv);
     // dv of image point uv at the current pose: the ray against point i's plane.
     bool displacement(int i, const HeadPoseTracker& head, const Eigen::Vector2f& uv, int width, int height,
                       Vec3& dv) const;
 
     FeatureTrackerParams params_;
     LkTracker lk_;
+    // The frame's brightness gain relative to the first frame (median over the points).
+    double estimateGain(GrayView next) const;
+
     Pyramid anchor_;  // the first frame
+    Pyramid matched_[2];  // the last and this frame, brightness matched to the first
+    int matchedCur_ = 0;
+    GrayImage scaled_;
+    double gain_ = 1;
     Pose anchorPose_;
     bool initialised_ = false;
     double eyeDistMm_ = 0;
     std::array<Vec3, kFeatureCount> v0_{};
+    Vec3 correctionW_ = Vec3::Zero(), correctionT_ = Vec3::Zero();
     std::array<Vec3, kFeatureCount> dv_{};        // last dv, unsmoothed
     std::array<Vec3, kFeatureCount> dvSmooth_{};
     std::array<OneEuroFilter3, kFeatureCount> filters_{};
