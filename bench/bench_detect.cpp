@@ -4,7 +4,9 @@
 // Frames: the annotated photos and dogs.jpg from tests/data/faces, each letterboxed (scaled
 // to fit, centred, grey border) into 640x480 I420 once before timing. Our detector gets the
 // YUV planes (it reads chroma for skin); the cascade gets the luma plane, as it would in the
-// firmware. Each iteration runs one frame, cycling through all of them.
+// firmware. Each iteration runs one frame, cycling through all of them. Our detector is given
+// the landmark cascade as the tracker gives it: it verifies the windows of a grey frame
+// (einstein.jpg; DetectorParams::grayFallback), which BM_OursGreyFrame times alone.
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -14,6 +16,7 @@
 
 #include "core/image_io.h"
 #include "vision/face_detector.h"
+#include "vision/landmarks.h"
 
 #ifdef AM_HAVE_OPENCV
 #include <opencv2/core/utility.hpp>
@@ -68,30 +71,48 @@ const std::vector<Yuv420Image>& frames() {
     return all;
 }
 
-// state.range(0): eigenfaces used (0: the default, DetectorParams::eigenCount).
-void BM_OursHtSkinEigenfaces(benchmark::State& state) {
+// Runs our detector over `indices` of frames(), one per iteration. eigenCount 0: the default.
+void runOurs(benchmark::State& state, int eigenCount, const std::vector<size_t>& indices) {
     const std::string assets = std::string(AM_SOURCE_DIR) + "/assets";
     DetectorParams params;
-    if (state.range(0) > 0) params.eigenCount = static_cast<int>(state.range(0));
+    if (eigenCount > 0) params.eigenCount = eigenCount;
     auto det = FaceDetector::load(assets + "/skin_ht.bin", assets + "/eigenfaces.bin", params);
-    if (!det || frames().empty()) {
-        state.SkipWithError(det ? "no frames" : det.error().c_str());
+    auto verifier = LandmarkDetector::load(assets + "/landmarks.bin");
+    if (!det || !verifier || indices.empty()) {
+        state.SkipWithError(!det ? det.error().c_str() : !verifier ? verifier.error().c_str() : "no frames");
         return;
     }
     std::array<Detection, 16> out;
     size_t i = 0;
     int64_t faces = 0, windows = 0;
     for (auto _ : state) {
-        const int n = det->detect(frames()[i].view(), out);
+        const int n = det->detect(frames()[indices[i]].view(), out, &*verifier);
         benchmark::DoNotOptimize(n);
         faces += n;
         windows += det->windowsScored();
-        i = (i + 1) % frames().size();
+        i = (i + 1) % indices.size();
     }
     state.counters["faces/frame"] = benchmark::Counter(static_cast<double>(faces), benchmark::Counter::kAvgIterations);
     state.counters["windows/frame"] = benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kAvgIterations);
 }
+
+// state.range(0): eigenfaces used (0: the default, DetectorParams::eigenCount).
+void BM_OursHtSkinEigenfaces(benchmark::State& state) {
+    std::vector<size_t> all(frames().size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+    runOurs(state, static_cast<int>(state.range(0)), all);
+}
 BENCHMARK(BM_OursHtSkinEigenfaces)->Arg(0)->Arg(70)->Unit(benchmark::kMillisecond);
+
+// The grey frame alone (einstein.jpg): no skin, the whole frame scanned and its best windows
+// verified by their landmarks.
+void BM_OursGreyFrame(benchmark::State& state) {
+    std::vector<size_t> grey;
+    for (size_t i = 0; i < frames().size(); ++i)
+        if (std::string(kImages[i]) == "einstein.jpg") grey.push_back(i);
+    runOurs(state, 0, grey);
+}
+BENCHMARK(BM_OursGreyFrame)->Unit(benchmark::kMillisecond);
 
 #ifdef AM_HAVE_OPENCV
 void haar(benchmark::State& state, int minSize, int threads) {

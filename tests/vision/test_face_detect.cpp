@@ -14,6 +14,7 @@
 #include "core/image_io.h"
 #include "test_data.h"
 #include "vision/face_detector.h"
+#include "vision/landmarks.h"
 #include "vision/skin_labels.h"
 
 #ifdef AM_HAVE_OPENCV
@@ -125,9 +126,9 @@ void print(const char* name, const Score& s) {
                 s.images, s.falsesPerImage(), s.dogFalses);
 }
 
-std::vector<Box> runDetector(FaceDetector& det, const TestImage& img) {
+std::vector<Box> runDetector(FaceDetector& det, const TestImage& img, LandmarkDetector* verifier) {
     std::array<Detection, 32> out;
-    const int n = det.detect(img.yuv.view(), out);
+    const int n = det.detect(img.yuv.view(), out, verifier);
     std::vector<Box> boxes;
     for (int i = 0; i < n; ++i) boxes.push_back(out[i].box);
     return boxes;
@@ -135,14 +136,23 @@ std::vector<Box> runDetector(FaceDetector& det, const TestImage& img) {
 
 class FaceDetect : public ::testing::Test {
 protected:
-    static void SetUpTestSuite() { images_ = new std::vector<TestImage>(loadTestImages()); }
+    static void SetUpTestSuite() {
+        images_ = new std::vector<TestImage>(loadTestImages());
+        auto lm = LandmarkDetector::load(kAssets + "/landmarks.bin");
+        if (lm) landmarks_ = new LandmarkDetector(std::move(*lm));
+    }
     static void TearDownTestSuite() {
         delete images_;
         images_ = nullptr;
+        delete landmarks_;
+        landmarks_ = nullptr;
     }
+    void SetUp() override { ASSERT_NE(landmarks_, nullptr) << "cannot load assets/landmarks.bin"; }
     static std::vector<TestImage>* images_;
+    static LandmarkDetector* landmarks_;  // the grey frames' verifier, as the tracker passes it
 };
 std::vector<TestImage>* FaceDetect::images_ = nullptr;
+LandmarkDetector* FaceDetect::landmarks_ = nullptr;
 
 TEST_F(FaceDetect, FixturesArePresent) {
     ASSERT_EQ(images_->size(), 7u) << "tests/data/faces is incomplete";
@@ -153,17 +163,20 @@ TEST_F(FaceDetect, FixturesArePresent) {
 
 // Shipped assets. The skin table was trained on the colour photos used here (all but
 // dogs.jpg and the grey einstein.jpg), so this is a training-set number for the skin part;
-// the eigenfaces never saw these photos. See LeaveOneImageOut for the held-out number.
+// the eigenfaces never saw these photos, the landmark cascade (the grey frames' verifier)
+// was trained on them. See LeaveOneImageOut for the held-out number. Issue 3's target:
+// recall >= 90% at IoU >= 0.5 on the annotated faces >= 60 px wide, with fewer false
+// detections than the cascade (ComparedWithTheOpenCvCascade).
 TEST_F(FaceDetect, ShippedAssetsOnAnnotatedPhotos) {
     auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     Score s;
-    for (const TestImage& img : *images_) accumulate(s, img, runDetector(*det, img), "ours");
+    for (const TestImage& img : *images_) accumulate(s, img, runDetector(*det, img, landmarks_), "ours");
     print("ours, shipped skin table", s);
     RecordProperty("recall60", std::to_string(s.recall60()));
     RecordProperty("falsesPerImage", std::to_string(s.falsesPerImage()));
     EXPECT_EQ(s.faces60, 7);
-    EXPECT_GE(s.found60, 6);              // measured 6 of 7 (einstein.jpg is grey: no skin)
+    EXPECT_GE(s.recall60(), 0.9);         // measured 7 of 7 (einstein.jpg through the grey path)
     EXPECT_LE(s.falses, 9);               // measured 9 in 7 images (the cascade: 11)
     EXPECT_LE(s.dogFalses, 1);            // measured 1
 }
@@ -189,7 +202,7 @@ TEST_F(FaceDetect, LeaveOneImageOutSkinTable) {
         ASSERT_TRUE(skin.ok()) << skin.error();
         auto det = FaceDetector::create(std::move(*skin), *eigen, DetectorParams{});
         ASSERT_TRUE(det.ok()) << det.error();
-        accumulate(s, (*images_)[test], runDetector(*det, (*images_)[test]), "ours, leave-one-out");
+        accumulate(s, (*images_)[test], runDetector(*det, (*images_)[test], landmarks_), "ours, leave-one-out");
     }
     print("ours, leave-one-image-out skin table", s);
     RecordProperty("recall60", std::to_string(s.recall60()));
@@ -289,19 +302,46 @@ TEST_F(FaceDetect, OddTinyAndLargeFramesAreSafe) {
     }
 }
 
-// Issue 3's recall target: >= 90% at IoU >= 0.5 on the annotated faces >= 60 px wide, with
-// fewer false detections than the cascade (ComparedWithTheOpenCvCascade). NOT MET today: 6/7,
-// the miss is the grey einstein.jpg (no chroma, no skin; the whole-frame eigenface fallback,
-// DetectorParams::grayFallback, picks a background window there), so the test is disabled;
-// run it with --gtest_also_run_disabled_tests.
-TEST_F(FaceDetect, DISABLED_Issue3RecallTarget) {
+// A colourless frame: without a verifier the detector finds nothing (the eigenfaces alone
+// rank background windows above a grey face); with the landmark verifier Einstein is found
+// and nothing else.
+TEST_F(FaceDetect, GreyPhotoNeedsTheLandmarkVerifier) {
+    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    ASSERT_TRUE(det.ok()) << det.error();
+    const auto it = std::find_if(images_->begin(), images_->end(), [](const TestImage& t) {
+        return t.path.find("einstein") != std::string::npos;
+    });
+    ASSERT_NE(it, images_->end());
+    EXPECT_TRUE(runDetector(*det, *it, nullptr).empty());
+    const std::vector<Box> found = runDetector(*det, *it, landmarks_);
+    ASSERT_EQ(found.size(), 1u);
+    const Box gt = it->faces.at(0).landmarkBox();
+    std::printf("[grey] einstein.jpg: %d,%d %dx%d, IoU %.2f with the landmark box, %d windows scored\n",
+                found[0].x, found[0].y, found[0].w, found[0].h, iou(found[0], gt), det->windowsScored());
+    EXPECT_GE(iou(found[0], gt), 0.8f);  // measured 0.97: the box is the fitted landmarks'
+}
+
+// The grey path on grey copies of every photo (chroma set to 128): what it finds, and that
+// it is not fooled by the dogs and the backgrounds.
+TEST_F(FaceDetect, GreyCopiesOfThePhotos) {
     auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     Score s;
-    for (const TestImage& img : *images_) accumulate(s, img, runDetector(*det, img), "ours");
-    print("ours", s);
-    EXPECT_GE(s.recall60(), 0.9);
+    for (const TestImage& img : *images_) {
+        TestImage grey;
+        grey.path = img.path;
+        grey.faces = img.faces;
+        grey.unlabelled = img.unlabelled;
+        grayToYuv420(img.yuv.y.view(), grey.yuv);
+        accumulate(s, grey, runDetector(*det, grey, landmarks_), "grey");
+    }
+    print("ours, grey copies", s);
+    EXPECT_GE(s.found, 5);     // measured 6 of 20
+    EXPECT_GE(s.found60, 2);   // measured 2 of 7
+    EXPECT_LE(s.falses, 1);    // measured 0
+    EXPECT_EQ(s.dogFalses, 0);
 }
+
 TEST_F(FaceDetect, LoadNamesTheBadFile) {
     auto det = FaceDetector::load(kAssets + "/eigenfaces.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_FALSE(det.ok());
@@ -323,7 +363,7 @@ TEST_F(FaceDetect, ComparedWithTheOpenCvCascade) {
     ASSERT_TRUE(det.ok()) << det.error();
     Score ours, haar, haar40;
     for (const TestImage& img : *images_) {
-        accumulate(ours, img, runDetector(*det, img), "ours");
+        accumulate(ours, img, runDetector(*det, img, landmarks_), "ours");
         const cv::Mat y(img.yuv.y.height(), img.yuv.y.width(), CV_8U, const_cast<uint8_t*>(img.yuv.y.data()),
                         static_cast<size_t>(img.yuv.y.stride()));
         for (int minSize : {0, 40}) {

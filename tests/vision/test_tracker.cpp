@@ -1,4 +1,4 @@
-// The tracker's check that a detection is a face (Tracker::eyeContrast): the eyes of a
+// The tracker's check that a detection is a face (eyeContrast, vision/landmarks.h): the eyes of a
 // face are darker than its nose ridge and cheeks, an evenly lit surface has no such
 // pattern. The whole tracker is exercised through avatar-mirror (tests/app).
 #include <gtest/gtest.h>
@@ -38,7 +38,7 @@ TEST(Tracker, EyeContrastTellsFacesFromEvenSurfaces) {
         for (const LabelledFace& f : im.faces) {
             if (f.points.size() != 68) continue;
             any = shapeOf(f);
-            const double c = Tracker::eyeContrast(grey->view(), any);
+            const double c = eyeContrast(grey->view(), any);
             if (f.landmarkBox().w >= 48) {
                 lowest = std::min(lowest, c);
                 ++faces;
@@ -63,8 +63,8 @@ TEST(Tracker, EyeContrastTellsFacesFromEvenSurfaces) {
             flat(x, y) = 140;
             ramp(x, y) = static_cast<uint8_t>(100 + y / 8);
         }
-    EXPECT_LT(std::abs(Tracker::eyeContrast(flat.view(), any)), 0.005);
-    EXPECT_LT(Tracker::eyeContrast(ramp.view(), any), TrackerParams{}.minEyeContrast);
+    EXPECT_LT(std::abs(eyeContrast(flat.view(), any)), 0.005);
+    EXPECT_LT(eyeContrast(ramp.view(), any), TrackerParams{}.minEyeContrast);
 }
 
 }  // namespace

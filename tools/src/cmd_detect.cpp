@@ -12,6 +12,7 @@
 #include "command.h"
 #include "core/image_io.h"
 #include "vision/face_detector.h"
+#include "vision/landmarks.h"
 
 namespace am::tool {
 namespace {
@@ -37,13 +38,14 @@ void drawBox(RgbImage& img, const vision::Box& b, uint8_t r, uint8_t g, uint8_t 
 }
 
 int runDetect(std::span<char*> args) {
-    std::string assets, skinPath, eigenPath, debugDir;
+    std::string assets, skinPath, eigenPath, landmarksPath, debugDir;
     vision::DetectorParams params;
     std::vector<std::string> images;
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string a = args[i];
         auto next = [&]() -> const char* { return i + 1 < args.size() ? args[++i] : nullptr; };
-        if (a == "--assets" || a == "--skin" || a == "--eigen" || a == "--set" || a == "--debug") {
+        if (a == "--assets" || a == "--skin" || a == "--eigen" || a == "--landmarks" || a == "--set" ||
+            a == "--debug") {
             const char* v = next();
             if (!v) {
                 std::fprintf(stderr, "avatar-tool detect: %s needs a value\n", a.c_str());
@@ -52,6 +54,7 @@ int runDetect(std::span<char*> args) {
             if (a == "--assets") assets = v;
             else if (a == "--skin") skinPath = v;
             else if (a == "--eigen") eigenPath = v;
+            else if (a == "--landmarks") landmarksPath = v;
             else if (a == "--debug") debugDir = v;
             else {
                 const std::string kv = v;
@@ -73,7 +76,7 @@ int runDetect(std::span<char*> args) {
     }
     if (images.empty()) {
         std::fprintf(stderr,
-                     "usage: avatar-tool detect [--assets DIR] [--skin FILE] [--eigen FILE] "
+                     "usage: avatar-tool detect [--assets DIR] [--skin FILE] [--eigen FILE] [--landmarks FILE] "
                      "[--set KEY=VALUE]... [--debug DIR] IMAGE...\n");
         return 2;
     }
@@ -82,6 +85,13 @@ int runDetect(std::span<char*> args) {
     auto detector = vision::FaceDetector::load(skinPath, eigenPath, params);
     if (!detector) {
         std::fprintf(stderr, "avatar-tool detect: %s\n", detector.error().c_str());
+        return 1;
+    }
+    // The landmark cascade verifies the windows of grey photos (DetectorParams::grayFallback).
+    if (landmarksPath.empty()) landmarksPath = findAsset(assets, "landmarks.bin");
+    auto verifier = vision::LandmarkDetector::load(landmarksPath);
+    if (!verifier) {
+        std::fprintf(stderr, "avatar-tool detect: %s\n", verifier.error().c_str());
         return 1;
     }
     vision::Yuv420Image yuv;
@@ -95,7 +105,7 @@ int runDetect(std::span<char*> args) {
             continue;
         }
         vision::rgbToYuv420(*rgb, yuv);
-        const int n = detector->detect(yuv.view(), found);
+        const int n = detector->detect(yuv.view(), found, &*verifier);
         for (int i = 0; i < n; ++i)
             std::printf("%s,%d,%d,%d,%d,%.3f\n", path.c_str(), found[i].box.x, found[i].box.y,
                         found[i].box.w, found[i].box.h, found[i].score);

@@ -40,6 +40,9 @@ Status setDetectorParam(DetectorParams& p, std::string_view key, std::string_vie
         {"minFaceFraction", nullptr, &p.minFaceFraction},
         {"grayFallback", &p.grayFallback, nullptr},
         {"grayMaxWindows", &p.grayMaxWindows, nullptr},
+        {"grayMaxVerified", &p.grayMaxVerified, nullptr},
+        {"grayMaxDrift", nullptr, &p.grayMaxDrift},
+        {"grayMinEyeContrast", nullptr, &p.grayMinEyeContrast},
         {"maxDrop", nullptr, &p.maxDrop},
         {"maxFaceFraction", nullptr, &p.maxFaceFraction},
     };
@@ -330,13 +333,29 @@ void FaceDetector::searchBlob(const BoxF& b, float minW, int maxWindows, bool wh
     std::sort(candidates_.begin(), candidates_.end(),
               [](const Candidate& a, const Candidate& c) { return a.score > c.score; });
     const size_t blobStart = kept_.size();
+    const int keep = std::max(1, wholeFrame ? params_.grayMaxVerified : params_.maxFacesPerBlob);
     for (const Candidate& c : candidates_) {
-        if (static_cast<int>(kept_.size() - blobStart) >= std::max(1, params_.maxFacesPerBlob)) break;
+        if (static_cast<int>(kept_.size() - blobStart) >= keep) break;
         if (!overlapsKept(c.box, blobStart)) kept_.push_back(c);
     }
 }
 
-int FaceDetector::detect(const YuvView& frame, std::span<Detection> out) {
+void FaceDetector::verifyGrey(GrayView luma, LandmarkDetector& verifier) {
+    const float ls = static_cast<float>(lumaScale_);
+    size_t n = 0;
+    for (const Candidate& c : kept_) {
+        const Box box{static_cast<int>(std::lround(c.box.x * ls)), static_cast<int>(std::lround(c.box.y * ls)),
+                      static_cast<int>(std::lround(c.box.w * ls)), static_cast<int>(std::lround(c.box.h * ls))};
+        if (!verifier.fit(luma, box, shape_)) continue;
+        if (eyeContrast(luma, shape_) < params_.grayMinEyeContrast) continue;
+        if (!(verifier.fixedPointDrift(luma, shape_, refit_) <= params_.grayMaxDrift)) continue;
+        const Box face = shapeBox(refit_);
+        kept_[n++] = Candidate{BoxF{face.x / ls, face.y / ls, face.w / ls, face.h / ls}, c.score};
+    }
+    kept_.resize(n);
+}
+
+int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier) {
     windowsScored_ = 0;
     blobBoxes_.clear();
     kept_.clear();
@@ -346,7 +365,8 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out) {
     if (prob_.empty()) return 0;
     buildMask();
     findBlobs();
-    const bool grey = blobBoxes_.empty() && params_.grayFallback != 0 && achromatic(frame);
+    const bool grey =
+        blobBoxes_.empty() && params_.grayFallback != 0 && verifier != nullptr && achromatic(frame);
     if (blobBoxes_.empty() && !grey) return 0;
     prepareLuma(frame);
     const float ls = static_cast<float>(lumaScale_);
@@ -354,6 +374,7 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out) {
     if (grey) {
         searchBlob(BoxF{0, 0, static_cast<float>(integral_.width()), static_cast<float>(integral_.height())},
                    minW, std::max(1, params_.grayMaxWindows), true);
+        verifyGrey(frame.y, *verifier);
     }
     for (const Box& fb : blobBoxes_)
         searchBlob(BoxF{fb.x / ls, fb.y / ls, fb.w / ls, fb.h / ls}, minW,
@@ -379,9 +400,9 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out) {
     return n;
 }
 
-std::optional<Detection> FaceDetector::detectBest(const YuvView& frame) {
+std::optional<Detection> FaceDetector::detectBest(const YuvView& frame, LandmarkDetector* verifier) {
     Detection d;
-    if (detect(frame, std::span<Detection>(&d, 1)) == 0) return std::nullopt;
+    if (detect(frame, std::span<Detection>(&d, 1), verifier) == 0) return std::nullopt;
     return d;
 }
 

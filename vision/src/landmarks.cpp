@@ -43,6 +43,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 
 #include "core/image_io.h"
@@ -356,6 +357,45 @@ Status LandmarkDetector::fit(GrayView grey, const Box& face, Shape68& out) {
         for (int n = 0; n < kPoints; ++n) out[n] = {x0 + shape_[2 * n] * w, y0 + shape_[2 * n + 1] * h};
     }
     return {};
+}
+
+float LandmarkDetector::fixedPointDrift(GrayView grey, const Shape68& fitted, Shape68& refit) {
+    const Box box = shapeBox(fitted);
+    if (!fit(grey, box, refit)) return std::numeric_limits<float>::infinity();
+    double sum = 0;
+    for (int n = 0; n < kPoints; ++n) sum += (refit[n] - fitted[n]).squaredNorm();
+    return static_cast<float>(std::sqrt(sum / kPoints)) / static_cast<float>(std::max(box.w, 1));
+}
+
+Box shapeBox(const Shape68& shape) {
+    float ax = 1e30f, ay = 1e30f, bx = -1e30f, by = -1e30f;
+    for (const Eigen::Vector2f& p : shape) {
+        ax = std::min(ax, p.x());
+        bx = std::max(bx, p.x());
+        ay = std::min(ay, p.y());
+        by = std::max(by, p.y());
+    }
+    if (!(bx >= ax && by >= ay)) return Box{};
+    const int x0 = static_cast<int>(std::floor(ax)), y0 = static_cast<int>(std::floor(ay));
+    return Box{x0, y0, static_cast<int>(std::ceil(bx)) - x0, static_cast<int>(std::ceil(by)) - y0};
+}
+
+double eyeContrast(GrayView grey, const Shape68& s) {
+    if (grey.width() < 3 || grey.height() < 3) return 0;
+    auto at = [&](const Eigen::Vector2f& p) {
+        const int x = std::clamp(static_cast<int>(std::lround(p.x())), 1, grey.width() - 2);
+        const int y = std::clamp(static_cast<int>(std::lround(p.y())), 1, grey.height() - 2);
+        int sum = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) sum += grey.row(y + dy)[x + dx];
+        return sum / 9.0;
+    };
+    double eyes = 0;
+    for (int i = 36; i < 48; ++i) eyes += at(s[static_cast<size_t>(i)]) / 12;
+    double ref = 0;
+    for (int i : {27, 28, 29, 30}) ref += at(s[static_cast<size_t>(i)]) / 6;
+    ref += at((s[2] + s[31]) / 2) / 6 + at((s[14] + s[35]) / 2) / 6;
+    return (ref - eyes) / std::max(ref, 1.0);
 }
 
 // Payload (version 1), little-endian:

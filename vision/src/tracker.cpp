@@ -78,7 +78,7 @@ void Tracker::search(const YuvView& frame) {
     // and keep its last answer in between.
     if (framesInSearch_++ % static_cast<uint64_t>(params_.detectEvery) != 0) return;
     std::array<Detection, kMaxCandidates> found;
-    const int n = detector_.detect(frame, found);
+    const int n = detector_.detect(frame, found, &landmarks_);
     result_.face = n > 0 ? found[0].box : Box{};
     result_.confidence = n > 0 ? found[0].score : 0;
     if (n == 0) return;
@@ -92,7 +92,7 @@ void Tracker::search(const YuvView& frame) {
     for (int i = 0; i < n && !started; ++i) {
         box = fitToSkin(found[static_cast<size_t>(i)].box, frame.y.width());
         fitted = static_cast<bool>(landmarks_.fit(frame.y, box, shape_));
-        lastEyeContrast_ = fitted ? eyeContrast(frame.y, shape_) : 0;
+        lastEyeContrast_ = fitted ? vision::eyeContrast(frame.y, shape_) : 0;
         if (fitted && lastEyeContrast_ < params_.minEyeContrast) continue;
         started = static_cast<bool>(head_.init(pyramids_[cur_], box));
         if (started) result_.confidence = found[static_cast<size_t>(i)].score;
@@ -113,28 +113,6 @@ void Tracker::search(const YuvView& frame) {
     } else {
         for (FeaturePoint& p : result_.features) p = FeaturePoint{};
     }
-}
-
-// (mean grey of the nose ridge and cheeks - mean grey of the eyes) / the former, each point
-// a 3x3 mean. On the 20 labelled faces of tests/data/faces, at their labelled points: 0.071
-// (einstein, an old grey photo) to 0.51 on the 8 faces at least 48 px wide, down to 0.04 on
-// the smaller ones; the synthetic head's evenly lit neck 0.007, a box half over a flat
-// patch and half over a cheek and an ear 0.035.
-double Tracker::eyeContrast(GrayView grey, const Shape68& s) {
-    auto at = [&](const Eigen::Vector2f& p) {
-        const int x = std::clamp(static_cast<int>(std::lround(p.x())), 1, grey.width() - 2);
-        const int y = std::clamp(static_cast<int>(std::lround(p.y())), 1, grey.height() - 2);
-        int sum = 0;
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) sum += grey.row(y + dy)[x + dx];
-        return sum / 9.0;
-    };
-    double eyes = 0;
-    for (int i = 36; i < 48; ++i) eyes += at(s[static_cast<size_t>(i)]) / 12;
-    double ref = 0;
-    for (int i : {27, 28, 29, 30}) ref += at(s[static_cast<size_t>(i)]) / 6;
-    ref += at((s[2] + s[31]) / 2) / 6 + at((s[14] + s[35]) / 2) / 6;
-    return (ref - eyes) / std::max(ref, 1.0);
 }
 
 void Tracker::track(int64_t timestampUs) {

@@ -25,6 +25,7 @@
 #include "core/image.h"
 #include "core/result.h"
 #include "vision/eigenface.h"
+#include "vision/landmarks.h"
 #include "vision/skin.h"
 #include "vision/track_result.h"
 #include "vision/yuv.h"
@@ -79,10 +80,20 @@ struct DetectorParams {
     // Patches with a grey-level standard deviation below this are not faces. 0..64.
     float minContrast = 8.0f;
     // A frame without colour (mono or IR camera, grey still: fewer than 1% of chroma samples
-    // off grey) has no skin; with grayFallback = 1 the whole frame is then searched as one
-    // blob, with at most grayMaxWindows windows. 0 or 1; 100..20000.
-    int grayFallback = 0;
+    // off grey) has no skin. With grayFallback = 1 and a landmark verifier given to detect(),
+    // the whole frame is then scanned as one blob (at most grayMaxWindows windows), up to
+    // grayMaxVerified of its best windows (after non-maximum suppression) get their 68
+    // landmarks fitted, and a window is a face only when the fit is a fixed point of the
+    // cascade (LandmarkDetector::fixedPointDrift <= grayMaxDrift) with eyes darker than the
+    // nose and cheeks (eyeContrast >= grayMinEyeContrast); its box is then the fitted
+    // landmarks' box. The eigenfaces alone cannot pick the face there: on einstein.jpg his
+    // face is the 121st best of 198 windows. Without a verifier a grey frame gives nothing.
+    // 0 or 1; 100..20000; 1..1000; 0..1; -1..1.
+    int grayFallback = 1;
     int grayMaxWindows = 3000;
+    int grayMaxVerified = 256;
+    float grayMaxDrift = 0.01f;
+    float grayMinEyeContrast = 0.05f;
     // Faces kept per skin blob (the best windows; a blob rarely holds two faces). 1..8.
     int maxFacesPerBlob = 1;
     // Detections overlapping a better one by more than this IoU are dropped. 0..1.
@@ -107,9 +118,10 @@ public:
                                      const DetectorParams& params);
     static Result<FaceDetector> create(SkinModel skin, Eigenfaces eigen, const DetectorParams& params);
 
-    // Writes up to out.size() faces, best first; returns how many.
-    int detect(const YuvView& frame, std::span<Detection> out);
-    std::optional<Detection> detectBest(const YuvView& frame);
+    // Writes up to out.size() faces, best first; returns how many. `verifier` (optional)
+    // checks the windows of a colourless frame (DetectorParams::grayFallback).
+    int detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier = nullptr);
+    std::optional<Detection> detectBest(const YuvView& frame, LandmarkDetector* verifier = nullptr);
 
     // Scores one box of a frame (for tests and tools): the same resampling and distances
     // the detector uses.
@@ -139,6 +151,8 @@ private:
     void findBlobs();
     bool achromatic(const YuvView& frame) const;
     void searchBlob(const BoxF& b, float minW, int maxWindows, bool wholeFrame);
+    // Keeps the grey frame's windows in kept_ whose landmarks verify (grayFallback).
+    void verifyGrey(GrayView luma, LandmarkDetector& verifier);
     bool scoreWindow(const BoxF& box, float& score);
     static float iou(const BoxF& a, const BoxF& b);
     // c's centre inside k, or IoU above nmsIou.
@@ -157,6 +171,7 @@ private:
     std::vector<Box> blobBoxes_;
     std::vector<Candidate> candidates_, kept_;
     std::vector<float> patch_, weights_;
+    Shape68 shape_, refit_;
     int maskStep_ = 1;   // chroma pixels per mask cell
     int lumaScale_ = 1;  // frame luma pixels per verification pixel
     int windowsScored_ = 0;

@@ -56,6 +56,18 @@ inline constexpr std::array<int, 68> kIbug68Mirror = {
 // 45), the usual "inter-ocular" NME of the 300-W benchmark.
 float landmarkNme(const Shape68& estimate, const Shape68& truth, std::span<const int> points = {});
 
+// The bounding box of a shape's points (the box convention of the face detector and of the
+// training data), rounded outwards to whole pixels.
+Box shapeBox(const Shape68& shape);
+
+// (mean grey of the nose ridge and cheeks - mean grey of the eyes) / the former, each point
+// a 3x3 mean of `grey`: how much darker the fitted eyes are than the skin beside them. On the
+// 20 labelled faces of tests/data/faces, at their labelled points: 0.071 (einstein, an old grey
+// photo) to 0.51 on the 8 faces at least 48 px wide, down to 0.04 on the smaller ones; the
+// synthetic head's evenly lit neck 0.007, a box half over a flat patch and half over a cheek
+// and an ear 0.035 (tests/vision/test_tracker.cpp).
+double eyeContrast(GrayView grey, const Shape68& shape);
+
 // Training (avatar-tool train-landmarks). Every labelled face with 68 points is used; each
 // gives `perturbations` training samples per copy (the face, and its mirror image when
 // `mirror`), each from its 68-landmark box moved by up to +-shift of the box size, scaled by
@@ -110,6 +122,14 @@ public:
     // jaw and brows to chin, as the face detector and Tracker::fitToSkin give it) of a grey
     // image. Fails on an empty box or one mostly outside the image. Allocates nothing.
     Status fit(GrayView grey, const Box& face, Shape68& out);
+
+    // How far one more fit, started from the bounding box of `fitted` (a fit()'s result), moves
+    // the points: their RMS displacement over the box width; the new fit is left in `refit`.
+    // A face is nearly a fixed point of the cascade and a face-like patch of background is
+    // not: on the colour photos of tests/data/faces, faces drift 0.001-0.007 (a turned face
+    // with glasses 0.18), the detector's false windows 0.04-0.35 (the face detector's grey
+    // path, DetectorParams::grayMaxDrift). Infinity when the box cannot be fitted.
+    float fixedPointDrift(GrayView grey, const Shape68& fitted, Shape68& refit);
 
     // The starting shape of fit(): the training mean shape placed in `face`.
     Shape68 meanShapeIn(const Box& face) const;

@@ -34,7 +34,7 @@ struct TrackerParams {
     double headRadiusMm = 80;    // cylinder radius of the head model   [40, 150]
     int detectEvery = 3;         // in SEARCH, run the detector on every Nth frame [1, 30]
     // A detection whose fitted landmarks show eyes less this much darker than the nose and
-    // cheeks (a share of their grey) is not taken for a face (see eyeContrast(): faces big
+    // cheeks (a share of their grey) is not taken for a face (see vision::eyeContrast(): faces big
     // enough to track measured 0.071 and more, non-faces 0.035 and less).         [0, 1]
     double minEyeContrast = 0.05;
     DetectorParams detector;
@@ -55,10 +55,6 @@ public:
     // detector finds it in (the detector runs on that next frame).
     void requestReinit() { reinit_ = true; }
     const TrackerParams& params() const { return params_; }
-    // How much darker the eyes of a 68-point shape are than its nose ridge and cheeks:
-    // (their mean grey - the eyes') / theirs. A face's is well above 0, an evenly lit
-    // surface's about 0 (TrackerParams::minEyeContrast).
-    static double eyeContrast(GrayView grey, const Shape68& shape);
     // The eye contrast of the last detection's landmarks (0 before any).
     double lastEyeContrast() const { return lastEyeContrast_; }
     // The camera's focal length, when the camera knows it better than the config (before
