@@ -146,6 +146,7 @@ Status FeatureTracker::init(const Pyramid& frame, const HeadPoseTracker& head,
             if (Status s = matched_[0].build(frame.level(0), pp); !s) return fail("features: " + s.error());
             if (Status s = matched_[1].build(frame.level(0), pp); !s) return fail("features: " + s.error());
             matchedCur_ = 0;
+            lastMatched_ = false;
             if (scaled_.width() != w || scaled_.height() != h) scaled_ = GrayImage(w, h);
         }
     }
@@ -280,22 +281,30 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
         // box) would bias LK more than a light change that small does.
         const double g = estimateGain(next.level(0));
         gain_ = std::abs(g - 1) < kGainDeadBand ? 1.0 : g;
-        std::array<uint8_t, 256> lut;
-        for (int v = 0; v < 256; ++v) lut[static_cast<size_t>(v)] = static_cast<uint8_t>(std::clamp(std::lround(v / gain_), 0L, 255L));
-        const GrayView src = next.level(0);
-        for (int y = 0; y < h; ++y) {
-            const uint8_t* in = src.row(y);
-            uint8_t* o = scaled_.row(y);
-            for (int x = 0; x < w; ++x) o[x] = lut[in[x]];
+        const bool wasMatched = lastMatched_;
+        lastMatched_ = false;
+        if (gain_ != 1.0) {
+            std::array<uint8_t, 256> lut;
+            for (int v = 0; v < 256; ++v)
+                lut[static_cast<size_t>(v)] = static_cast<uint8_t>(std::clamp(std::lround(v / gain_), 0L, 255L));
+            const GrayView src = next.level(0);
+            for (int y = 0; y < h; ++y) {
+                const uint8_t* in = src.row(y);
+                uint8_t* o = scaled_.row(y);
+                for (int x = 0; x < w; ++x) o[x] = lut[in[x]];
+            }
+            PyramidParams pp;
+            pp.maxLevel = lk_.params().maxLevel;
+            Pyramid& m = matched_[1 - matchedCur_];
+            if (m.build(scaled_.view(), pp)) {
+                to = &m;
+                lastMatched_ = true;
+            }
         }
-        PyramidParams pp;
-        pp.maxLevel = lk_.params().maxLevel;
-        Pyramid& m = matched_[1 - matchedCur_];
-        if (m.build(scaled_.view(), pp)) {
-            from = &matched_[matchedCur_];
-            to = &m;
-            matchedCur_ = 1 - matchedCur_;
-        }
+        if (wasMatched) from = &matched_[matchedCur_];
+        if (lastMatched_) matchedCur_ = 1 - matchedCur_;
+    } else {
+        lastMatched_ = false;
     }
     // 2. Frame to frame.
     // (LK fails only on bad arguments, such as pyramids of two sizes: then nothing is found.)

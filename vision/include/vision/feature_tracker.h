@@ -160,8 +160,11 @@ private:
     double estimateGain(GrayView next) const;
 
     Pyramid anchor_;  // the first frame
-    Pyramid matched_[2];  // the last and this frame, brightness matched to the first
+    // The last and this frame brightness matched to the first, built only for frames whose
+    // gain is not taken as 1 (with gain 1 the caller's pyramid is the same image).
+    Pyramid matched_[2];
     int matchedCur_ = 0;
+    bool lastMatched_ = false;  // the last frame was compared in matched_[matchedCur_]
     GrayImage scaled_;
     double gain_ = 1;
     Pose anchorPose_;
