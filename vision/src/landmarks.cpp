@@ -57,6 +57,21 @@ constexpr int kCoords = 2 * kPoints;
 constexpr int kMaxBins = 16;
 constexpr int kMaxCells = 4;
 
+// The smallest and largest x and y of a shape's points.
+struct Extent {
+    float ax = 1e30f, ay = 1e30f, bx = -1e30f, by = -1e30f;
+};
+Extent extentOf(const Shape68& shape) {
+    Extent e;
+    for (const Eigen::Vector2f& p : shape) {
+        e.ax = std::min(e.ax, p.x());
+        e.bx = std::max(e.bx, p.x());
+        e.ay = std::min(e.ay, p.y());
+        e.by = std::max(e.by, p.y());
+    }
+    return e;
+}
+
 // atan2 in [-pi, pi] to about 0.004 rad (a polynomial on the first octant): exact angles do
 // not matter for histograms of 8 to 16 bins, and it keeps the per-pixel work cheap.
 float fastAtan2(float y, float x) {
@@ -331,13 +346,7 @@ Status LandmarkDetector::fit(GrayView grey, const Box& face, Shape68& out) {
         if (pass > 0) {
             // Re-box: the next pass starts from the bounding box of this pass's points, which
             // is much nearer the true landmark box than a detector's box is.
-            float ax = 1e30f, ay = 1e30f, bx = -1e30f, by = -1e30f;
-            for (const Eigen::Vector2f& p : out) {
-                ax = std::min(ax, p.x());
-                bx = std::max(bx, p.x());
-                ay = std::min(ay, p.y());
-                by = std::max(by, p.y());
-            }
+            const auto [ax, ay, bx, by] = extentOf(out);
             if (!(bx - ax >= 8 && by - ay >= 8)) break;
             x0 = ax - 0.5f;
             y0 = ay - 0.5f;
@@ -368,13 +377,7 @@ float LandmarkDetector::fixedPointDrift(GrayView grey, const Shape68& fitted, Sh
 }
 
 Box shapeBox(const Shape68& shape) {
-    float ax = 1e30f, ay = 1e30f, bx = -1e30f, by = -1e30f;
-    for (const Eigen::Vector2f& p : shape) {
-        ax = std::min(ax, p.x());
-        bx = std::max(bx, p.x());
-        ay = std::min(ay, p.y());
-        by = std::max(by, p.y());
-    }
+    const auto [ax, ay, bx, by] = extentOf(shape);
     if (!(bx >= ax && by >= ay)) return Box{};
     const int x0 = static_cast<int>(std::floor(ax)), y0 = static_cast<int>(std::floor(ay));
     return Box{x0, y0, static_cast<int>(std::ceil(bx)) - x0, static_cast<int>(std::ceil(by)) - y0};
