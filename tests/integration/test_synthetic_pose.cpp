@@ -9,6 +9,7 @@
 // frame (relative rotations), absolute errors per Euler angle pooled over the frames.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -36,7 +37,8 @@ struct Figures {
 
 double wrap(double a) { return a > 180 ? a - 360 : a < -180 ? a + 360 : a; }
 
-Figures runScenario(const std::string& name) {
+// boxScale: the starting box scaled about its centre (a detector's box is a few per cent off).
+Figures runScenario(const std::string& name, double boxScale = 1.0) {
     Figures fig;
     SyntheticRun run = runSyntheticCamera(name);
     if (!run.error.empty()) return fig.error = run.error, fig;
@@ -64,7 +66,13 @@ Figures runScenario(const std::string& name) {
         if (!pyr.build(frames[i].view(), pp)) return fig.error = "pyramid", fig;
         if (!head.initialised()) {
             // (Re)start as the tracker does after a detection: frontal, from the box.
-            if (!head.init(pyr, faceBox(truth[i]))) continue;
+            vision::Box box = faceBox(truth[i]);
+            if (boxScale != 1.0) {
+                const int w = static_cast<int>(std::lround(box.w * boxScale));
+                const int h = static_cast<int>(std::lround(box.h * boxScale));
+                box = vision::Box{box.x + (box.w - w) / 2, box.y + (box.h - h) / 2, w, h};
+            }
+            if (!head.init(pyr, box)) continue;
             ++fig.inits;
             if (!refTruth) {
                 refTruth = &truth[i];
@@ -98,9 +106,9 @@ Figures runScenario(const std::string& name) {
         fig.firstTenth += (a[0] + a[1] + a[2]) / 3 / static_cast<double>(tenth);
         fig.lastTenth += (b[0] + b[1] + b[2]) / 3 / static_cast<double>(tenth);
     }
-    std::printf("%s: %d frames, %d in view, %d tracked, %d lost, %d starts; MAE yaw %.2f pitch "
+    std::printf("%s (box x%.2f): %d frames, %d in view, %d tracked, %d lost, %d starts; MAE yaw %.2f pitch "
                 "%.2f roll %.2f deg (mean %.2f); first/last tenth %.2f/%.2f deg\n",
-                name.c_str(), fig.frames, fig.inView, fig.tracked, fig.lost, fig.inits, fig.mae[0],
+                name.c_str(), boxScale, fig.frames, fig.inView, fig.tracked, fig.lost, fig.inits, fig.mae[0],
                 fig.mae[1], fig.mae[2], fig.mean(), fig.firstTenth, fig.lastTenth);
     return fig;
 }
@@ -116,9 +124,30 @@ TEST(SyntheticPose, SlowTurnsOfFortyFiveDegrees) {
     const Figures f = runScenario("slow_turns");
     ASSERT_EQ(f.error, "");
     EXPECT_EQ(f.lost, 0);
-    EXPECT_LT(f.mae[0], 3.0);  // target 1.5 NOT met: 2.43 (yaw overshoots near +-45)
+    EXPECT_LT(f.mae[0], 3.0);  // target 1.5 NOT met: 2.43 (yaw lags near +45)
     EXPECT_LT(f.mae[1], 1.5);
     EXPECT_LT(f.mae[2], 1.5);
+}
+
+// The same turns from starting boxes 3 % smaller and larger: how much the error hangs on
+// the exact box. Measured 2.43..3.20 deg of yaw. With a template point at every pixel
+// (gridStep 1, 2500 points) it was 1.90..2.24, but the pose step then takes 3.5 ms instead
+// of 1.6 on the benchmark's 117 px face (docs/head-pose.md).
+TEST(SyntheticPose, SlowTurnsFromBoxesThreePercentOff) {
+    double lo = 1e9, hi = 0;
+    for (double scale : {0.97, 1.03}) {
+        const Figures f = runScenario("slow_turns", scale);
+        ASSERT_TRUE(f.error.empty()) << f.error;
+        EXPECT_EQ(f.lost, 0) << "box x" << scale;
+        lo = std::min(lo, f.mae[0]);
+        hi = std::max(hi, f.mae[0]);
+    }
+    const Figures f = runScenario("slow_turns");
+    lo = std::min(lo, f.mae[0]);
+    hi = std::max(hi, f.mae[0]);
+    std::printf("slow_turns yaw MAE over the three boxes: %.2f..%.2f deg\n", lo, hi);
+    EXPECT_LT(hi, 3.6);
+    EXPECT_LT(hi - lo, 1.0);
 }
 
 TEST(SyntheticPose, FastTurns) {
