@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "alloc_counter.h"
 #include "core/image_io.h"
 #include "test_data.h"
 #include "vision/face_detector.h"
@@ -319,6 +320,20 @@ TEST_F(FaceDetect, GreyPhotoNeedsTheLandmarkVerifier) {
     std::printf("[grey] einstein.jpg: %d,%d %dx%d, IoU %.2f with the landmark box, %d windows scored\n",
                 found[0].x, found[0].y, found[0].w, found[0].h, iou(found[0], gt), det->windowsScored());
     EXPECT_GE(iou(found[0], gt), 0.8f);  // measured 0.97: the box is the fitted landmarks'
+}
+
+// After a first call on each frame size, detect() allocates nothing: colour frames (skin blobs,
+// window search) and a grey frame (the whole-frame scan and the landmark verification).
+TEST_F(FaceDetect, DetectAllocatesNothingAfterTheFirstFrame) {
+    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    ASSERT_TRUE(det.ok()) << det.error();
+    std::array<Detection, 8> out;
+    for (const TestImage& img : *images_) det->detect(img.yuv.view(), out, landmarks_);  // warm-up
+    const long before = test::allocations();
+    int found = 0;
+    for (const TestImage& img : *images_) found += det->detect(img.yuv.view(), out, landmarks_);
+    EXPECT_EQ(test::allocations() - before, 0);
+    EXPECT_GT(found, 7);  // the same detections as ShippedAssetsOnAnnotatedPhotos
 }
 
 // The grey path on grey copies of every photo (chroma set to 128): what it finds, and that
