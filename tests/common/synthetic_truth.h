@@ -5,9 +5,13 @@
 
 #include <array>
 #include <cmath>
+#include <exception>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "core/features.h"
 #include "core/frame.h"
@@ -44,21 +48,30 @@ inline std::vector<std::string> splitCsv(const std::string& line) {
     }
 }
 
+// The truth rows of a --truth-csv file. Reading stops at the first malformed row (too few
+// columns or a field that is not a number), so the caller's row count shows it.
 inline std::vector<TruthRow> readTruth(const std::string& path) {
     std::vector<TruthRow> rows;
     std::ifstream in(path);
     std::string line;
     std::getline(in, line);  // header
+    constexpr size_t kColumns = 9 + 2 * kFeatureCount;
     while (std::getline(in, line)) {
         const auto c = splitCsv(line);
+        if (c.size() < 3) break;
         TruthRow r;
-        r.inView = c.size() > 9 && c[2] == "TRACK";
+        r.inView = c[2] == "TRACK";
         if (r.inView) {
-            r.pose = Pose::fromEuler({std::stod(c[3]), std::stod(c[4]), std::stod(c[5])},
-                                     Vec3(std::stod(c[6]), std::stod(c[7]), std::stod(c[8])));
-            for (int k = 0; k < kFeatureCount; ++k)
-                r.points[static_cast<size_t>(k)] = {std::stod(c[static_cast<size_t>(9 + 2 * k)]),
-                                                    std::stod(c[static_cast<size_t>(10 + 2 * k)])};
+            if (c.size() < kColumns) break;
+            try {
+                r.pose = Pose::fromEuler({std::stod(c[3]), std::stod(c[4]), std::stod(c[5])},
+                                         Vec3(std::stod(c[6]), std::stod(c[7]), std::stod(c[8])));
+                for (int k = 0; k < kFeatureCount; ++k)
+                    r.points[static_cast<size_t>(k)] = {std::stod(c[static_cast<size_t>(9 + 2 * k)]),
+                                                        std::stod(c[static_cast<size_t>(10 + 2 * k)])};
+            } catch (const std::exception&) {
+                break;
+            }
         }
         rows.push_back(r);
     }
@@ -68,7 +81,9 @@ inline std::vector<TruthRow> readTruth(const std::string& path) {
 // Runs tests/data/synthetic/NAME.toml through the synthetic camera.
 inline SyntheticRun runSyntheticCamera(const std::string& name) {
     SyntheticRun run;
-    const std::string dir = scratchDir("synthetic-" + name);
+    // Its own folder: ctest runs tests in parallel processes, and two tests of one scenario
+    // wrote and read the same truth file at once (a torn row crashed the reader).
+    const std::string dir = scratchDir("synthetic-" + name + "-" + std::to_string(getpid()));
     hal::CameraConfig config;
     config.truthCsv = dir + "/truth.csv";
     auto cam = hal::openCamera("synthetic:" + dataPath("synthetic/" + name + ".toml"), config);
@@ -90,6 +105,8 @@ inline SyntheticRun runSyntheticCamera(const std::string& name) {
     cam->reset();
     run.truth = readTruth(config.truthCsv);
     if (run.truth.size() != run.frames.size()) run.error = "truth rows != frames";
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
     return run;
 }
 
