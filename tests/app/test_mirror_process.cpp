@@ -187,13 +187,13 @@ TEST(MirrorProcess, FollowsTheSyntheticHeadAsTheTruthSays) {
     // landmarks have no dark eyes (eye contrast 0.007), so the tracker takes the next
     // candidate, the face, and never loses it.
     EXPECT_EQ(v["frames_lost"], 0);
-    // Measured: yaw 1.67, pitch 1.19, roll 0.43 deg (yaw 5.4 while the neck was taken on the
+    // Measured: yaw 1.59, pitch 1.24, roll 0.19 deg (yaw 5.4 while the neck was taken on the
     // first frame). Issue 5's 1.5 deg target is NOT met end to end on yaw: the bound is the
     // measured figure + 25 %.
-    EXPECT_LT(v["yaw_mae_deg"], 2.1);
+    EXPECT_LT(v["yaw_mae_deg"], 2.0);
     EXPECT_LT(v["pitch_mae_deg"], 1.5);
     EXPECT_LT(v["roll_mae_deg"], 1.5);
-    // The feature points through +-45 deg of yaw: measured 2.4 px mean, NME 0.059.
+    // The feature points through +-45 deg of yaw: measured 2.3 px mean, NME 0.055.
     EXPECT_EQ(v["point_samples"], 17 * v["frames_compared"]);
     EXPECT_LT(v["point_nme"], 0.075);
     EXPECT_TRUE(std::filesystem::exists(dir + "/plot.png"));

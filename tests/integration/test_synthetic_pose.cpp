@@ -116,23 +116,20 @@ Figures runScenario(const std::string& name, double boxScale = 1.0) {
 // Issue 5's targets: MAE below 1.5 deg per angle over +-45 deg yaw, below 2.5 deg with a
 // lighting change, no drift over 60 s. Where a target is not met the bound is the measured
 // figure + about 25 %, and the comment says so. Measured (yaw/pitch/roll): slow_turns
-// 2.43/0.62/0.35, fast_turns 1.25/0.51/0.18, nods 0.31/0.28/0.10, lighting 1.06/0.52/0.15,
-// turns_60s 2.16/1.96/1.04 with first/last tenth 1.05/1.56. The frontal key frame corrects
-// within 20 deg of frontal, at most 2 deg a frame: a wider basin (25 deg) gave 1.2 deg here
-// but snapped the real BU visitor 20 deg in one frame and drifted to -72 deg on his turn.
+// 0.78/0.43/0.43, fast_turns 0.46/0.50/0.18, nods 0.28/0.49/0.09, lighting 0.36/0.48/0.14,
+// turns_60s 1.83/2.08/1.20 with first/last tenth 1.19/0.95. The frontal key frame corrects
+// within 20 deg of frontal, at most 2 deg a frame: with a wider basin (25 deg) the real BU
+// clip's test failed (MirrorProcess.FollowsTheRealVisitorOnTheBuClip).
 TEST(SyntheticPose, SlowTurnsOfFortyFiveDegrees) {
     const Figures f = runScenario("slow_turns");
     ASSERT_EQ(f.error, "");
     EXPECT_EQ(f.lost, 0);
-    EXPECT_LT(f.mae[0], 3.0);  // target 1.5 NOT met: 2.43 (yaw lags near +45)
-    EXPECT_LT(f.mae[1], 1.5);
-    EXPECT_LT(f.mae[2], 1.5);
+    for (double m : f.mae) EXPECT_LT(m, 1.5);
 }
 
 // The same turns from starting boxes 3 % smaller and larger: how much the error hangs on
-// the exact box. Measured 2.43..3.20 deg of yaw. With a template point at every pixel
-// (gridStep 1, 2500 points) it was 1.90..2.24, but the pose step then takes 3.5 ms instead
-// of 1.6 on the benchmark's 117 px face (docs/head-pose.md).
+// the exact box. Measured 0.78..2.08 deg of yaw (the 0.97 box 2.08, the 1.03 box 1.53);
+// before the oblique points were kept (docs/head-pose.md) it was 2.43..3.20.
 TEST(SyntheticPose, SlowTurnsFromBoxesThreePercentOff) {
     double lo = 1e9, hi = 0;
     for (double scale : {0.97, 1.03}) {
@@ -146,15 +143,15 @@ TEST(SyntheticPose, SlowTurnsFromBoxesThreePercentOff) {
     lo = std::min(lo, f.mae[0]);
     hi = std::max(hi, f.mae[0]);
     std::printf("slow_turns yaw MAE over the three boxes: %.2f..%.2f deg\n", lo, hi);
-    EXPECT_LT(hi, 3.6);
-    EXPECT_LT(hi - lo, 1.0);
+    EXPECT_LT(hi, 2.6);  // target 1.5 NOT met from the 3 % smaller box: 2.08
+    EXPECT_LT(hi - lo, 1.6);
 }
 
 TEST(SyntheticPose, FastTurns) {
     const Figures f = runScenario("fast_turns");
     ASSERT_EQ(f.error, "");
     EXPECT_EQ(f.lost, 0);
-    for (double m : f.mae) EXPECT_LT(m, 1.6);  // target 1.5: yaw 1.25
+    for (double m : f.mae) EXPECT_LT(m, 1.5);
 }
 
 TEST(SyntheticPose, NodsAndRolls) {
@@ -175,12 +172,11 @@ TEST(SyntheticPose, SixtySecondsWithoutDrift) {
     const Figures f = runScenario("turns_60s");
     ASSERT_EQ(f.error, "");
     EXPECT_EQ(f.lost, 0);
-    EXPECT_LT(f.mae[0], 2.7);  // target 1.5 NOT met: 2.16
-    EXPECT_LT(f.mae[1], 2.5);  // target 1.5 NOT met: 1.96 (a nod within a turn is partly read as roll/yaw)
+    EXPECT_LT(f.mae[0], 2.3);  // target 1.5 NOT met: 1.83
+    EXPECT_LT(f.mae[1], 2.6);  // target 1.5 NOT met: 2.08 (a nod within a turn, beyond the key frame's reach)
     EXPECT_LT(f.mae[2], 1.5);
-    // Target (last tenth no worse than the first) NOT met: 1.56 against 1.05 deg; bounded
-    // so that a real drift (the old tracker: 6.8 -> 16.6) fails.
-    EXPECT_LT(f.lastTenth, 2.0);
+    // The drift target: the last tenth no worse than the first (measured 0.95 against 1.19).
+    EXPECT_LE(f.lastTenth, f.firstTenth);
 }
 
 TEST(SyntheticPose, LeavingThePictureIsLostAndResumes) {

@@ -45,10 +45,16 @@ std::vector<vision::Yuv420Image> readClip(const std::string& uri, std::string& e
     return frames;
 }
 
-// Paints `box` (enlarged by a quarter) flat grey in all three planes.
+// The patch over a face box: the box enlarged by a quarter.
+vision::Box coverBox(const vision::Box& box) {
+    return {box.x - box.w / 8, box.y - box.h / 8, box.w + 2 * (box.w / 8), box.h + 2 * (box.h / 8)};
+}
+
+// Paints the patch over `box` flat grey in all three planes.
 void cover(vision::Yuv420Image& img, const vision::Box& box) {
-    const int x0 = std::max(0, box.x - box.w / 8), x1 = std::min(img.y.width(), box.x + box.w + box.w / 8);
-    const int y0 = std::max(0, box.y - box.h / 8), y1 = std::min(img.y.height(), box.y + box.h + box.h / 8);
+    const vision::Box p = coverBox(box);
+    const int x0 = std::max(0, p.x), x1 = std::min(img.y.width(), p.x + p.w);
+    const int y0 = std::max(0, p.y), y1 = std::min(img.y.height(), p.y + p.h);
     for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
             img.y(x, y) = 118;
@@ -98,7 +104,12 @@ TEST(TrackerOnTheBuClip, CoveredFaceIsLostAndFoundAgain) {
     const std::vector<Row> plain = track(frames, 0, 0, error);
     ASSERT_EQ(error, "");
 
-    int trackedBefore = 0, trackedWhileCovered = 0, lost = 0, refound = -1;
+    const auto centre = [](const vision::Box& b) { return Eigen::Vector2d(b.x + b.w / 2.0, b.y + b.h / 2.0); };
+    const auto inside = [](const Eigen::Vector2d& p, const vision::Box& b) {
+        return p.x() >= b.x && p.x() < b.x + b.w && p.y() >= b.y && p.y() < b.y + b.h;
+    };
+    const vision::Box patch = coverBox(plain[kFrom - 1].face);
+    int trackedBefore = 0, trackedWhileCovered = 0, besidePatch = 0, lost = 0, refound = -1;
     std::string reason;
     for (size_t i = 0; i < frames.size(); ++i) {
         const bool tracked = covered[i].state == vision::TrackState::Track;
@@ -106,8 +117,11 @@ TEST(TrackerOnTheBuClip, CoveredFaceIsLostAndFoundAgain) {
             trackedBefore += tracked;
         } else if (i < kTo) {
             // The first frames after covering may still register (the patch is not yet
-            // all of the template); beyond three, tracking means following the patch.
-            if (tracked && i >= kFrom + 3) ++trackedWhileCovered;
+            // all of the template); beyond three, a face tracked inside the patch is the
+            // patch followed. Near the second's end the visitor has moved half out from
+            // under it (his face 58 % covered at frame 118), and the detector may find the
+            // half in view: that is not the patch.
+            if (tracked && i >= kFrom + 3) ++(inside(centre(covered[i].face), patch) ? trackedWhileCovered : besidePatch);
             if (covered[i].state == vision::TrackState::Lost) {
                 ++lost;
                 reason = covered[i].lostReason;
@@ -118,12 +132,12 @@ TEST(TrackerOnTheBuClip, CoveredFaceIsLostAndFoundAgain) {
     }
     // Found again where the uncovered run has the face: box centres 10 frames later.
     const size_t k = kTo + static_cast<size_t>(std::max(refound, 0)) + 10;
-    const auto centre = [](const vision::Box& b) { return Eigen::Vector2d(b.x + b.w / 2.0, b.y + b.h / 2.0); };
     const double offset = (centre(covered[k].face) - centre(plain[k].face)).norm() / plain[k].face.w;
-    std::printf("covered frames %zu-%zu: tracked before %d/%zu, LOST %d time(s) (\"%s\"), tracked while "
-                "covered %d, found again %d frames after; 10 frames later its box centre is %.2f face widths "
+    std::printf("covered frames %zu-%zu: tracked before %d/%zu, LOST %d time(s) (\"%s\"), tracked on the "
+                "patch %d, beside it %d, found again %d frames after; 10 frames later its box centre is %.2f face widths "
                 "from the uncovered run's\n",
-                kFrom, kTo - 1, trackedBefore, kFrom, lost, reason.c_str(), trackedWhileCovered, refound, offset);
+                kFrom, kTo - 1, trackedBefore, kFrom, lost, reason.c_str(), trackedWhileCovered, besidePatch,
+                refound, offset);
     EXPECT_GE(trackedBefore, static_cast<int>(kFrom) - 1);
     EXPECT_GE(lost, 1);
     EXPECT_FALSE(reason.empty());

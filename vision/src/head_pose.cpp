@@ -215,6 +215,10 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
     const double f = params_.focalPx;
     const double cx = principalX(image0.width()), cy = principalY(image0.height());
     const double cosMax = std::cos(params_.maxNormalAngleDeg * kDeg);
+    // The points that judge the fit (brightness match, inliers, residual, likeness) are the
+    // ones seen within coreNormalAngleDeg: taken over the oblique ones too, which hold the
+    // face's outline, a face gone from the picture matched the background at 0.69.
+    const float cosCore = static_cast<float>(std::max(cosMax, std::cos(params_.coreNormalAngleDeg * kDeg)));
     const int levels = std::min(params_.levels, frame.levels());
     // The elliptic cylinder's normal at (x, y, z) is along (x, 0, z / k^2).
     const float normalZ = static_cast<float>(1.0 / (params_.depthRatio * params_.depthRatio));
@@ -258,7 +262,8 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
                 const Eigen::Vector3f& Xc = cam_[i];
                 const double c = -normal.dot(Xc) / Xc.norm();
                 if (c < cosMax) continue;
-                weight_[i] = static_cast<float>(c);
+                weight_[i] = static_cast<float>(std::sqrt(c));
+                if (c < cosCore) continue;
                 const double T = templ[static_cast<size_t>(k * stride)], I = sampled_[i];
                 sT += T;
                 sI += I;
@@ -293,14 +298,17 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
             double h[21] = {};
             double g6[6] = {};
             double absSum = 0;
-            int inliers = 0;
+            int inliers = 0, core = 0;
             for (int k = 0; k < n; ++k) {
                 const size_t i = static_cast<size_t>(k);
                 if (weight_[i] <= 0) continue;
                 const double res = residual_[i];
                 const double ares = std::abs(res);
-                absSum += ares;
-                inliers += ares < kInlierGrey * kI32;
+                if (weight_[i] * weight_[i] >= cosCore) {
+                    absSum += ares;
+                    inliers += ares < kInlierGrey * kI32;
+                    ++core;
+                }
                 const double w = weight_[i] * (ares <= huber ? 1.0 : huber / ares);
                 const double x = cam_[i].x(), y = cam_[i].y(), z = cam_[i].z();
                 const double iz = 1.0 / z;
@@ -324,8 +332,8 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
             pose = compose(mu, pose);
             if (level == 0) {
                 result.points = m;
-                result.inlierShare = static_cast<double>(inliers) / m;
-                result.meanResidualGrey = absSum / m / kI32;
+                result.inlierShare = core > 0 ? static_cast<double>(inliers) / core : 0;
+                result.meanResidualGrey = core > 0 ? absSum / core / kI32 : 1e9;
                 result.correlation = correlation;
             }
             if (mu.head<3>().norm() < 1e-5 && mu.tail<3>().norm() < 1e-3) break;

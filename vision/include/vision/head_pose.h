@@ -55,7 +55,16 @@ struct HeadPoseParams {
     int levels = 3;                // pyramid levels used, coarse to fine     [1, 5]
     int iterations = 10;           // Gauss-Newton iterations per level       [1, 50]
     double huberSigmas = 1.5;      // Huber threshold in robust sigmas        [0.5, 5]
-    double maxNormalAngleDeg = 70; // points seen more obliquely are dropped  [30, 89]
+    // Points seen more obliquely than this are dropped; the others are weighted by the root
+    // of the cosine. The cylinder's oblique parts are not oblique on a face: turned 45 deg,
+    // its eye, nose and cheek on the far side are where the cylinder is seen at 60..85 deg,
+    // and they hold most of the texture left in view. Dropping them beyond 70 deg, or
+    // weighting them by the cosine itself, left the yaw of slow turns 2.4 deg behind
+    // (docs/head-pose.md).
+    double maxNormalAngleDeg = 89; //                                         [30, 89]
+    // The brightness match and the LOST statistics (inliers, residual, likeness) are taken
+    // over the points seen within this angle only (see head_pose.cpp).
+    double coreNormalAngleDeg = 70;  //                                       [30, 89]
     double minInlierShare = 0.4;   // fewer inliers (|r| < 12 grey) than this: LOST [0, 1]
     double maxResidualGrey = 28;   // mean |residual| above this: LOST        [1, 255]
     double minVisibleShare = 0.5;  // fewer template points in view: LOST     [0, 1]
