@@ -31,12 +31,15 @@ void BM_PoseStep(benchmark::State& state) {
     vision::HeadPoseTracker tracker(params());
     if (!tracker.init(f.pa, f.box())) state.SkipWithError("init failed");
     bool toB = true;
+    int points = 0;
     for (auto _ : state) {
         const vision::PoseUpdate u = tracker.track(toB ? f.pb : f.pa);
         if (!u.tracked) state.SkipWithError("lost");
         toB = !toB;
+        points = u.points;
         benchmark::DoNotOptimize(u);
     }
+    state.counters["points"] = points;
 }
 BENCHMARK(BM_PoseStep)->Name("pose_step/640x480/face117")->Unit(benchmark::kMillisecond);
 
