@@ -58,8 +58,8 @@ struct HeadPoseParams {
     // Points seen more obliquely than this are dropped; the others are weighted by the root
     // of the cosine. The cylinder's oblique parts are not oblique on a face: turned 45 deg,
     // its eye, nose and cheek on the far side are where the cylinder is seen at 60..85 deg,
-    // and they hold most of the texture left in view. Dropping them beyond 70 deg, or
-    // weighting them by the cosine itself, left the yaw of slow turns 2.4 deg behind
+    // and they hold most of the texture left in view. Dropped beyond 70 deg and the rest
+    // weighted by the cosine itself, the yaw error of slow turns was 2.4 deg; now 0.8
     // (docs/head-pose.md).
     double maxNormalAngleDeg = 89; //                                         [30, 89]
     // The brightness match and the LOST statistics (inliers, residual, likeness) are taken
