@@ -44,8 +44,21 @@ std::string ffprobe(const std::string& path) {
 }
 
 // Writes a small y4m clip of `frames` frames whose luma is the frame number everywhere.
+// This test's own scratch folder, made empty on its first use: ctest runs the tests in
+// parallel processes, and one folder for all of them let one test's start delete the clip
+// another was reading (seen once under ASan: "hold.y4m: no such file or folder").
+std::string clipDir() {
+    static std::string test, dir;
+    const std::string current = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    if (current != test) {
+        test = current;
+        dir = test::scratchDir("file_camera-" + current);
+    }
+    return dir;
+}
+
 std::string writeY4m(const std::string& name, int w, int h, int frames, const std::string& header = "") {
-    const std::string path = test::scratchDir("file_camera") + "/" + name;
+    const std::string path = clipDir() + "/" + name;
     std::ofstream out(path, std::ios::binary);
     out << (header.empty() ? "YUV4MPEG2 W" + std::to_string(w) + " H" + std::to_string(h) +
                                  " F25:1 Ip A1:1 C420jpeg"
