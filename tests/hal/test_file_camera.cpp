@@ -43,7 +43,6 @@ std::string ffprobe(const std::string& path) {
     return out;
 }
 
-// Writes a small y4m clip of `frames` frames whose luma is the frame number everywhere.
 // This test's own scratch folder, made empty on its first use: ctest runs the tests in
 // parallel processes, and one folder for all of them let one test's start delete the clip
 // another was reading (seen once under ASan: "hold.y4m: no such file or folder").
@@ -57,6 +56,7 @@ std::string clipDir() {
     return dir;
 }
 
+// Writes a small y4m clip of `frames` frames whose luma is the frame number everywhere.
 std::string writeY4m(const std::string& name, int w, int h, int frames, const std::string& header = "") {
     const std::string path = clipDir() + "/" + name;
     std::ofstream out(path, std::ios::binary);
