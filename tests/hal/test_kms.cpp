@@ -1,13 +1,17 @@
 // KMS display logic against recorded device answers (tests/hal/recorded/kms_devices.h)
 // through the DrmIo seam: card, connector, CRTC and mode selection; framebuffer creation
 // and modifiers; the legacy and atomic flip sequences, with and without render fences;
-// hot-unplug and not-master errors; restoring the CRTC. GBM and EGL are above the seam and
-// need a real card (the qemu harness); the last tests run the real backend here.
+// hot-unplug and not-master errors; restoring the CRTC; a display whose flips never
+// complete (bounded waits on a fake clock, one line, frames dropped and retried, a
+// bounded stop). GBM and EGL are above the seam and need a real card (the qemu harness);
+// the last tests run the real backend here.
 #include <gtest/gtest.h>
 #include <libdrm/drm_fourcc.h>  // am_hal has libdrm's include dir, the tests do not
 #include <sys/stat.h>
 
 #include <cerrno>
+#include <csignal>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -108,10 +112,31 @@ public:
         flips.push_back(fbId);
         return 0;
     }
-    int waitFlip(int, int) override {
+    // A display whose flips never complete: each wait runs to its time-out on the fake
+    // clock, and, like the kernel, a non-blocking commit is refused (EBUSY) while a flip
+    // is in flight unless eventLost (the flip is done, only its event never comes).
+    bool flipsNeverComplete = false;
+    bool eventLost = false;
+    int64_t clockMs = 0;
+    int64_t flipMs = 1;  // how long a completing flip takes on the fake clock
+    std::vector<int> waitTimeouts;
+    std::vector<int64_t> busyAt;   // fake times of the commits refused as busy
+    std::function<void()> onWait;  // called in every wait, before it returns
+
+    int waitFlip(int, int timeoutMs) override {
         ++waits;
-        return waitError ? -waitError : 0;
+        waitTimeouts.push_back(timeoutMs);
+        if (onWait) onWait();
+        if (waitError) return -waitError;
+        if (flipsNeverComplete) {
+            clockMs += timeoutMs;
+            return -ETIMEDOUT;
+        }
+        clockMs += std::min<int64_t>(flipMs, timeoutMs);
+        pending_ = false;
+        return 0;
     }
+    int64_t nowMs() override { return clockMs; }
     int enableAtomic(int) override { return atomicCap ? 0 : -EOPNOTSUPP; }
     int planes(int fd, std::vector<KmsPlaneInfo>* out) override {
         *out = card(fd).planes;
@@ -141,8 +166,19 @@ public:
         if (commitError) return -commitError;
         if ((flags & DRM_MODE_ATOMIC_ALLOW_MODESET) && modesetCommitError)
             return -modesetCommitError;
+        if (pending_ && flipsNeverComplete && !eventLost) {
+            busyAt.push_back(clockMs);
+            return -EBUSY;
+        }
         commits.push_back({request, flags});
+        if (flags & DRM_MODE_PAGE_FLIP_EVENT) pending_ = true;
         return 0;
+    }
+    // Calls that block in the kernel: a legacy mode set, a commit without NONBLOCK.
+    int blockingCalls() const {
+        int n = static_cast<int>(setCrtcs.size());
+        for (const auto& c : commits) n += (c.flags & DRM_MODE_ATOMIC_NONBLOCK) ? 0 : 1;
+        return n;
     }
     KmsMode blobMode{};
     std::vector<uint32_t> destroyedBlobs;
@@ -150,6 +186,7 @@ public:
 private:
     std::map<std::string, recorded::Card> cards_;
     std::map<int, std::string> fdPaths_;
+    bool pending_ = false;  // a flip event is outstanding
 };
 
 // --- card, connector, CRTC, mode ----------------------------------------------------
@@ -354,7 +391,9 @@ TEST(KmsScanoutAtomic, ModeSetCommitThenNonBlockingFlipsWithoutFences) {
     ASSERT_TRUE(s.show(501, -1).ok());  // no fence: software rasteriser
     ASSERT_EQ(o.io.commits.size(), 1u);
     const auto& first = o.io.commits[0];
-    EXPECT_EQ(first.flags, uint32_t{DRM_MODE_ATOMIC_ALLOW_MODESET});
+    // The mode set does not block in the kernel: its completion is waited for, bounded.
+    EXPECT_EQ(first.flags, uint32_t{DRM_MODE_ATOMIC_ALLOW_MODESET | DRM_MODE_ATOMIC_NONBLOCK |
+                                    DRM_MODE_PAGE_FLIP_EVENT});
     EXPECT_EQ(first.request.valueOf(42, FakeDrm::propId(42, "CRTC_ID")), 40u);
     EXPECT_EQ(first.request.valueOf(40, FakeDrm::propId(40, "MODE_ID")), 77u);
     EXPECT_EQ(first.request.valueOf(40, FakeDrm::propId(40, "ACTIVE")), 1u);
@@ -362,7 +401,9 @@ TEST(KmsScanoutAtomic, ModeSetCommitThenNonBlockingFlipsWithoutFences) {
     EXPECT_EQ(first.request.valueOf(31, FakeDrm::propId(31, "SRC_W")), uint64_t{1024} << 16);
     EXPECT_EQ(first.request.valueOf(31, FakeDrm::propId(31, "CRTC_H")), 768u);
     EXPECT_EQ(first.request.valueOf(31, FakeDrm::propId(31, "IN_FENCE_FD")), ~uint64_t{0});
-    EXPECT_EQ(o.io.waits, 0);
+    EXPECT_EQ(o.io.waits, 1);
+    EXPECT_EQ(o.io.waitTimeouts[0], KmsScanout::kFlipTimeoutMs);
+    EXPECT_EQ(s.onScreen(), 501u);
 
     ASSERT_TRUE(s.show(502, -1).ok());
     ASSERT_EQ(o.io.commits.size(), 2u);
@@ -370,8 +411,46 @@ TEST(KmsScanoutAtomic, ModeSetCommitThenNonBlockingFlipsWithoutFences) {
     EXPECT_EQ(flip.flags, uint32_t{DRM_MODE_ATOMIC_NONBLOCK | DRM_MODE_PAGE_FLIP_EVENT});
     EXPECT_EQ(flip.request.valueOf(31, FakeDrm::propId(31, "FB_ID")), 502u);
     EXPECT_EQ(flip.request.valueOf(40, FakeDrm::propId(40, "MODE_ID")), ~uint64_t{0});
-    EXPECT_EQ(o.io.waits, 1);
+    EXPECT_EQ(o.io.waits, 2);
+    EXPECT_EQ(s.onScreen(), 502u);
+    EXPECT_EQ(s.inFlight(), 0u);
     EXPECT_TRUE(o.io.setCrtcs.empty());
+}
+
+TEST(KmsScanoutAtomic, RestoreIsANonBlockingCommitOfTheConsolesFramebuffer) {
+    Opened o(recorded::raspberryPi4());  // the console shows framebuffer 7 at 1920x1080
+    KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
+    ASSERT_TRUE(s.init().ok());
+    ASSERT_TRUE(s.atomic());
+    ASSERT_TRUE(s.show(501, -1).ok());
+    ASSERT_TRUE(s.show(502, -1).ok());
+    s.restore();
+    ASSERT_EQ(o.io.commits.size(), 3u);
+    const auto& back = o.io.commits[2];
+    EXPECT_EQ(back.flags, uint32_t{DRM_MODE_ATOMIC_ALLOW_MODESET | DRM_MODE_ATOMIC_NONBLOCK |
+                                   DRM_MODE_PAGE_FLIP_EVENT});
+    EXPECT_EQ(back.request.valueOf(400, FakeDrm::propId(400, "FB_ID")), 7u);
+    EXPECT_EQ(back.request.valueOf(400, FakeDrm::propId(400, "SRC_W")), uint64_t{1920} << 16);
+    EXPECT_EQ(back.request.valueOf(102, FakeDrm::propId(102, "ACTIVE")), 1u);
+    EXPECT_EQ(modeName(o.io.blobMode), "1920x1080@60");  // the saved mode's blob
+    EXPECT_EQ(o.io.waits, 3);                            // its completion waited for too
+    EXPECT_EQ(o.io.blockingCalls(), 0);
+}
+
+// Vsync: every frame waits for its flip, so a renderer that redraws between camera
+// frames (Display::vsync()) runs at the display's rate, not flat out.
+TEST(KmsScanoutAtomic, EachFrameWaitsForItsFlipSoTheDisplayPacesTheRenderer) {
+    Opened o(recorded::virtualGpu());
+    o.io.flipMs = 17;  // 60 Hz
+    KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
+    ASSERT_TRUE(s.init().ok());
+    for (uint32_t i = 0; i < 60; ++i) ASSERT_TRUE(s.show(501 + i % 3, -1).ok());
+    EXPECT_EQ(o.io.commits.size(), 60u);
+    EXPECT_EQ(o.io.waits, 60);
+    EXPECT_EQ(o.io.clockMs, 60 * 17);  // one refresh per frame
+    auto display = openDisplay("kms:?card=/dev/dri/card0", DisplayConfig{});
+    ASSERT_TRUE(display.ok()) << display.error();
+    EXPECT_TRUE((*display)->vsync());
 }
 
 TEST(KmsScanoutAtomic, RenderFenceGoesInAsInFenceFd) {
@@ -432,13 +511,176 @@ TEST(KmsScanoutErrors, DeviceGone) {
     EXPECT_EQ(s.show(502, -1).error(), "/dev/dri/card0 went away");
 }
 
-TEST(KmsScanoutErrors, FlipThatNeverCompletes) {
+// --- a display whose flips never complete ------------------------------------------
+
+TEST(KmsScanoutStuck, FlipThatNeverCompletesIsReportedOnceAndFramesAreDropped) {
+    Opened o(recorded::virtualGpu());  // 1024x768@60: one refresh is 17 ms
+    KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
+    ASSERT_TRUE(s.init().ok());
+    ASSERT_TRUE(s.show(501, -1).ok());
+    o.io.flipsNeverComplete = true;
+    testing::internal::CaptureStderr();
+    int64_t longest = 0, longestAfterFirst = 0;
+    for (uint32_t i = 0; i < 200; ++i) {
+        const int64_t t0 = o.io.clockMs;
+        ASSERT_TRUE(s.show(502 + i % 2, -1).ok());  // the tracker's frames keep coming
+        longest = std::max(longest, o.io.clockMs - t0);
+        if (i > 0) longestAfterFirst = std::max(longestAfterFirst, o.io.clockMs - t0);
+    }
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_EQ(err,
+              "display kms: no page flip completed on Virtual-1 of /dev/dri/card0 within 500 ms; "
+              "frames are dropped until one does (retrying every 1000 ms)\n");
+    EXPECT_TRUE(s.stuck());
+    EXPECT_EQ(s.onScreen(), 501u);
+    EXPECT_EQ(s.inFlight(), 502u);  // the first frame that did not flip
+    // Bounded: the first wait is the time-out, then at most one refresh per frame (plus a
+    // retry), so the caller stays paced at the display's rate instead of spinning.
+    EXPECT_EQ(longest, KmsScanout::kFlipTimeoutMs);
+    EXPECT_EQ(longestAfterFirst, 17);
+    EXPECT_EQ(o.io.clockMs, 1 + 500 + 199 * 17);  // the mode set's flip took 1 ms
+    // Retried every kRetryMs: the kernel refused each commit as busy.
+    ASSERT_EQ(o.io.busyAt.size(), 3u);  // near 1.5, 2.5 and 3.5 s of the 3.9 s
+    for (size_t i = 1; i < o.io.busyAt.size(); ++i)
+        EXPECT_GE(o.io.busyAt[i] - o.io.busyAt[i - 1], KmsScanout::kRetryMs);
+    EXPECT_EQ(o.io.commits.size(), 2u);  // the mode set and the flip that got stuck
+}
+
+TEST(KmsScanoutStuck, FlipsThatCompleteAgainResumeWithOneLine) {
     Opened o(recorded::virtualGpu());
     KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
     ASSERT_TRUE(s.init().ok());
     ASSERT_TRUE(s.show(501, -1).ok());
-    o.io.waitError = ETIMEDOUT;
-    EXPECT_EQ(s.show(502, -1).error(), "no page flip completed on Virtual-1 within 1000 ms");
+    o.io.flipsNeverComplete = true;
+    testing::internal::CaptureStderr();
+    for (uint32_t i = 0; i < 30; ++i) ASSERT_TRUE(s.show(502 + i % 2, -1).ok());
+    o.io.flipsNeverComplete = false;
+    ASSERT_TRUE(s.show(504, -1).ok());
+    const std::string err = testing::internal::GetCapturedStderr();
+    const std::string resumed =
+        "display kms: page flips on Virtual-1 of /dev/dri/card0 resumed after 994 ms (29 frames "
+        "not shown)\n";  // 500 ms time-out, 29 frames of 17 ms, the late flip's 1 ms
+    ASSERT_GE(err.size(), resumed.size());
+    EXPECT_EQ(err.substr(err.size() - resumed.size()), resumed);
+    EXPECT_FALSE(s.stuck());
+    EXPECT_EQ(s.onScreen(), 504u);  // the late flip landed, then this frame flipped
+    EXPECT_EQ(s.inFlight(), 0u);
+}
+
+TEST(KmsScanoutStuck, LostFlipEventIsRetriedWithANewCommit) {
+    Opened o(recorded::virtualGpu());
+    KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
+    ASSERT_TRUE(s.init().ok());
+    ASSERT_TRUE(s.show(501, -1).ok());
+    o.io.flipsNeverComplete = true;
+    o.io.eventLost = true;  // the flips are done; their events never come
+    testing::internal::CaptureStderr();
+    for (uint32_t i = 0; i < 100; ++i) ASSERT_TRUE(s.show(502 + i % 2, -1).ok());
+    testing::internal::GetCapturedStderr();
+    // The stuck flip, then one commit per retry (each taken, each event lost again).
+    EXPECT_EQ(o.io.commits.size(), 2u + 1u);
+    EXPECT_EQ(s.onScreen(), 502u);  // taking the retry means the first stuck flip was done
+}
+
+TEST(KmsScanoutStuck, FirstModeSetThatNeverCompletesIsBoundedToo) {
+    Opened o(recorded::virtualGpu());
+    o.io.flipsNeverComplete = true;
+    KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
+    ASSERT_TRUE(s.init().ok());
+    testing::internal::CaptureStderr();
+    ASSERT_TRUE(s.show(501, -1).ok());
+    EXPECT_EQ(testing::internal::GetCapturedStderr(),
+              "display kms: no mode set completed on Virtual-1 of /dev/dri/card0 within 500 ms; "
+              "frames are dropped until one does (retrying every 1000 ms)\n");
+    EXPECT_EQ(o.io.clockMs, KmsScanout::kFlipTimeoutMs);
+    EXPECT_EQ(s.inFlight(), 501u);
+    EXPECT_EQ(o.io.blockingCalls(), 0);
+}
+
+TEST(KmsScanoutStuck, CrtcBusyWithAnotherCommitDropsFramesWithOneLine) {
+    Opened o(recorded::virtualGpu());
+    KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
+    ASSERT_TRUE(s.init().ok());
+    ASSERT_TRUE(s.show(501, -1).ok());
+    o.io.commitError = EBUSY;  // another client's commit in flight
+    testing::internal::CaptureStderr();
+    for (uint32_t i = 0; i < 5; ++i) ASSERT_TRUE(s.show(502 + i % 2, -1).ok());
+    EXPECT_TRUE(s.stuck());
+    o.io.commitError = 0;
+    ASSERT_TRUE(s.show(504, -1).ok());
+    EXPECT_EQ(testing::internal::GetCapturedStderr(),
+              "display kms: /dev/dri/card0 is busy with another commit; frames on Virtual-1 are "
+              "dropped until it is done\n"
+              "display kms: page flips on Virtual-1 of /dev/dri/card0 resumed after 1 ms (5 "
+              "frames not shown)\n");
+    EXPECT_EQ(s.onScreen(), 504u);
+}
+
+volatile std::sig_atomic_t gTerm = 0;
+
+// SIGTERM while the display is stuck, arriving in the longest wait there is (a retry's):
+// the render loop ends and restore() returns within 1 s of the signal on the fake clock,
+// the CRTC is left alone with one line, and nothing blocks on the stuck device.
+TEST(KmsScanoutStuck, SigtermWhileStuckStopsWithinOneSecond) {
+    Opened o(recorded::raspberryPi4());  // a console to restore: framebuffer 7
+    KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
+    ASSERT_TRUE(s.init().ok());
+    ASSERT_TRUE(s.show(501, -1).ok());
+    ASSERT_TRUE(s.show(502, -1).ok());
+
+    struct sigaction action {
+    }, previous{};
+    action.sa_handler = [](int) { gTerm = 1; };
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGTERM, &action, &previous);
+    gTerm = 0;
+    o.io.flipsNeverComplete = true;
+    int64_t signalMs = -1;
+    o.io.onWait = [&] {
+        // The wait after the first retry is the kFlipTimeoutMs one: the worst moment.
+        if (signalMs < 0 && !o.io.busyAt.empty()) {
+            o.io.busyAt.clear();
+            o.io.eventLost = true;  // let the next retry be taken, so that its wait is long
+        } else if (signalMs < 0 && o.io.eventLost &&
+                   o.io.waitTimeouts.back() == KmsScanout::kFlipTimeoutMs) {
+            std::raise(SIGTERM);
+            signalMs = o.io.clockMs;
+        }
+    };
+    testing::internal::CaptureStderr();
+    uint32_t frame = 503;
+    while (!gTerm) ASSERT_TRUE(s.show(frame++, -1).ok());
+    s.restore();
+    const std::string err = testing::internal::GetCapturedStderr();
+    sigaction(SIGTERM, &previous, nullptr);
+
+    ASSERT_GE(signalMs, 0);
+    EXPECT_LT(o.io.clockMs - signalMs, 1000);
+    EXPECT_EQ(o.io.clockMs - signalMs, KmsScanout::kFlipTimeoutMs + KmsScanout::kRestoreWaitMs);
+    EXPECT_NE(err.find("display kms: no page flip completed on HDMI-A-1 of /dev/dri/card1 within "
+                       "500 ms"),
+              std::string::npos)
+        << err;
+    EXPECT_NE(err.find("display kms: not restoring the CRTC of /dev/dri/card1: a page flip on "
+                       "HDMI-A-1 has not completed for "),
+              std::string::npos)
+        << err;
+    EXPECT_EQ(o.io.blockingCalls(), 0);  // no legacy SetCrtc, no blocking commit
+}
+
+TEST(KmsScanoutStuck, RestoreWaitsBrieflyForALateFlipThenRestores) {
+    Opened o(recorded::raspberryPi4());
+    KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
+    ASSERT_TRUE(s.init().ok());
+    ASSERT_TRUE(s.show(501, -1).ok());
+    o.io.flipsNeverComplete = true;
+    testing::internal::CaptureStderr();
+    ASSERT_TRUE(s.show(502, -1).ok());
+    o.io.flipsNeverComplete = false;  // the device answers again
+    s.restore();
+    testing::internal::GetCapturedStderr();
+    EXPECT_EQ(o.io.waitTimeouts.back(), KmsScanout::kFlipTimeoutMs);  // the restore's own
+    EXPECT_EQ(o.io.commits.back().request.valueOf(400, FakeDrm::propId(400, "FB_ID")), 7u);
 }
 
 TEST(KmsScanoutErrors, NotMasterModeSet) {

@@ -65,6 +65,9 @@ public:
     int height() const override { return card_.fd >= 0 ? card_.output.mode.vdisplay : 0; }
     unsigned framebuffer() const override { return 0; }
     Status present() override;
+    // present() waits for each flip (bounded; while the display is stuck, for at most one
+    // refresh), so the renderer may redraw between camera frames at the display's rate.
+    bool vsync() const override { return true; }
 
 private:
     Error failure(const std::string& what) const {
@@ -83,7 +86,9 @@ private:
     std::unique_ptr<KmsScanout> scanout_;
     gbm_device* gbm_ = nullptr;
     gbm_surface* surface_ = nullptr;
-    gbm_bo* onScreen_ = nullptr;  // locked until the next flip has completed
+    // Buffers the scanout still reads: locked until a later flip has replaced them.
+    gbm_bo* onScreen_ = nullptr;
+    gbm_bo* inFlight_ = nullptr;  // committed, its flip not completed (a stuck display)
 
     EGLDisplay display_ = EGL_NO_DISPLAY;
     EGLContext context_ = EGL_NO_CONTEXT;
@@ -255,9 +260,23 @@ Status KmsDisplay::present() {
         gbm_surface_release_buffer(surface_, bo);
         return failure(shown.error());
     }
-    // The previous buffer left the screen with this flip: back to the surface for drawing.
-    if (onScreen_) gbm_surface_release_buffer(surface_, onScreen_);
-    onScreen_ = bo;
+    // Each buffer goes back to the surface for drawing once the scanout no longer reads
+    // it: neither on the screen nor in flight (a frame dropped while the display is stuck
+    // goes back at once).
+    gbm_bo* onScreen = nullptr;
+    gbm_bo* inFlight = nullptr;
+    for (gbm_bo* b : {onScreen_, inFlight_, bo}) {
+        if (!b || b == onScreen || b == inFlight) continue;
+        const uint32_t id = static_cast<BoFramebuffer*>(gbm_bo_get_user_data(b))->fbId;
+        if (id == scanout_->onScreen())
+            onScreen = b;
+        else if (id == scanout_->inFlight())
+            inFlight = b;
+        else
+            gbm_surface_release_buffer(surface_, b);
+    }
+    onScreen_ = onScreen;
+    inFlight_ = inFlight;
     return {};
 }
 
@@ -267,8 +286,10 @@ void KmsDisplay::stop() {
     // screen would switch the display off), then EGL, whose surface owns the BOs (their
     // user data removes the framebuffers), then GBM, then the card.
     if (scanout_) scanout_->restore();
-    if (onScreen_ && surface_) gbm_surface_release_buffer(surface_, onScreen_);
+    for (gbm_bo* b : {onScreen_, inFlight_})
+        if (b && surface_) gbm_surface_release_buffer(surface_, b);
     onScreen_ = nullptr;
+    inFlight_ = nullptr;
     if (display_ != EGL_NO_DISPLAY) {
         eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         if (eglSurface_ != EGL_NO_SURFACE) eglDestroySurface(display_, eglSurface_);

@@ -3,6 +3,7 @@
 #include <dirent.h>
 #include <fcntl.h>
 #include <poll.h>
+#include <time.h>
 #include <unistd.h>
 #include <xf86drm.h>
 #include <xf86drmMode.h>
@@ -136,9 +137,12 @@ public:
         ctx.page_flip_handler = [](int, unsigned, unsigned, unsigned, void* data) {
             static_cast<LibdrmIo*>(data)->flipPending_ = false;
         };
+        // One deadline for the whole wait: a signal or another event does not restart it.
+        const int64_t deadline = nowMs() + timeoutMs;
         while (flipPending_) {
             pollfd p{fd, POLLIN, 0};
-            const int rc = ::poll(&p, 1, timeoutMs);
+            const int64_t left = std::max<int64_t>(0, deadline - nowMs());
+            const int rc = ::poll(&p, 1, static_cast<int>(left));
             if (rc < 0 && errno == EINTR) continue;
             if (rc < 0) return -errno;
             if (rc == 0) return -ETIMEDOUT;
@@ -146,6 +150,12 @@ public:
             if (drmHandleEvent(fd, &ctx) != 0) return errno ? -errno : -EIO;
         }
         return 0;
+    }
+
+    int64_t nowMs() override {
+        timespec ts{};
+        clock_gettime(CLOCK_MONOTONIC, &ts);
+        return int64_t{ts.tv_sec} * 1000 + ts.tv_nsec / 1000000;
     }
 
     int enableAtomic(int fd) override {

@@ -111,8 +111,11 @@ public:
 
     // Legacy flip with DRM_MODE_PAGE_FLIP_EVENT.
     virtual int pageFlip(int fd, uint32_t crtcId, uint32_t fbId) = 0;
-    // Waits for the flip event of the last pageFlip / event-requesting commit: 0, -ETIMEDOUT.
+    // Waits at most timeoutMs (0: only looks) for the flip event of the last pageFlip /
+    // event-requesting commit: 0 when it has come (or none is outstanding), -ETIMEDOUT.
     virtual int waitFlip(int fd, int timeoutMs) = 0;
+    // The monotonic clock, in ms, that the display's waits are measured against.
+    virtual int64_t nowMs() = 0;
 
     // Atomic: 0 when the driver takes DRM_CLIENT_CAP_ATOMIC (universal planes included).
     virtual int enableAtomic(int fd) = 0;

@@ -55,12 +55,6 @@ const char* typeName(uint32_t type) {
     }
 }
 
-int refreshHz(const KmsMode& m) {
-    if (m.vrefresh) return static_cast<int>(m.vrefresh);
-    if (!m.htotal || !m.vtotal) return 0;
-    return static_cast<int>(std::lround(m.clock * 1000.0 / (double(m.htotal) * m.vtotal)));
-}
-
 std::string openFailure(const std::string& path, int error) {
     std::string msg = "cannot open " + path + ": " + errnoText(error);
     if (error == EACCES || error == EPERM) msg += " (add the user to group 'video')";
@@ -69,6 +63,12 @@ std::string openFailure(const std::string& path, int error) {
 }
 
 }  // namespace
+
+int refreshHz(const KmsMode& m) {
+    if (m.vrefresh) return static_cast<int>(m.vrefresh);
+    if (!m.htotal || !m.vtotal) return 0;
+    return static_cast<int>(std::lround(m.clock * 1000.0 / (double(m.htotal) * m.vtotal)));
+}
 
 std::string connectorName(const KmsConnectorInfo& c) {
     return std::string(typeName(c.type)) + "-" + std::to_string(c.typeId);

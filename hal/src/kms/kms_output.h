@@ -35,6 +35,9 @@ struct KmsCard {
 std::string connectorName(const KmsConnectorInfo& connector);
 // "1920x1080@60".
 std::string modeName(const KmsMode& mode);
+// The refresh rate in Hz (computed from the timings when the driver leaves it out; 0 if
+// it cannot be).
+int refreshHz(const KmsMode& mode);
 
 // Picks connector, CRTC and mode on one card. Errors name the card and what is missing.
 Result<KmsOutput> selectOutput(const KmsResources& resources, const KmsWanted& wanted,

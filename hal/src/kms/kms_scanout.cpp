@@ -11,6 +11,18 @@ namespace {
 std::string errnoText(int error) {
     return std::generic_category().message(error);
 }
+
+// Mode sets (ours and the restore) do not block in the kernel: their completion comes as
+// an event, waited for with a bound like a flip's.
+constexpr uint32_t kModeSetFlags =
+    DRM_MODE_ATOMIC_ALLOW_MODESET | DRM_MODE_ATOMIC_NONBLOCK | DRM_MODE_PAGE_FLIP_EVENT;
+constexpr uint32_t kFlipFlags = DRM_MODE_ATOMIC_NONBLOCK | DRM_MODE_PAGE_FLIP_EVENT;
+
+// One refresh in whole ms, rounded up; 17 (60 Hz) when the mode does not tell.
+int refreshPeriodMs(const KmsMode& mode) {
+    const int hz = refreshHz(mode);
+    return hz > 0 ? (1000 + hz - 1) / hz : 17;
+}
 }  // namespace
 
 Result<uint32_t> addFramebuffer(DrmIo& io, int fd, const KmsBufferInfo& b) {
@@ -37,7 +49,12 @@ Result<uint32_t> addFramebuffer(DrmIo& io, int fd, const KmsBufferInfo& b) {
 
 KmsScanout::KmsScanout(DrmIo& io, int fd, std::string card, const KmsOutput& output,
                        bool allowAtomic)
-    : io_(io), fd_(fd), card_(std::move(card)), output_(output), allowAtomic_(allowAtomic) {}
+    : io_(io),
+      fd_(fd),
+      card_(std::move(card)),
+      output_(output),
+      allowAtomic_(allowAtomic),
+      frameMs_(refreshPeriodMs(output.mode)) {}
 
 KmsScanout::~KmsScanout() {
     if (modeBlob_) io_.destroyBlob(fd_, modeBlob_);
@@ -92,89 +109,201 @@ Error KmsScanout::failure(const std::string& what, int rc) const {
     if (rc == -EACCES || rc == -EPERM)
         return fail(what + ": " + errnoText(-rc) +
                     " (not DRM master: another process owns the display)");
-    if (rc == -ETIMEDOUT)
-        return fail("no page flip completed on " + output_.connectorName + " within " +
-                    std::to_string(kFlipTimeoutMs) + " ms");
     return fail(what + ": " + errnoText(-rc));
 }
 
-Status KmsScanout::showLegacy(uint32_t fbId) {
-    if (!modeSet_) {
-        if (const int rc =
-                io_.setCrtc(fd_, output_.crtcId, fbId, 0, 0, output_.connectorId, &output_.mode);
-            rc < 0)
-            return failure(
-                "cannot set mode " + modeName(output_.mode) + " on " + output_.connectorName, rc);
-        modeSet_ = true;
-        return {};
-    }
-    if (const int rc = io_.pageFlip(fd_, output_.crtcId, fbId); rc < 0)
-        return failure("page flip on " + output_.connectorName, rc);
-    if (const int rc = io_.waitFlip(fd_, kFlipTimeoutMs); rc < 0)
-        return failure("waiting for the page flip on " + output_.connectorName, rc);
-    return {};
-}
-
-Status KmsScanout::showAtomic(uint32_t fbId, int inFenceFd) {
-    KmsAtomicRequest req;
+void KmsScanout::fillPlane(KmsAtomicRequest& req, uint32_t fbId, uint32_t x, uint32_t y,
+                           const KmsMode& mode) const {
     const uint32_t plane = planeId_;
-    const uint32_t w = output_.mode.hdisplay, h = output_.mode.vdisplay;
-    if (!modeSet_) {
-        req.add(output_.connectorId, prop_.connCrtcId, output_.crtcId);
-        req.add(output_.crtcId, prop_.crtcModeId, modeBlob_);
-        req.add(output_.crtcId, prop_.crtcActive, 1);
-    }
+    const uint32_t w = mode.hdisplay, h = mode.vdisplay;
     req.add(plane, prop_.fbId, fbId);
     req.add(plane, prop_.crtcId, output_.crtcId);
-    req.add(plane, prop_.srcX, 0);
-    req.add(plane, prop_.srcY, 0);
+    req.add(plane, prop_.srcX, uint64_t{x} << 16);
+    req.add(plane, prop_.srcY, uint64_t{y} << 16);
     req.add(plane, prop_.srcW, uint64_t{w} << 16);
     req.add(plane, prop_.srcH, uint64_t{h} << 16);
     req.add(plane, prop_.crtcX, 0);
     req.add(plane, prop_.crtcY, 0);
     req.add(plane, prop_.crtcW, w);
     req.add(plane, prop_.crtcH, h);
-    if (inFenceFd >= 0 && prop_.inFenceFd)
-        req.add(plane, prop_.inFenceFd, static_cast<uint64_t>(inFenceFd));
+}
 
-    if (!modeSet_) {
-        // The mode set is a blocking commit; a driver that refuses it gets the legacy path.
-        const int rc = io_.atomicCommit(fd_, req, DRM_MODE_ATOMIC_ALLOW_MODESET);
-        if (rc == -EINVAL || rc == -EOPNOTSUPP || rc == -ERANGE || rc == -ENOSPC) {
-            std::fprintf(stderr,
-                         "display kms: %s refused the atomic mode set (%s); using "
-                         "legacy page flips\n",
-                         card_.c_str(), errnoText(-rc).c_str());
-            atomic_ = false;
-            return showLegacy(fbId);
-        }
-        if (rc < 0)
-            return failure(
-                "cannot set mode " + modeName(output_.mode) + " on " + output_.connectorName, rc);
-        modeSet_ = true;
-        return {};
-    }
+Status KmsScanout::modeSetLegacy(uint32_t fbId) {
     if (const int rc =
-            io_.atomicCommit(fd_, req, DRM_MODE_ATOMIC_NONBLOCK | DRM_MODE_PAGE_FLIP_EVENT);
+            io_.setCrtc(fd_, output_.crtcId, fbId, 0, 0, output_.connectorId, &output_.mode);
         rc < 0)
-        return failure("atomic commit on " + output_.connectorName, rc);
-    if (const int rc = io_.waitFlip(fd_, kFlipTimeoutMs); rc < 0)
-        return failure("waiting for the page flip on " + output_.connectorName, rc);
+        return failure("cannot set mode " + modeName(output_.mode) + " on " + output_.connectorName,
+                       rc);
+    modeSet_ = true;
+    onScreen_ = fbId;
+    return {};
+}
+
+Status KmsScanout::modeSetAtomic(uint32_t fbId, int inFenceFd) {
+    KmsAtomicRequest req;
+    req.add(output_.connectorId, prop_.connCrtcId, output_.crtcId);
+    req.add(output_.crtcId, prop_.crtcModeId, modeBlob_);
+    req.add(output_.crtcId, prop_.crtcActive, 1);
+    fillPlane(req, fbId, 0, 0, output_.mode);
+    if (inFenceFd >= 0 && prop_.inFenceFd)
+        req.add(planeId_, prop_.inFenceFd, static_cast<uint64_t>(inFenceFd));
+    // Non-blocking with an event, so that its completion is waited for with a bound, like
+    // a flip; a driver that refuses it gets the legacy path.
+    const int64_t start = io_.nowMs();
+    const int rc = io_.atomicCommit(fd_, req, kModeSetFlags);
+    if (rc == -EINVAL || rc == -EOPNOTSUPP || rc == -ERANGE || rc == -ENOSPC) {
+        std::fprintf(stderr,
+                     "display kms: %s refused the atomic mode set (%s); using "
+                     "legacy page flips\n",
+                     card_.c_str(), errnoText(-rc).c_str());
+        atomic_ = false;
+        return modeSetLegacy(fbId);
+    }
+    if (rc == -EBUSY) return busy(start);  // the next frame tries again
+    if (rc < 0)
+        return failure("cannot set mode " + modeName(output_.mode) + " on " + output_.connectorName,
+                       rc);
+    modeSet_ = true;
+    inFlight_ = fbId;
+    return awaitFlip(fbId, start, "mode set");
+}
+
+int KmsScanout::commitFlip(uint32_t fbId, int inFenceFd) {
+    if (!atomic_) return io_.pageFlip(fd_, output_.crtcId, fbId);
+    KmsAtomicRequest req;
+    fillPlane(req, fbId, 0, 0, output_.mode);
+    if (inFenceFd >= 0 && prop_.inFenceFd)
+        req.add(planeId_, prop_.inFenceFd, static_cast<uint64_t>(inFenceFd));
+    return io_.atomicCommit(fd_, req, kFlipFlags);
+}
+
+// Another client's commit (not ours) is in flight on the CRTC: the frame is dropped, and
+// the display counts as stuck from now until a flip completes.
+Status KmsScanout::busy(int64_t nowMs) {
+    if (!stuck()) {
+        stuckSinceMs_ = nowMs;
+        lastTryMs_ = nowMs;
+        std::fprintf(stderr,
+                     "display kms: %s is busy with another commit; frames on %s are dropped "
+                     "until it is done\n",
+                     card_.c_str(), output_.connectorName.c_str());
+    }
+    ++dropped_;
+    return {};
+}
+
+void KmsScanout::reportStuck(const char* what) {
+    std::fprintf(stderr,
+                 "display kms: no %s completed on %s of %s within %d ms; frames are dropped "
+                 "until one does (retrying every %d ms)\n",
+                 what, output_.connectorName.c_str(), card_.c_str(), kFlipTimeoutMs, kRetryMs);
+}
+
+// The flip in flight has completed within timeoutMs: it is on the screen now.
+bool KmsScanout::settleInFlight(int timeoutMs) {
+    if (io_.waitFlip(fd_, timeoutMs) != 0) return false;
+    onScreen_ = inFlight_;
+    inFlight_ = 0;
+    if (stuck()) {
+        std::fprintf(stderr,
+                     "display kms: page flips on %s of %s resumed after %lld ms (%ld frames not "
+                     "shown)\n",
+                     output_.connectorName.c_str(), card_.c_str(),
+                     static_cast<long long>(io_.nowMs() - stuckSinceMs_), dropped_);
+        stuckSinceMs_ = -1;
+        dropped_ = 0;
+    }
+    return true;
+}
+
+Status KmsScanout::awaitFlip(uint32_t fbId, int64_t startMs, const char* what) {
+    inFlight_ = fbId;
+    if (settleInFlight(kFlipTimeoutMs)) return {};
+    // Still in flight: a device gone or unplugged is an error; a flip that is only late
+    // makes the display stuck (reported once), and the caller goes on.
+    const int status = io_.connectorStatus(fd_, output_.connectorId);
+    if (status == 0) return fail(output_.connectorName + " was disconnected");
+    if (status == -ENODEV) return fail(card_ + " went away");
+    if (!stuck()) {
+        stuckSinceMs_ = startMs;
+        reportStuck(what);
+    }
+    lastTryMs_ = io_.nowMs();
     return {};
 }
 
 Status KmsScanout::show(uint32_t fbId, int inFenceFd) {
-    return atomic_ ? showAtomic(fbId, inFenceFd) : showLegacy(fbId);
+    if (!modeSet_) return atomic_ ? modeSetAtomic(fbId, inFenceFd) : modeSetLegacy(fbId);
+    if (inFlight_ && !settleInFlight(frameMs_)) {
+        // Stuck: this frame is dropped, except every kRetryMs a commit is tried; the
+        // kernel refuses it (EBUSY) while its flip is pending and takes it when the flip
+        // completed but its event was lost.
+        const int64_t now = io_.nowMs();
+        if (now - lastTryMs_ < kRetryMs) {
+            ++dropped_;
+            return {};
+        }
+        lastTryMs_ = now;
+        const int rc = commitFlip(fbId, inFenceFd);
+        if (rc == -EBUSY) {
+            ++dropped_;
+            return {};
+        }
+        if (rc < 0) return failure("page flip on " + output_.connectorName, rc);
+        onScreen_ = inFlight_;  // taken: the earlier flip is done
+        return awaitFlip(fbId, stuckSinceMs_, "page flip");
+    }
+    const int64_t start = io_.nowMs();
+    const int rc = commitFlip(fbId, inFenceFd);
+    if (rc == -EBUSY) return busy(start);
+    if (rc < 0)
+        return failure((atomic_ ? "atomic commit on " : "page flip on ") + output_.connectorName,
+                       rc);
+    return awaitFlip(fbId, start, "page flip");
+}
+
+void KmsScanout::restoreAtomic() {
+    uint32_t blob = 0;
+    if (const int rc = io_.createModeBlob(fd_, savedCrtc_.mode, &blob); rc < 0) {
+        std::fprintf(stderr, "display kms: cannot restore the CRTC of %s: %s\n", card_.c_str(),
+                     errnoText(-rc).c_str());
+        return;
+    }
+    KmsAtomicRequest req;
+    req.add(output_.connectorId, prop_.connCrtcId, output_.crtcId);
+    req.add(output_.crtcId, prop_.crtcModeId, blob);
+    req.add(output_.crtcId, prop_.crtcActive, 1);
+    fillPlane(req, savedCrtc_.fbId, savedCrtc_.x, savedCrtc_.y, savedCrtc_.mode);
+    const int rc = io_.atomicCommit(fd_, req, kModeSetFlags);
+    if (rc < 0)
+        std::fprintf(stderr, "display kms: cannot restore the CRTC of %s: %s\n", card_.c_str(),
+                     errnoText(-rc).c_str());
+    else if (io_.waitFlip(fd_, kFlipTimeoutMs) != 0)
+        std::fprintf(stderr,
+                     "display kms: restoring the CRTC of %s did not complete within %d ms\n",
+                     card_.c_str(), kFlipTimeoutMs);
+    io_.destroyBlob(fd_, blob);
 }
 
 void KmsScanout::restore() {
     if (!modeSet_) return;
     modeSet_ = false;
-    if (saved_ && savedCrtc_.modeValid && savedCrtc_.fbId) {
+    if (inFlight_ && !settleInFlight(kRestoreWaitMs)) {
+        std::fprintf(
+            stderr,
+            "display kms: not restoring the CRTC of %s: a page flip on %s has not "
+            "completed for %lld ms\n",
+            card_.c_str(), output_.connectorName.c_str(),
+            static_cast<long long>(stuck() ? io_.nowMs() - stuckSinceMs_ : kRestoreWaitMs));
+        return;
+    }
+    if (!saved_ || !savedCrtc_.modeValid || !savedCrtc_.fbId)
+        return;  // nothing was shown before us: removing our framebuffers turns the CRTC off
+    if (atomic_)
+        restoreAtomic();  // non-blocking, so a device that stops answering now is bounded too
+    else
         io_.setCrtc(fd_, output_.crtcId, savedCrtc_.fbId, savedCrtc_.x, savedCrtc_.y,
                     output_.connectorId, &savedCrtc_.mode);
-    }
-    // Otherwise nothing was shown before us: removing our framebuffers turns the CRTC off.
 }
 
 }  // namespace am::hal

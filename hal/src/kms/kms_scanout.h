@@ -6,6 +6,14 @@
 // commit simply carries none), legacy SetCrtc + PageFlip otherwise or when the driver
 // refuses the first atomic commit. A failed flip is checked against the connector's state,
 // so an unplugged screen is reported as such. restore() puts back the CRTC found at init.
+//
+// Every wait is bounded. On the atomic path the first mode set is a non-blocking commit
+// whose completion is waited for like a flip (the legacy mode set is one blocking ioctl,
+// whose waits the kernel bounds). A flip that does not complete within kFlipTimeoutMs
+// leaves the display "stuck": one line on stderr, then each show() waits at most one
+// refresh for the late flip (so a render loop stays paced) and drops its frame; every
+// kRetryMs a new commit is tried, in case the kernel finished the flip but lost its
+// event. When flips complete again, one line says so.
 #pragma once
 
 #include <cstdint>
@@ -44,18 +52,40 @@ public:
     // Saves the CRTC's state and chooses atomic or legacy.
     Status init();
     bool atomic() const { return atomic_; }
-    // Shows fb: the first call sets the mode, later ones flip and wait for the flip. The
-    // fence (or -1) stays the caller's to close.
+    // Offers fb for the screen: the first call sets the mode, later ones flip and wait
+    // (bounded) for the flip. Afterwards onScreen() and inFlight() say where fb went: on
+    // the screen, still in flight (the display is stuck), or neither (dropped while an
+    // earlier flip is in flight), so the caller knows which buffers it may draw into
+    // again. The fence (or -1) stays the caller's to close.
     Status show(uint32_t fbId, int inFenceFd);
-    // The CRTC as init() found it (console or another client's framebuffer).
+    // The framebuffer on the screen (0 before the first mode set completed) and the one
+    // whose flip has not completed yet (0: none).
+    uint32_t onScreen() const { return onScreen_; }
+    uint32_t inFlight() const { return inFlight_; }
+    // A flip did not complete within kFlipTimeoutMs and has not completed since.
+    bool stuck() const { return stuckSinceMs_ >= 0; }
+    // The CRTC as init() found it (console or another client's framebuffer), where the
+    // device still answers: after a flip that never completed it is left alone (one line
+    // on stderr) rather than blocking on the device. Bounded like show().
     void restore();
 
-    static constexpr int kFlipTimeoutMs = 1000;
+    static constexpr int kFlipTimeoutMs = 500;
+    static constexpr int kRetryMs = 1000;
+    // How long restore() gives a late flip before leaving the CRTC alone.
+    static constexpr int kRestoreWaitMs = 200;
 
 private:
     bool initAtomic();
-    Status showAtomic(uint32_t fbId, int inFenceFd);
-    Status showLegacy(uint32_t fbId);
+    void fillPlane(KmsAtomicRequest& req, uint32_t fbId, uint32_t x, uint32_t y,
+                   const KmsMode& mode) const;
+    Status modeSetAtomic(uint32_t fbId, int inFenceFd);
+    Status modeSetLegacy(uint32_t fbId);
+    int commitFlip(uint32_t fbId, int inFenceFd);
+    Status awaitFlip(uint32_t fbId, int64_t startMs, const char* what);
+    bool settleInFlight(int timeoutMs);
+    Status busy(int64_t nowMs);
+    void reportStuck(const char* what);
+    void restoreAtomic();
     Error failure(const std::string& what, int rc) const;
 
     DrmIo& io_;
@@ -63,6 +93,7 @@ private:
     const std::string card_;
     const KmsOutput output_;
     const bool allowAtomic_;
+    const int frameMs_;  // one refresh, for the paced waits while stuck
 
     bool atomic_ = false;
     bool modeSet_ = false;
@@ -74,6 +105,12 @@ private:
         uint32_t connCrtcId, crtcModeId, crtcActive;
         uint32_t fbId, crtcId, srcX, srcY, srcW, srcH, crtcX, crtcY, crtcW, crtcH, inFenceFd;
     } prop_{};
+
+    uint32_t onScreen_ = 0;
+    uint32_t inFlight_ = 0;
+    int64_t stuckSinceMs_ = -1;  // when the flip in flight was declared stuck
+    int64_t lastTryMs_ = 0;      // the last commit tried while stuck
+    long dropped_ = 0;           // frames not shown while stuck
 };
 
 }  // namespace am::hal
