@@ -13,11 +13,15 @@ modprobe configfs 2>/dev/null
 mount -t configfs configfs /sys/kernel/config
 mkdir -p /run/results /run/home /run/user /run/tmp
 mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000 results /run/results
-export HOME=/run/home TMPDIR=/run/tmp XDG_RUNTIME_DIR=/run/user PATH=/usr/sbin:/usr/bin:/sbin:/bin
+# XDG_CACHE_HOME: Mesa's shader cache (it looks up the home directory in passwd, which
+# is read-only /root here); llvmpipe then compiles the mirror's shaders once per boot,
+# not once per run (about 10 s each under TCG).
+export HOME=/run/home TMPDIR=/run/tmp XDG_RUNTIME_DIR=/run/user XDG_CACHE_HOME=/run/home/.cache
+export PATH=/usr/sbin:/usr/bin:/sbin:/bin
 chmod 0700 /run/user
 here=$(dirname "$0")
 echo "guest: running $here/guest-tests.sh"
-bash "$here/guest-tests.sh" /run/results >/run/results/guest.log 2>&1
+bash "$here/guest-tests.sh" /run/results >>/run/results/guest.log 2>&1
 echo "guest: tests exited with $?"
 sync
 umount /run/results

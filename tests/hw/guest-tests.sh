@@ -4,6 +4,10 @@
 # `PASS name: numbers` or `FAIL name: why` to $results/checks.txt; run.sh counts them.
 #   guest-tests.sh RESULTS_DIR      (RESULTS_DIR/env.sh: AM_REPO, AM_BINARY, AM_MODULES)
 set -uo pipefail  # no -e: a failing check is recorded and the next one still runs
+# Job control: each unit below runs as a background job in its own process group, so a
+# unit that hangs is killed whole (its tools and mirror runs with it) and the next unit
+# still runs.
+set -m
 
 results=$1
 # shellcheck source=/dev/null
@@ -12,18 +16,27 @@ bin=$AM_BINARY
 work=$results/work
 checks=$results/checks.txt
 mkdir -p "$work"
-: >"$checks"
-only=${AM_HW_ONLY:-}  # a space-separated subset of the groups below, for development
+skip_units=${AM_HW_SKIP_UNITS:-}  # set by run.sh for a new guest after a frozen one
+[ -n "$skip_units" ] || : >"$checks"
+list=$AM_REPO/tests/hw/checks.list
+# Development knobs; under CI the full, fixed suite runs with the default limits.
+only=${AM_HW_ONLY:-}  # a space-separated subset of the groups below
+min_fps=${AM_HW_MIN_FPS:-3}
+kms_loops=${AM_HW_KMS_LOOPS:-30}
+if [ "${AM_CI:-}" = true ]; then
+  only="" min_fps=3
+fi
 
-note() { echo "guest: [${SECONDS}s] $*"; }
+note() { echo "guest: [${SECONDS}s] $*"; echo "[${SECONDS}s] $*" >"$work/last-step"; }
 pass() { echo "PASS $1: $2" | tee -a "$checks"; }
 fail() { echo "FAIL $1: $2" | tee -a "$checks"; }
+reported() { grep -q "^[A-Z]* $1: " "$checks"; }
+now_ms() { echo $(($(date +%s%N) / 1000000)); }
 # check NAME CONDITION-COMMAND DETAILS: PASS or FAIL with the details either way.
 check() {
   local name=$1 cond=$2 details=$3
   if eval "$cond"; then pass "$name" "$details"; else fail "$name" "$details [wanted: $cond]"; fi
 }
-wanted() { [ -z "$only" ] || [[ " $only " == *" $1 "* ]]; }
 
 # --- helpers ---------------------------------------------------------------------------
 
@@ -83,19 +96,114 @@ mirror_bg() {
   "$bin" "$@" >"$log" 2>&1 &
   mpid=$!
 }
-# Stop it with SIGTERM (a clean stop on request) and collect its numbers.
+# Stop it with SIGTERM (a clean stop on request) and collect its numbers; stop_ms is the
+# time from SIGTERM to the exit. A mirror that does not exit within 30 s is killed; one
+# that survives SIGKILL (stuck in the kernel) is left behind, with its state captured,
+# instead of waiting for it forever.
 mirror_stop() {  # LOG
+  local t0 i
+  t0=$(now_ms)
   kill -TERM "$mpid" 2>/dev/null
-  local i
   for i in $(seq 1 300); do
     kill -0 "$mpid" 2>/dev/null || break
     sleep 0.1
   done
-  kill -0 "$mpid" 2>/dev/null && { kill -KILL "$mpid"; note "had to kill the mirror"; }
-  wait "$mpid"
-  rc=$?
+  stop_ms=$(($(now_ms) - t0))
+  if kill -0 "$mpid" 2>/dev/null; then
+    note "the mirror did not exit within 30 s of SIGTERM: capturing its state, killing it"
+    stuck_state "$work/stuck-$(basename "$1" .log)-sigterm.txt" "$mpid"
+    kill -KILL "$mpid"
+    for i in $(seq 1 50); do
+      kill -0 "$mpid" 2>/dev/null || break
+      sleep 0.1
+    done
+  fi
+  if kill -0 "$mpid" 2>/dev/null; then
+    note "the mirror survived SIGKILL (stuck in the kernel); not waiting for it"
+    rc=137
+  else
+    wait "$mpid"
+    rc=$?
+  fi
   done_numbers "$1"
   sed 's/^/    | /' "$1" | tail -n 25
+}
+
+# Reads a file that may block (a debugfs file whose read takes the modeset locks) for
+# at most SECONDS; a reader stuck in the kernel is left behind.
+read_bounded() {  # FILE SECONDS
+  local tmp i
+  tmp=$(mktemp)
+  cat "$1" >"$tmp" 2>&1 &
+  local pid=$!
+  for i in $(seq 1 $(($2 * 10))); do
+    kill -0 "$pid" 2>/dev/null || break
+    sleep 0.1
+  done
+  if kill -0 "$pid" 2>/dev/null; then
+    kill -KILL "$pid" 2>/dev/null
+    echo "(reading $1 did not finish within $2 s)"
+  fi
+  cat "$tmp"
+  rm -f "$tmp"
+}
+
+# A process and all its descendants (`timeout` puts its command in a process group of its
+# own, so the unit's process group alone would miss those).
+tree_pids() {  # PID
+  local p f kids=" $1 " changed=1
+  local -A parent=()
+  for p in /proc/[0-9]*; do
+    f=$(sed 's/.*) //' "$p/stat" 2>/dev/null) || continue
+    # shellcheck disable=SC2086
+    set -- $f  # state ppid ...
+    parent[${p#/proc/}]=${2:-0}
+  done
+  while [ $changed -eq 1 ]; do
+    changed=0
+    for p in "${!parent[@]}"; do
+      if [[ "$kids" != *" $p "* && "$kids" == *" ${parent[$p]} "* ]]; then
+        kids+="$p "
+        changed=1
+      fi
+    done
+  done
+  echo $kids
+}
+
+# What a process that stopped making progress is doing: each thread's state, wchan and
+# kernel stack, the mirror's last stats line, the CRTCs' atomic state in DRM debugfs and
+# the kernel's list of blocked tasks (sysrq w).
+stuck_state() {  # FILE PID...
+  local out=$1 p t log
+  shift
+  {
+    echo "== $(date -u +%T) guest ${SECONDS}s, last step: $(cat "$work/last-step" 2>/dev/null)"
+    for p in "$@"; do
+      [ -d "/proc/$p" ] || { echo "== pid $p: gone"; continue; }
+      echo "== pid $p: $(tr '\0' ' ' <"/proc/$p/cmdline")"
+      for t in /proc/"$p"/task/*; do
+        echo "-- task ${t##*/} $(cat "$t/comm" 2>/dev/null): $(grep '^State:' "$t/status" 2>/dev/null | cut -f2), wchan $(cat "$t/wchan" 2>/dev/null)"
+        sed 's/^/     /' "$t/stack" 2>/dev/null
+      done
+      log=$(readlink "/proc/$p/fd/2" 2>/dev/null)
+      if [ -f "$log" ]; then
+        echo "-- $log: last stats line: $(grep 'stats:' "$log" | tail -n 1)"
+        tail -n 5 "$log" | sed 's/^/     /'
+      fi
+    done
+    local d
+    for d in /sys/kernel/debug/dri/[0-9]; do
+      [ -f "$d/state" ] || continue
+      echo "== $d ($(cut -d' ' -f1 "$d/name")): state"
+      read_bounded "$d/state" 3 | grep -vE '^\s*$' | sed 's/^/     /' | head -n 60
+    done
+    echo w >/proc/sysrq-trigger
+    sleep 0.5
+    echo "== blocked tasks (sysrq w), last kernel lines"
+    dmesg | tail -n 80 | sed 's/^/     /'
+  } >>"$out" 2>&1
+  note "state captured in $out"
 }
 
 wait_for() {  # SECONDS COMMAND: poll until COMMAND (a string, eval'ed) succeeds
@@ -125,7 +233,7 @@ vivid_setup() {
   note "vivid formats: $(grep -o "'[A-Z0-9 ]*'" "$work/vivid-formats.txt" | tr -d "'" | tr '\n' ' ')"
   # Log the V4L2 ioctls of the node (stream on/off visible in dmesg).
   echo 1 >/sys/class/video4linux/video0/dev_debug
-  pass v4l2.vivid "/dev/video0: $(v4l2-ctl -d /dev/video0 --info | sed -n 's/.*Card type *: //p')"
+  reported v4l2.vivid || pass v4l2.vivid "/dev/video0: $(v4l2-ctl -d /dev/video0 --info | sed -n 's/.*Card type *: //p')"
 }
 
 test_v4l2() {
@@ -162,8 +270,9 @@ test_v4l2() {
   wait_for 10 'grep -q "no frame for" "$work/v4l2-faults.log"'
   v4l2-ctl -d /dev/video0 --set-ctrl=percentage_of_dropped_buffers=0
   sleep 2
-  local stall_before_unbind
+  local stall_before_unbind after_stall
   stall_before_unbind=$(grep -c 'no frame for' "$work/v4l2-faults.log")
+  after_stall=$(streamons)
   local dev
   dev=$(basename "$(readlink -f /sys/class/video4linux/video0/device)")
   echo "$dev" >/sys/bus/platform/drivers/vivid/unbind
@@ -179,8 +288,9 @@ test_v4l2() {
   local after_back
   after_back=$(sed -n '/: back/,$p' "$work/v4l2-faults.log" | grep -o '[0-9.]* fps processed' | awk '$1 > 0' | wc -l)
   check v4l2.corrupt '[ $corrupt -ge 1 ]' "corrupt frames dropped: $corrupt"
-  check v4l2.stall-restart '[ $stall_before_unbind -ge 1 ] && [ $stalls -ge 1 ]' \
-    "stalls $stalls (100 % dropped buffers), STREAMON calls in the kernel log $before -> $after"
+  # The first start and at least one restart before the unbind: two STREAMONs or more.
+  check v4l2.stall-restart '[ $stall_before_unbind -ge 1 ] && [ $stalls -ge 1 ] && [ $((after_stall - before)) -ge 2 ]' \
+    "stalls $stalls (100 % dropped buffers), STREAMON calls in the kernel log $before -> $after_stall before the unbind, $after at the end"
   check v4l2.unbind-reconnect '[ $rc -eq 0 ] && [ $reconnects -ge 1 ] && [ $after_back -ge 1 ]' \
     "exit $rc, reconnects $reconnects, stats lines with frames after the rebind $after_back, captured $captured"
 }
@@ -204,6 +314,7 @@ kms_setup() {
   sleep 1
   ls -l /dev/dri >"$work/dri.txt" 2>&1
   for d in /sys/kernel/debug/dri/*/name; do note "$d: $(cat "$d")"; done
+  save_kallsyms
 }
 
 # Stats lines that saw frames rendered.
@@ -211,7 +322,7 @@ rendering() { grep -o '[0-9.]* fps rendered' "$1" | awk '$1 > 0' | wc -l; }
 
 # CRCs of the frames vkms scans out, for SECONDS: one "frame crc" line per vblank.
 crc_capture() {  # MINOR SECONDS FILE
-  timeout "$2" cat "/sys/kernel/debug/dri/$1/crtc-0/crc/data" >"$3.raw" 2>/dev/null
+  timeout -k 1 "$2" cat "/sys/kernel/debug/dri/$1/crtc-0/crc/data" >"$3.raw" 2>/dev/null
   # Each entry comes with a NUL; only whole lines count (the read is cut off by the time-out).
   tr -d '\000' <"$3.raw" | awk 'NF == 2 && length($1) == 10 && length($2) == 10 { print $1, $2 }' >"$3"
   true
@@ -311,24 +422,89 @@ test_kms_avatar() {
   check kms.vkms.avatar '[ $rc -eq 0 ] && [ $rendered -ge 2 ]' \
     "exit $rc, avatar rendered and flipped $rendered times; $mode"
 }
-min_fps=${AM_HW_MIN_FPS:-3}
-
-test_kms() {
+kms_prepare() {
   [ -c /dev/video0 ] || vivid_setup || return
-  kms_setup || return
-  test_kms_vkms
-  test_kms_avatar
-  test_kms_card bochs-drm
-  test_kms_card virtio_gpu
+  [ -n "$(drm_minor vkms 2>/dev/null)" ] || kms_setup
+}
+
+# The KMS runs again and again (AM_HW_ONLY=kmsloop, AM_HW_KMS_LOOPS times; not under
+# CI): each of vkms, bochs and virtio-gpu, atomic and legacy, started, until its first
+# flipped frames, with a CRC capture and a camera control change on vkms as in
+# kms.vkms.run, then SIGTERM. One line per run in loop.txt; a run that makes no progress
+# gets its state captured (stuck_state) and its own unit time limit.
+loop_once() {  # ITERATION DRIVER ATOMIC
+  local i=$1 drv=$2 atomic=$3 minor log cfg first=-1 t0 crcs=0
+  log=$work/loop-$drv-$atomic.log
+  minor=$(drm_minor "$drv") || { echo "loop $i $drv atomic=$atomic FAIL no $drv device" >>"$results/loop.txt"; return; }
+  # The camera at 15 fps: the tracker then leaves more of the guest's CPUs to start-up.
+  cfg=$(config kms-loop "${kms_config/fps = 60/fps = 15}")
+  mirror_bg "$log" --config "$cfg" --camera v4l2:/dev/video0 --display "kms:?card=/dev/dri/card$minor&mode=640x480&atomic=$atomic"
+  t0=$(now_ms)
+  if wait_for 60 'grep -q "[1-9][0-9.]* fps rendered" "$log"'; then
+    first=$(($(now_ms) - t0))
+  else
+    note "loop $i $drv atomic=$atomic: no frame flipped within 60 s"
+    stuck_state "$work/stuck-loop-$i-$drv-$atomic.txt" "$mpid"
+  fi
+  if [ "$drv" = vkms ]; then
+    crc_capture "$minor" 1 "$work/crc-loop.txt"
+    crcs=$(crc_count "$work/crc-loop.txt")
+    v4l2-ctl -d /dev/video0 --set-ctrl=horizontal_movement=$((i % 3 + 3))
+  fi
+  mirror_stop "$log"
+  local verdict=PASS
+  # SIGTERM to exit: the render thread finishes the frame it draws (llvmpipe rasterises
+  # in eglSwapBuffers: 0.3-1.5 s a frame under TCG), then the display is given back.
+  [ "$rc" -eq 0 ] && [ "$first" -ge 0 ] && [ "$rendered" -ge 1 ] && [ "$stop_ms" -lt 4000 ] || verdict=FAIL
+  echo "loop $i $drv atomic=$atomic $verdict: exit $rc, first flipped frames after $first ms, rendered $rendered, SIGTERM to exit $stop_ms ms, CRCs $crcs; $(grep -o '[^ ]* [0-9]*x[0-9]*@[0-9]* on /dev/dri/card[0-9]*, [a-z]* page flips' "$log" | head -n 1); $(grep -c 'display kms: ' "$log") display lines" |
+    tee -a "$results/loop.txt"
+}
+
+# vkms's vblank switched on and off again and again (AM_HW_ONLY=vblankstress, not under
+# CI): each open of the CRC file turns the vblank, and vkms's vblank timer, on; each close
+# lets it go off 1 ms later (drm's vblankoffdelay, 5000 ms by default). This is the path
+# on which Linux 6.1's vkms can deadlock both CPUs (tests/hw/modules/vkms-vblank-deadlock.patch).
+test_vblankstress() {
+  kms_prepare || return
+  local minor n=${AM_HW_STRESS_CYCLES:-3000} i t0=$SECONDS crc
+  minor=$(drm_minor vkms) || return
+  crc=/sys/kernel/debug/dri/$minor/crtc-0/crc/data
+  echo 1 >/sys/module/drm/parameters/vblankoffdelay
+  for i in $(seq 1 "$n"); do
+    exec 7<"$crc"
+    sleep 0.02
+    exec 7<&-
+    sleep 0.02
+    [ $((i % 250)) -eq 0 ] && note "vblank stress: $i cycles"
+  done
+  echo 5000 >/sys/module/drm/parameters/vblankoffdelay
+  echo "vblank stress: $n on/off cycles of vkms's vblank in $((SECONDS - t0)) s, the guest still running" | tee -a "$results/loop.txt"
+}
+
+test_kmsloop() {
+  kms_prepare || return
+  local i drv atomic
+  for i in $(seq 1 "$kms_loops"); do
+    for drv in vkms bochs-drm virtio_gpu; do
+      for atomic in 1 0; do
+        run_unit "loop.$i.$drv.$atomic" 120 loop_once "$i" "$drv" "$atomic"
+      done
+    done
+  done
+  note "loops: $(grep -c ' PASS:' "$results/loop.txt") passed, $(grep -c ' FAIL:' "$results/loop.txt") failed of $(grep -c '^loop ' "$results/loop.txt")"
 }
 
 
 # --- GPIO on gpio-sim ------------------------------------------------------------------
 
 gpio_setup() {
-  [ -n "${gpio_pull:-}" ] && return 0
-  load gpio-sim || { fail gpio.sim "loading gpio-sim failed"; return 1; }
   local c=/sys/kernel/config/gpio-sim/am
+  if [ "$(cat "$c/live" 2>/dev/null)" = 1 ]; then  # set up by an earlier unit
+    gpio_chip=$(cat "$c/bank0/chip_name")
+    gpio_pull=/sys/devices/platform/$(cat "$c/dev_name")/$gpio_chip/sim_gpio5/pull
+    return 0
+  fi
+  load gpio-sim || { fail gpio.sim "loading gpio-sim failed"; return 1; }
   mkdir -p "$c/bank0/line5" &&
     echo 8 >"$c/bank0/num_lines" &&
     echo button >"$c/bank0/line5/name" &&
@@ -406,8 +582,8 @@ test_libcamera() {
   rows=$(($(wc -l <"$csv" 2>/dev/null || echo 1) - 1))
   check libcamera.capture '[ $rc -eq 0 ] && [ $processed -ge 30 ] && [ $rows -ge 30 ] && grep -q "camera libcamera: [0-9]*x[0-9]* RGB24" "$log"' \
     "exit $rc, processed $processed, tracker rows $rows, $(grep -m1 -o 'camera libcamera: .*' "$log")"
-  check libcamera.no-errors '! grep -qE "FATAL|Aborted|error:" "$log"' \
-    "$(grep -cE 'FATAL|Aborted|error:' "$log") fatal lines from libcamera or error lines from the app"
+  check libcamera.no-errors '[ -s "$log" ] && grep -q "done: captured" "$log" && ! grep -qE "FATAL|Aborted|error:" "$log"' \
+    "$(grep -cE 'FATAL|Aborted|error:' "$log" 2>&1) fatal lines from libcamera or error lines from the app in $(wc -l <"$log" 2>&1) log lines"
   # A long press restarts the camera through the same CameraManager (a second one would
   # abort the process), then SIGTERM stops it cleanly.
   local cfg
@@ -451,19 +627,81 @@ test_combined() {
     "exit $rc, captured $captured, processed $processed, rendered $rendered, dropped $dropped, $stats stats lines, last: $(grep 'stats:' "$log" | tail -n 1 | sed 's/.*stats: //')"
 }
 
-# --- finish ----------------------------------------------------------------------------
+# --- units ---------------------------------------------------------------------------
+
+unit_checks() { awk -v u="$1" '!/^#/ && NF == 2 && $2 == u { print $1 }' "$list"; }
+
+# Runs a unit as a job of its own with a time limit. One that does not end in time has
+# its processes' state captured (work/stuck-UNIT.txt) and is killed; each of its checks
+# not reported by then is a failure that names the unit and its last step, and the next
+# unit runs.
+run_unit() {  # UNIT LIMIT_S FUNCTION [ARGS...]
+  local unit=$1 limit=$2 t0=$SECONDS pid hung="" c i
+  shift 2
+  [[ " $skip_units " == *" $unit "* ]] && return 0
+  note "unit $unit: start (limit $limit s)"
+  "$@" &
+  pid=$!
+  while kill -0 "$pid" 2>/dev/null && [ $((SECONDS - t0)) -lt "$limit" ]; do sleep 0.2; done
+  if kill -0 "$pid" 2>/dev/null; then
+    hung=$(cat "$work/last-step" 2>/dev/null)
+    note "unit $unit: no end after $limit s (last step: $hung); capturing its state, killing it"
+    local pids
+    pids=$(tree_pids "$pid")
+    # shellcheck disable=SC2086
+    stuck_state "$work/stuck-$unit.txt" $pids
+    # shellcheck disable=SC2086
+    kill -KILL -- "-$pid" $pids 2>/dev/null
+    for i in $(seq 1 20); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+  fi
+  kill -0 "$pid" 2>/dev/null || wait "$pid" 2>/dev/null
+  for c in $(unit_checks "$unit"); do
+    reported "$c" && continue
+    if [ -n "$hung" ]; then
+      fail "$c" "unit $unit did not end within $limit s; last step $hung; state in work/stuck-$unit.txt"
+    else
+      fail "$c" "unit $unit ended without reporting it"
+    fi
+  done
+  note "unit $unit: $((SECONDS - t0)) s"
+}
+
+wanted() { [ -z "$only" ] || [[ " $only " == *" ${1%%.*} "* ]]; }
+
+# The kernel's text symbols, for run.sh to read the stacks of a frozen guest's CPUs.
+save_kallsyms() { awk '$2 ~ /^[tT]$/' /proc/kallsyms >"$results/kallsyms.txt"; }
 
 main() {
-  note "kernel $(uname -r), binary $bin"
-  local group t0
-  for group in v4l2 kms gpio libcamera combined; do
-    wanted "$group" || continue
-    t0=$SECONDS
-    "test_$group"
-    note "group $group: $((SECONDS - t0)) s"
+  note "kernel $(uname -r), binary $bin${skip_units:+; a new guest after a frozen one, skipping units $skip_units}"
+  # A heartbeat for run.sh: when it stops, the guest's kernel has stopped.
+  (while :; do date +%s >"$results/heartbeat"; sleep 5; done) &
+  save_kallsyms
+  [ "${AM_CI:-}" = true ] && note "CI=true: the full suite; AM_HW_ONLY, AM_HW_MIN_FPS and AM_HW_KMS_LOOPS are ignored"
+  # unit, time limit (about three times the longest measured), what runs it
+  local units=(
+    "v4l2 240 test_v4l2"
+    "kms.vkms 150 kms_prepare_and test_kms_vkms"
+    "kms.avatar 200 kms_prepare_and test_kms_avatar"
+    "kms.bochs 100 kms_prepare_and test_kms_card bochs-drm"
+    "kms.virtio 100 kms_prepare_and test_kms_card virtio_gpu"
+    "gpio 120 test_gpio"
+    "libcamera 240 test_libcamera"
+    "combined 150 test_combined"
+  )
+  local u
+  for u in "${units[@]}"; do
+    # shellcheck disable=SC2086
+    set -- $u
+    wanted "$1" && run_unit "$@"
   done
+  if [ "${AM_CI:-}" != true ]; then
+    [ -n "$skip_units" ] || : >"$results/loop.txt"
+    [[ " $only " == *" vblankstress "* ]] && run_unit vblankstress 1800 test_vblankstress
+    [[ " $only " == *" kmsloop "* ]] && test_kmsloop
+  fi
   dmesg >"$results/dmesg.txt"
   touch "$results/finished"
 }
+kms_prepare_and() { kms_prepare || return; "$@"; }
 
 main

@@ -7,17 +7,31 @@
 #   tests/hw/run.sh [BINARY]        (default: $AM_HW_BINARY, else build/release/app/avatar-mirror)
 #
 # Environment: AM_HW_OUT (scratch, default build/hw), AM_HW_TIMEOUT (seconds for the
-# guest, default 480), AM_HW_LINUX_SOURCE (a linux-source-X.Y.tar.xz to use instead of
-# the installed one; it must be the same upload as the kernel).
-# Prerequisites: scripts/setup-hw.sh. Ends with one line `N passed, M failed`; exits
-# non-zero when a check fails, the guest does not finish or qemu times out.
+# guest, default 900), AM_HW_LINUX_SOURCE (a linux-source-X.Y.tar.xz to use instead of
+# the installed one; it must be the same upload as the kernel); for development only,
+# ignored when CI=true: AM_HW_ONLY, AM_HW_MIN_FPS, AM_HW_KMS_LOOPS.
+# Prerequisites: scripts/setup-hw.sh. Ends with one line `N passed, M failed` over the
+# checks of tests/hw/checks.list (one not reported is a failure); exits non-zero when a
+# check fails, the guest does not finish or qemu times out.
 set -euo pipefail
 
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 binary=$(realpath -m "${1:-${AM_HW_BINARY:-$repo/build/release/app/avatar-mirror}}")
 out=$(realpath -m "${AM_HW_OUT:-$repo/build/hw}")
-guest_timeout=${AM_HW_TIMEOUT:-480}
+guest_timeout=${AM_HW_TIMEOUT:-900}
 results="$out/results"
+only=${AM_HW_ONLY:-}
+min_fps=${AM_HW_MIN_FPS:-}
+kms_loops=${AM_HW_KMS_LOOPS:-}
+vkms_unpatched=${AM_HW_VKMS_UNPATCHED:-0}  # 1: Linux's own vkms, to reproduce its deadlock
+ci=false
+if [ "${CI:-}" = true ]; then
+  ci=true
+  if [ -n "$only$min_fps$kms_loops" ] || [ "$vkms_unpatched" != 0 ]; then
+    echo "hw: CI=true: ignoring AM_HW_ONLY='$only' AM_HW_MIN_FPS='$min_fps' AM_HW_KMS_LOOPS='$kms_loops' AM_HW_VKMS_UNPATCHED='$vkms_unpatched'" >&2
+  fi
+  only="" min_fps="" kms_loops="" vkms_unpatched=0
+fi
 
 die() {
   echo "hw: $*" >&2
@@ -81,7 +95,8 @@ find_kernel_source() {
 # $out/modules/$kernel while the kernel and the source stay the same.
 build_modules() {
   moddir="$out/modules/$kernel"
-  local stamp="$moddir/.built" want="$kernel_version $source_version $(md5sum <"$repo/tests/hw/modules/Kbuild")"
+  local stamp="$moddir/.built" want
+  want="$kernel_version $source_version $(cat "$repo"/tests/hw/modules/* | md5sum) unpatched=$vkms_unpatched"
   if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
     echo "hw: test drivers already built for $kernel"
     return
@@ -102,6 +117,12 @@ build_modules() {
   grep -q 'generic_handle_irq_safe(irqnum)' "$moddir/irq_sim.c" ||
     die "irq_sim.c of $kernel_series no longer has the line to patch; update build_modules"
   printf '\n#include <linux/module.h>\nMODULE_LICENSE("GPL");\n' >>"$moddir/irq_sim.c"
+  # vkms's vblank timer can deadlock both CPUs when its vblank is switched off (the
+  # patch's header says how); that froze whole test runs.
+  if [ "$vkms_unpatched" != 1 ]; then
+    patch -s -d "$moddir" -p1 <"$repo/tests/hw/modules/vkms-vblank-deadlock.patch" ||
+      die "vkms_crtc.c of $kernel_series no longer takes tests/hw/modules/vkms-vblank-deadlock.patch; update it"
+  fi
   cp "$repo/tests/hw/modules/Kbuild" "$moddir/Kbuild"
   make -s -C "/lib/modules/$kernel/build" M="$moddir" -j2 modules >"$out/modules-build.log" 2>&1 ||
     { tail -n 30 "$out/modules-build.log" >&2; die "building the test drivers failed (log: $out/modules-build.log)"; }
@@ -147,13 +168,22 @@ AM_REPO='$repo'
 AM_BINARY='$binary'
 AM_KERNEL='$kernel'
 AM_MODULES='$moddir'
-AM_HW_ONLY='${AM_HW_ONLY:-}'
-AM_HW_MIN_FPS='${AM_HW_MIN_FPS:-}'
+AM_HW_ONLY='$only'
+AM_HW_MIN_FPS='$min_fps'
+AM_HW_KMS_LOOPS='$kms_loops'
+AM_CI='$ci'
 EOF
 }
 
+# A guest whose kernel stops (both vCPUs spinning with interrupts off) cannot report
+# anything itself: the guest writes a heartbeat every few seconds, and when it is older
+# than $freeze_s the vCPUs' registers and stacks are read from qemu's monitor
+# (qemu-state.py, into frozen-N.txt) and qemu is stopped instead of waiting for the time-out.
+freeze_s=${AM_HW_FREEZE_S:-60}
 boot_guest() {
-  local rc=0
+  local rc=0 qpid now beat
+  frozen=""
+  rm -f "$out/monitor.sock" "$results/heartbeat"
   timeout --foreground -k 10 "$guest_timeout" qemu-system-x86_64 \
     -accel tcg -cpu "${AM_HW_QEMU_CPU:-qemu64}" -smp 2 -m 1536 -nographic -no-reboot -nic none \
     -vga std -device virtio-gpu-pci \
@@ -161,36 +191,106 @@ boot_guest() {
     -append "console=ttyS0 rdinit=/init panic=1 quiet loglevel=4 vt.global_cursor_default=0" \
     -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap \
     -virtfs "local,path=$results,mount_tag=results,security_model=none" \
-    </dev/null >"$out/console.log" 2>&1 || rc=$?
+    -monitor "unix:$out/monitor.sock,server=on,wait=off" \
+    </dev/null >>"$out/console.log" 2>&1 &
+  qpid=$!
+  while kill -0 "$qpid" 2>/dev/null; do
+    sleep 5
+    [ -f "$results/heartbeat" ] || continue
+    [ -f "$results/finished" ] && continue
+    now=$(date +%s)
+    beat=$(stat -c %Y "$results/heartbeat")
+    if [ $((now - beat)) -gt "$freeze_s" ]; then
+      boots_frozen=$((boots_frozen + 1))
+      frozen="$out/frozen-$boots_frozen.txt"
+      echo "hw: no heartbeat from the guest for $((now - beat)) s: reading its CPUs from qemu's monitor" >&2
+      python3 "$repo/tests/hw/qemu-state.py" "$out/monitor.sock" "$results/kallsyms.txt" "$frozen" \
+        >"$frozen.summary" 2>&1 || echo "hw: reading the CPUs failed: $(tail -n 1 "$frozen.summary")" >&2
+      sed 's/^/hw:   /' "$frozen.summary" >&2
+      kill -TERM "$qpid" 2>/dev/null
+      break
+    fi
+  done
+  wait "$qpid" || rc=$?
   qemu_rc=$rc
-  if [ "$rc" -eq 124 ] || [ "$rc" -eq 137 ]; then
+  if [ -n "$frozen" ]; then
+    echo "hw: the guest froze (state: $frozen)" >&2
+  elif [ "$rc" -eq 124 ] || [ "$rc" -eq 137 ]; then
     echo "hw: the guest did not finish within $guest_timeout s (console: $out/console.log)" >&2
   elif [ "$rc" -ne 0 ]; then
     echo "hw: qemu exited with $rc (console: $out/console.log)" >&2
   fi
 }
 
+# After a frozen guest: the unit it was in fails (each of its checks not reported), and a
+# new guest runs the units not yet started.
+resume_after_freeze() {
+  local unit c started summary
+  unit=$(grep -o 'unit [^ ]*: start' "$results/guest.log" | tail -n 1 | sed 's/unit \(.*\): start/\1/' || true)
+  started=$(grep -o 'unit [^ ]*: start' "$results/guest.log" | sed 's/unit \(.*\): start/\1/' | tr '\n' ' ' || true)
+  summary=$(tr '\n' ';' <"$frozen.summary" | cut -c1-400 || true)
+  for c in $(awk -v u="$unit" '!/^#/ && NF == 2 && $2 == u { print $1 }' "$repo/tests/hw/checks.list"); do
+    grep -q "^[A-Z]* $c: " "$results/checks.txt" 2>/dev/null ||
+      echo "FAIL $c: the guest kernel froze during unit $unit ($(basename "$frozen"): $summary)" >>"$results/checks.txt"
+  done
+  case $unit in
+    vblankstress)
+      echo "vblank stress: FAIL: the guest kernel froze ($summary)" >>"$results/loop.txt" ;;
+    loop.*)
+      echo "$unit" | awk -F. -v s="$summary" '{ printf "loop %s %s atomic=%s FAIL: the guest kernel froze (%s)\n", $2, $3, $4, s }' >>"$results/loop.txt" ;;
+  esac
+  echo "AM_HW_SKIP_UNITS='$started'" >>"$results/env.sh"
+  echo "hw: a new guest for the units after $unit" >&2
+}
+
+# The checks this run must report: tests/hw/checks.list, or the groups of AM_HW_ONLY.
+expected_checks() {
+  awk '!/^#/ && NF == 2 { print $1, $2 }' "$repo/tests/hw/checks.list" | while read -r name unit; do
+    if [ -z "$only" ] || [[ " $only " == *" ${unit%%.*} "* ]]; then echo "$name"; fi
+  done
+}
+
 report() {
-  local passed failed
+  local passed=0 failed=0 name line reported="$results/checks.txt" last_unit
   echo "hw: guest log: $results/guest.log, console: $out/console.log"
-  if [ -f "$results/checks.txt" ]; then
-    cat "$results/checks.txt"
-  fi
-  passed=$(grep -c '^PASS ' "$results/checks.txt" 2>/dev/null || true)
-  failed=$(grep -c '^FAIL ' "$results/checks.txt" 2>/dev/null || true)
-  passed=${passed:-0}
-  failed=${failed:-0}
+  [ -f "$reported" ] || : >"$reported"
+  last_unit=$(grep -o 'unit [^ ]*: start' "$results/guest.log" 2>/dev/null | tail -n 1 | sed 's/unit \(.*\): start/\1/' || true)
+  for name in $(expected_checks); do
+    line=$(grep -m1 -E "^(PASS|FAIL) $(printf '%s' "$name" | sed 's/[.]/[.]/g'): " "$reported" || true)
+    if [ -z "$line" ]; then
+      if [ ! -f "$results/finished" ]; then
+        line="FAIL $name: not run: the guest stopped (qemu exit $qemu_rc) during unit ${last_unit:-?}"
+      else
+        line="FAIL $name: not reported"
+      fi
+    fi
+    echo "$line"
+    case $line in PASS*) passed=$((passed + 1)) ;; *) failed=$((failed + 1)) ;; esac
+  done
+  # A failure outside the list (a setup step) still fails the run.
+  while read -r line; do
+    name=$(echo "$line" | sed -E 's/^FAIL ([^:]*):.*/\1/')
+    expected_checks | grep -qxF "$name" && continue
+    echo "$line"
+    failed=$((failed + 1))
+  done < <(grep '^FAIL ' "$reported")
   if [ ! -f "$results/finished" ]; then
     echo "FAIL guest: the test script did not finish (qemu exit $qemu_rc); last console lines:"
-    tail -n 15 "$out/console.log" | sed 's/^/    /'
+    tail -n 15 "$out/console.log" 2>/dev/null | sed 's/^/    /' || true
     failed=$((failed + 1))
   elif [ "$qemu_rc" -ne 0 ]; then
     echo "FAIL guest: qemu exited with $qemu_rc"
     failed=$((failed + 1))
   fi
+  if [ -s "$results/loop.txt" ]; then
+    local loop_failed
+    loop_failed=$(grep -c ' FAIL:' "$results/loop.txt" || true)
+    echo "hw: KMS loops: $(grep -c ' PASS:' "$results/loop.txt") passed, $loop_failed failed (results/loop.txt)"
+    failed=$((failed + loop_failed))
+  fi
   echo "hw: whole run $SECONDS s"
   echo "$passed passed, $failed failed"
-  [ "$failed" -eq 0 ] && [ "$passed" -gt 0 ]
+  [ "$failed" -eq 0 ] && { [ "$passed" -gt 0 ] || [ -s "$results/loop.txt" ]; }
 }
 
 main() {
@@ -202,7 +302,13 @@ main() {
   step "initramfs" make_initramfs
   prepare_results
   qemu_rc=0
+  boots_frozen=0
+  : >"$out/console.log"
   step "guest" boot_guest
+  while [ -n "$frozen" ] && [ "$boots_frozen" -le "${AM_HW_MAX_FREEZES:-3}" ]; do
+    resume_after_freeze
+    step "guest (again)" boot_guest
+  done
   report
 }
 
