@@ -292,7 +292,7 @@ test_v4l2() {
   check v4l2.stall-restart '[ $stall_before_unbind -ge 1 ] && [ $stalls -ge 1 ] && [ $((after_stall - before)) -ge 2 ]' \
     "stalls $stalls (100 % dropped buffers), STREAMON calls in the kernel log $before -> $after_stall before the unbind, $after at the end"
   check v4l2.unbind-reconnect '[ $rc -eq 0 ] && [ $reconnects -ge 1 ] && [ $after_back -ge 1 ]' \
-    "exit $rc, reconnects $reconnects, stats lines with frames after the rebind $after_back, captured $captured"
+    "exit $rc ${stop_ms} ms after SIGTERM, reconnects $reconnects, stats lines with frames after the rebind $after_back, captured $captured"
 }
 
 
@@ -365,7 +365,7 @@ test_kms_vkms() {
   moving=$(crc_distinct "$work/crc-moving.txt"); moving_n=$(crc_count "$work/crc-moving.txt")
   static=$(crc_distinct "$work/crc-static.txt"); static_n=$(crc_count "$work/crc-static.txt")
   check kms.vkms.run '[ $rc -eq 0 ] && [ $rendered -ge 20 ]' \
-    "exit $rc, rendered $rendered, processed $processed; $mode"
+    "exit $rc ${stop_ms} ms after SIGTERM, rendered $rendered, processed $processed; $mode"
   local vblank_hz
   # The CRC lines carry vkms's vblank counter: their rate over the 4 s window (60 Hz;
   # 54-58 Hz measured, the guest's timers run slow under TCG on a loaded host).
@@ -401,7 +401,7 @@ test_kms_card() {  # DRIVER
   fps=$(stats_fps "$work/kms-$1.log" rendered)
   mode=$(grep -o 'display kms.* page flips.*' "$work/kms-$1.log" | head -n 1)
   check "kms.$drv" '[ $rc -eq 0 ] && [ $rendered -ge 5 ]' \
-    "exit $rc, rendered $rendered, $fps fps; $mode"
+    "exit $rc ${stop_ms} ms after SIGTERM, rendered $rendered, $fps fps; $mode"
 }
 
 # Multisampling off and, for the rate and CRC checks, the mirrored camera picture alone
@@ -420,7 +420,7 @@ test_kms_avatar() {
   mirror_stop "$work/kms-avatar.log"
   mode=$(grep -o 'display kms.* page flips.*' "$work/kms-avatar.log" | head -n 1)
   check kms.vkms.avatar '[ $rc -eq 0 ] && [ $rendered -ge 2 ]' \
-    "exit $rc, avatar rendered and flipped $rendered times; $mode"
+    "exit $rc ${stop_ms} ms after SIGTERM, avatar rendered and flipped $rendered times; $mode"
 }
 kms_prepare() {
   [ -c /dev/video0 ] || vivid_setup || return
