@@ -111,6 +111,42 @@ TEST(ToolEval, PoolsAbsoluteErrorsAfterZeroingTheFirstFrame) {
     EXPECT_GT(estimateInk, 300);
 }
 
+// --absolute compares the angles as they are: the same estimate, 5 deg off from the start,
+// scores that offset on every frame instead of having it zeroed away.
+TEST(ToolEval, AbsoluteModeCountsAStartingOffset) {
+    const std::string dir = scratchDir("tool-eval-absolute");
+    const std::string truth = write(dir, "truth.csv", csv({{0, "TRACK", 20, 0, 0, 600},
+                                                          {1, "TRACK", 25, 0, 0, 600},
+                                                          {2, "TRACK", 30, 4, 0, 600}}));
+    const std::string track = write(dir, "track.csv", csv({{0, "TRACK", 15, 0, 0, 600},
+                                                          {1, "TRACK", 20, 0, 0, 600},
+                                                          {2, "TRACK", 25, 4, 0, 600}}));
+    const ProcessResult rel = runProcess({AM_TOOL_EXE, "eval", track, truth});
+    ASSERT_EQ(rel.exitCode, 0) << rel.err;
+    EXPECT_NEAR(parseEvalOutput(rel.out)["yaw_mae_deg"], 0.0, 0.01);  // relative rotations, not angle sums
+    const ProcessResult abs = runProcess({AM_TOOL_EXE, "eval", track, truth, "--absolute"});
+    ASSERT_EQ(abs.exitCode, 0) << abs.err;
+    auto v = parseEvalOutput(abs.out);
+    EXPECT_NEAR(v["yaw_mae_deg"], 5.0, 1e-3);
+    EXPECT_NEAR(v["pitch_mae_deg"], 0.0, 1e-3);
+    EXPECT_EQ(v["frames_compared"], 3);
+}
+
+// A track with no frame in TRACK where the truth has the face is no result: 0.000
+// everywhere would read as a perfect one.
+TEST(ToolEval, NothingToCompareIsAnErrorNotAPerfectScore) {
+    const std::string dir = scratchDir("tool-eval-nothing");
+    const std::string truth = write(dir, "truth.csv", csv({{0, "TRACK", 0, 0, 0, 600}, {1, "TRACK", 5, 0, 0, 600}}));
+    const std::string track = write(dir, "track.csv", csv({{0, "SEARCH", 0, 0, 0, 0}, {1, "LOST", 0, 0, 0, 0}}));
+    const std::string empty = write(dir, "empty.csv", header() + "\n");
+    for (const std::string& t : {track, empty}) {
+        const ProcessResult r = runProcess({AM_TOOL_EXE, "eval", t, truth});
+        EXPECT_EQ(r.exitCode, 1) << r.out;
+        EXPECT_NE(r.err.find("nothing to compare"), std::string::npos) << r.err;
+        EXPECT_EQ(r.out, "");
+    }
+}
+
 TEST(ToolEval, CombinedRotationsAreComparedAsRotationsNotAngleSums) {
     const std::string dir = scratchDir("tool-eval-combined");
     // The same poses in both files: zero error whatever the reference pose.
@@ -151,7 +187,7 @@ TEST(ToolEval, BadFilesGiveOneLineNamingTheFileAndLine) {
         {{"eval", shortRow, good},
          "avatar-tool eval: " + shortRow + ":2: 5 columns, expected " +
              std::to_string(9 + 2 * kFeatureCount) + "\n"},
-        {{"eval", good}, "avatar-tool eval: usage: eval TRACK.csv TRUTH.csv [--plot FILE.png]\n"},
+        {{"eval", good}, "avatar-tool eval: usage: eval TRACK.csv TRUTH.csv [--absolute] [--plot FILE.png]\n"},
     };
     for (const Case& c : cases) {
         std::vector<std::string> argv{AM_TOOL_EXE};

@@ -1,5 +1,5 @@
-// avatar-tool eval TRACK.csv TRUTH.csv [--plot FILE.png]: how far a --track-csv is from the
-// synthetic camera's --truth-csv. Prints "name value" lines (track_eval.h says what each
+// avatar-tool eval TRACK.csv TRUTH.csv [--absolute] [--plot FILE.png]: how far a --track-csv
+// is from a --truth-csv (the synthetic camera's, or a clip's). Prints "name value" lines (track_eval.h says what each
 // figure pools); --plot draws yaw, pitch and roll of both against time.
 #include <cstdio>
 #include <string>
@@ -13,6 +13,7 @@ namespace {
 
 int runEval(std::span<char*> args) {
     std::string trackPath, truthPath, plotPath;
+    EvalMode mode = EvalMode::Relative;
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string a = args[i];
         if (a == "--plot") {
@@ -21,6 +22,8 @@ int runEval(std::span<char*> args) {
                 return 2;
             }
             plotPath = args[++i];
+        } else if (a == "--absolute") {
+            mode = EvalMode::Absolute;
         } else if (!a.empty() && a[0] == '-') {
             std::fprintf(stderr, "avatar-tool eval: unknown option '%s'\n", a.c_str());
             return 2;
@@ -35,7 +38,7 @@ int runEval(std::span<char*> args) {
         }
     }
     if (truthPath.empty()) {
-        std::fprintf(stderr, "avatar-tool eval: usage: eval TRACK.csv TRUTH.csv [--plot FILE.png]\n");
+        std::fprintf(stderr, "avatar-tool eval: usage: eval TRACK.csv TRUTH.csv [--absolute] [--plot FILE.png]\n");
         return 2;
     }
     auto track = readTrackCsv(trackPath);
@@ -48,7 +51,7 @@ int runEval(std::span<char*> args) {
         std::fprintf(stderr, "avatar-tool eval: %s\n", truth.error().c_str());
         return 1;
     }
-    auto report = evaluate(*track, *truth);
+    auto report = evaluate(*track, *truth, mode);
     if (!report) {
         std::fprintf(stderr, "avatar-tool eval: %s: %s\n", truthPath.c_str(),
                      report.error().c_str());
@@ -65,7 +68,8 @@ int runEval(std::span<char*> args) {
 
 }  // namespace
 
-AM_TOOL_COMMAND(eval, "eval TRACK.csv TRUTH.csv [--plot FILE.png]",
-                "pose and feature-point error of a track against the truth", runEval);
+AM_TOOL_COMMAND(eval, "eval TRACK.csv TRUTH.csv [--absolute] [--plot FILE.png]",
+                "pose and feature-point error of a track against the truth (--absolute: no "
+                "first-frame alignment)", runEval);
 
 }  // namespace am::tool

@@ -111,7 +111,8 @@ Result<std::vector<TrackRow>> readTrackCsv(const std::string& path) {
     return rows;
 }
 
-Result<EvalReport> evaluate(const std::vector<TrackRow>& track, const std::vector<TrackRow>& truth) {
+Result<EvalReport> evaluate(const std::vector<TrackRow>& track, const std::vector<TrackRow>& truth,
+                            EvalMode mode) {
     EvalReport r;
     r.truthFrames = static_cast<long>(truth.size());
     r.trackFrames = static_cast<long>(track.size());
@@ -150,13 +151,15 @@ Result<EvalReport> evaluate(const std::vector<TrackRow>& track, const std::vecto
         const bool tracked = p.track && p.track->state == "TRACK";
         if (p.track && p.track->state == "LOST") ++r.lostFrames;
         if (ref) {
+            const bool absolute = mode == EvalMode::Absolute;
             const Pose& truth0 = *ref->truth->pose;
-            const Pose relTruth{p.truth->pose->R * truth0.R.transpose(),
-                                p.truth->pose->T - truth0.T};
+            const Pose relTruth = absolute ? *p.truth->pose
+                                           : Pose{p.truth->pose->R * truth0.R.transpose(), p.truth->pose->T - truth0.T};
             s.truth = relTruth.euler();
             if (tracked) {
                 const Pose& est0 = *ref->track->pose;
-                const Pose relEst{p.track->pose->R * est0.R.transpose(), p.track->pose->T - est0.T};
+                const Pose relEst = absolute ? *p.track->pose
+                                             : Pose{p.track->pose->R * est0.R.transpose(), p.track->pose->T - est0.T};
                 s.estimate = relEst.euler();
                 s.tracked = true;
                 AngleErrors e{std::abs(wrapDeg(s.estimate.yaw - s.truth.yaw)),
@@ -190,7 +193,10 @@ Result<EvalReport> evaluate(const std::vector<TrackRow>& track, const std::vecto
         r.series.push_back(s);
     }
     r.compared = static_cast<long>(errors.size());
-    if (r.compared > 0) {
+    if (r.compared == 0)
+        return fail("no frame of the track is in TRACK where the truth has the face in view (" +
+                    std::to_string(r.inViewFrames) + " in view): nothing to compare");
+    {
         const double n = static_cast<double>(r.compared);
         r.mae = {r.mae.yaw / n, r.mae.pitch / n, r.mae.roll / n};
         r.translationMae = tSum / n;

@@ -1,7 +1,9 @@
-// Evaluation of a --track-csv against the synthetic camera's --truth-csv (same columns,
-// ARCHITECTURE.md): rows joined on `frame`, both poses made relative to the first frame
-// both call TRACK (the head-pose literature's "first frame zeroed"), absolute errors pooled
-// over the frames both call TRACK.
+// Evaluation of a --track-csv against a --truth-csv (same columns, ARCHITECTURE.md): rows
+// joined on `frame`, errors pooled over the frames both call TRACK. Relative (the default):
+// both poses are made relative to the first frame both call TRACK (the head-pose
+// literature's "first frame zeroed"), so a constant offset does not count. Absolute: the
+// angles are compared as they are, so a visitor who walks in turned 20 deg and is tracked as
+// frontal scores 20 deg.
 #pragma once
 
 #include <array>
@@ -35,7 +37,7 @@ struct AngleErrors {
 struct SeriesPoint {
     double tS = 0;
     bool tracked = false;       // the estimate is in TRACK on this frame
-    EulerDeg truth, estimate;   // relative to the first compared frame
+    EulerDeg truth, estimate;   // relative to the first compared frame, or absolute
 };
 
 struct EvalReport {
@@ -54,7 +56,12 @@ struct EvalReport {
     std::vector<SeriesPoint> series;  // one per frame in view, for the plot
 };
 
-Result<EvalReport> evaluate(const std::vector<TrackRow>& track, const std::vector<TrackRow>& truth);
+enum class EvalMode { Relative, Absolute };
+
+// Fails when the truth has no frame in view, or the track has none in TRACK among them (no
+// figure to give: 0.000 everywhere would read as a perfect result).
+Result<EvalReport> evaluate(const std::vector<TrackRow>& track, const std::vector<TrackRow>& truth,
+                            EvalMode mode = EvalMode::Relative);
 
 // The report as "name value" lines (the tool's output; stable for scripts).
 std::string formatReport(const EvalReport& report);
