@@ -1,5 +1,7 @@
 #include "sim_timeline.h"
 
+#include <cmath>
+
 #include <algorithm>
 #include <chrono>
 #include <thread>
@@ -120,6 +122,10 @@ void SimTimeline::deliver(Frame& frame, double fps) {
     if (delivered_ == faults_.corruptAt) damage(frame);
     frame.sequence = static_cast<uint64_t>(delivered_++);
     frame.timestampUs = monotonicUs();
+    if (consumerPace_) {
+        if (firstUs_ < 0) firstUs_ = frame.timestampUs;
+        frame.timestampUs = firstUs_ + std::llround(static_cast<double>(frame.sequence) * 1e6 / fps);
+    }
     // Due one period after this frame, but never more than a second of catching up.
     nextDueUs_ =
         std::max(nextDueUs_, frame.timestampUs - 1000000) + static_cast<int64_t>(1e6 / fps);

@@ -50,6 +50,10 @@ public:
     CaptureStatus next(FramePool& pool, int timeoutMs, bool exhausted, FrameRef& frame,
                        std::string& error);
     // After the pixels: damages the frame if asked, stamps it and schedules the next one.
+    // Realtime pace stamps the delivery time. Consumer pace stamps the clip's own time (the
+    // first frame's delivery time plus sequence / fps), so that what the tracker does with
+    // time (the feature filters, the landmark checks) does not depend on how fast this
+    // machine happens to process; the latency statistic then measures nothing real.
     void deliver(Frame& frame, double fps);
 
 private:
@@ -60,6 +64,7 @@ private:
     bool streaming_ = false;
     long delivered_ = 0;
     int64_t nextDueUs_ = 0;
+    int64_t firstUs_ = -1;  // consumer pace: the first frame's delivery time
     bool stalled_ = false;
     int64_t stallUntilUs_ = 0;
     bool disconnected_ = false;
