@@ -2,6 +2,10 @@
 // fault injection and malformed clips.
 #include <gtest/gtest.h>
 
+#include <chrono>
+
+#include <thread>
+
 #include <unistd.h>
 
 #include <cstdio>
@@ -154,6 +158,23 @@ TEST(FileCamera, ConsumerPaceWaitsForTheReleaseOfEveryFrame) {
     held.reset();
     ASSERT_EQ(camera->capture(next, 1000), CaptureStatus::Ok);
     EXPECT_EQ(next->luma()(0, 0), 1);
+}
+
+// Under pace=consumer the frames carry the clip's own times (F25:1: 40 ms apart), however
+// fast or slow they are taken: here the second is taken at once, the third after 120 ms.
+TEST(FileCamera, ConsumerPaceStampsTheClipsOwnTime) {
+    const std::string clip = writeY4m("stamps.y4m", 16, 16, 3);
+    auto camera = open("file:" + clip + "?pace=consumer");
+    ASSERT_TRUE(camera);
+    int64_t stamps[3];
+    for (int i = 0; i < 3; ++i) {
+        if (i == 2) std::this_thread::sleep_for(std::chrono::milliseconds(120));
+        FrameRef f;
+        ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok);
+        stamps[i] = f->timestampUs;
+    }
+    EXPECT_EQ(stamps[1] - stamps[0], 40000);
+    EXPECT_EQ(stamps[2] - stamps[0], 80000);
 }
 
 TEST(FileCamera, InjectedFaultsHappenOnceAtTheirFrame) {
