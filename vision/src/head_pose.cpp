@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "vision/flow_sample.h"
+#include "vision/landmark_pose.h"
 
 namespace am::vision {
 namespace {
@@ -115,25 +116,38 @@ Pose HeadPoseTracker::compose(const Vec6& mu, const Pose& pose) {
 }
 
 Status HeadPoseTracker::init(const Pyramid& frame, const Box& box) {
-    if (frame.empty() || !frame.hasGradients())
-        return fail("head pose: the pyramid needs gradients (PyramidParams::gradients)");
+    if (frame.empty()) return fail("head pose: empty frame");
     if (box.w < 8 || box.h < 8) return fail("head pose: face box too small");
     const GrayView image = frame.level(0);
     // A face cut by the picture's edge is not a frontal template: the part out of view
     // comes in as the head moves, and the cut-off template read that as yaw.
     if (box.x < 0 || box.y < 0 || box.x + box.w > image.width() || box.y + box.h > image.height())
         return fail("head pose: face box not inside the picture");
-    const double f = params_.focalPx, r = params_.radiusMm;
-    const double cx = principalX(image.width()), cy = principalY(image.height());
-    // Depth of the cylinder axis from the box width, then the axis through the box centre.
-    const double z = f * params_.faceWidthShare * 2.0 * r / box.w;
+    // The mean face's width, so that faceScale() means the same after either init.
+    const double widthMm = kMeanFaceSizeMm.x(), mmPerPx = widthMm / box.w, f = params_.focalPx;
     const double u = box.x + box.w * 0.5, v = box.y + box.h * 0.5;
-    pose_.R = Mat3::Identity();
-    pose_.T = Vec3((u - cx) * z / f, (v - cy) * z / f, z);
-    // The face's extent along the axis, measured at the front of the cylinder.
-    const double frontZ = z - r * params_.depthRatio;
-    yMinMm_ = static_cast<float>(-0.5 * box.h * frontZ / f);
-    yMaxMm_ = static_cast<float>(0.5 * box.h * frontZ / f);
+    const Pose face{Mat3::Identity(), Vec3((u - principalX(image.width())) * mmPerPx,
+                                           (v - principalY(image.height())) * mmPerPx, f * mmPerPx)};
+    return init(frame, face, Eigen::Vector2d(widthMm, box.h * mmPerPx));
+}
+
+Status HeadPoseTracker::init(const Pyramid& frame, const Pose& face, const Eigen::Vector2d& faceSizeMm) {
+    if (frame.empty() || !frame.hasGradients())
+        return fail("head pose: the pyramid needs gradients (PyramidParams::gradients)");
+    if (!(faceSizeMm.minCoeff() > 0) || !face.T.allFinite() || face.T.z() <= 0)
+        return fail("head pose: no face in front of the camera");
+    const double r = params_.radiusMm, k = params_.depthRatio;
+    // The cylinder's units: the face's width is faceWidthShare times narrower than the
+    // cylinder's 2 r. A scaled scene projects the same, so the pose's rotation is the face's.
+    const double scale = params_.faceWidthShare * 2.0 * r / faceSizeMm.x();
+    pose_.R = orthonormalize(face.R);
+    pose_.T = scale * face.T;
+    faceScale_ = scale;
+    // The face's extent along the axis, seen at the front of the cylinder.
+    const double axisZ = pose_.T.z(), frontZ = (pose_.T + pose_.R * Vec3(0, 0, -k * r)).z();
+    if (frontZ <= 1) return fail("head pose: the face is behind the camera");
+    yMinMm_ = static_cast<float>(-0.5 * faceSizeMm.y() * scale * frontZ / axisZ);
+    yMaxMm_ = -yMinMm_;
 
     current_.pose = pose_;
     sampleTemplate(frame, current_);
@@ -340,6 +354,13 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
         }
     }
     return result;
+}
+
+void HeadPoseTracker::reregister(const Pyramid& frame, const Mat3& R) {
+    if (!initialised_) return;
+    pose_.R = orthonormalize(R);
+    current_.pose = pose_;
+    sampleTemplate(frame, current_);
 }
 
 PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {

@@ -98,13 +98,27 @@ class HeadPoseTracker {
 public:
     explicit HeadPoseTracker(const HeadPoseParams& params);
 
-    // Takes the face in `box` (level-0 pixels) of this frame as frontal: R = I, the depth
-    // from the box width, and samples the template and the first key frame. The pyramid
-    // must have gradients (PyramidParams::gradients).
+    // Starts on this frame at a known pose: `face` is the face's rotation and the camera-frame
+    // position (mm) of the point the cylinder's axis passes through, `faceSizeMm` the face's
+    // frontal width and height (the 68-landmark box), as landmark_pose.h gives them. The
+    // cylinder is scaled so that the face spans 1 / faceWidthShare of its width; it samples
+    // the template and the first key frame. The pyramid must have gradients
+    // (PyramidParams::gradients).
+    Status init(const Pyramid& frame, const Pose& face, const Eigen::Vector2d& faceSizeMm);
+    // The same with the face in `box` (level-0 pixels) taken as frontal (R = I), the fallback
+    // when no landmark pose is trusted.
     Status init(const Pyramid& frame, const Box& box);
 
     // Registers the template to the next frame and updates the pose.
     PoseUpdate track(const Pyramid& frame);
+
+    // Re-registration against an independent pose (the landmarks'): the head takes the
+    // rotation R about its axis, and the dynamic template is taken again from `frame` (the
+    // frame last tracked) at that pose, so that the next frame registers from it.
+    void reregister(const Pyramid& frame, const Mat3& R);
+    // Cylinder units per face millimetre (init()'s scale): the face's pose in mm is the
+    // head's with T divided by this.
+    double faceScale() const { return faceScale_; }
 
     bool initialised() const { return initialised_; }
     // Forgets the face (until the next init()).
@@ -156,6 +170,7 @@ private:
     Pose pose_;
     bool initialised_ = false;
     float yMinMm_ = 0, yMaxMm_ = 0;  // the face's extent along the cylinder axis
+    double faceScale_ = 1;
 
     Template current_;
     std::vector<Template> keyframes_;
