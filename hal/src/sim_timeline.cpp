@@ -1,8 +1,7 @@
 #include "sim_timeline.h"
 
-#include <cmath>
-
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <thread>
 #include <utility>

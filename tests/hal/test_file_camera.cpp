@@ -2,14 +2,12 @@
 // fault injection and malformed clips.
 #include <gtest/gtest.h>
 
-#include <chrono>
-
-#include <thread>
-
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <thread>
 #include <fstream>
 #include <string>
 
