@@ -31,9 +31,9 @@ function(am_test_module name)
   endif()
   if(name STREQUAL "app")
     gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                         TEST_FILTER "-MirrorProcess.*" PROPERTIES LABELS "${label}" TIMEOUT 600)
+                         TEST_FILTER "-MirrorProcess*" PROPERTIES LABELS "${label}" TIMEOUT 600)
     gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                         TEST_FILTER "MirrorProcess.*" TEST_SUFFIX ".process"
+                         TEST_FILTER "MirrorProcess*" TEST_SUFFIX ".process"
                          PROPERTIES LABELS "app-gl" TIMEOUT 600)
   else()
     gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60

@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 
+#include "vision/landmark_pose.h"
+
 namespace am::vision {
 namespace {
 
@@ -82,7 +84,6 @@ void Tracker::search(const YuvView& frame) {
     result_.face = n > 0 ? found[0].box : Box{};
     result_.confidence = n > 0 ? found[0].score : 0;
     if (n == 0) return;
-    // Start the head model on this frame: the face is taken as frontal (R = I).
     if (!pyramids_[cur_].build(frame.y, pyramidParams_)) return;
     // The candidates best first. Each one's landmarks are fitted first: a window whose
     // fitted eyes are not darker than its nose and cheeks is not a face (an evenly lit neck
@@ -94,7 +95,7 @@ void Tracker::search(const YuvView& frame) {
         fitted = static_cast<bool>(landmarks_.fit(frame.y, box, shape_));
         lastEyeContrast_ = fitted ? vision::eyeContrast(frame.y, shape_) : 0;
         if (fitted && lastEyeContrast_ < params_.minEyeContrast) continue;
-        started = static_cast<bool>(head_.init(pyramids_[cur_], box));
+        started = startHead(frame.y, box, fitted);
         if (started) result_.confidence = found[static_cast<size_t>(i)].score;
     }
     if (!started) {
@@ -102,6 +103,9 @@ void Tracker::search(const YuvView& frame) {
         return;
     }
     initBox_ = box;
+    landmarksValid_ = fitted;
+    lastLandmarkUs_ = frame.timestampUs;
+    wildDisagreements_ = 0;
     initT_ = head_.pose().T;
     result_.face = box;
     result_.state = TrackState::Track;
@@ -113,6 +117,38 @@ void Tracker::search(const YuvView& frame) {
     } else {
         for (FeaturePoint& p : result_.features) p = FeaturePoint{};
     }
+}
+
+// The head model starts at the pose of the fitted landmarks (a visitor who walks in turned
+// starts turned), on the cylinder placed by them; without a trusted landmark pose, frontal in
+// the box. `box` becomes the face box the tracked box moves from.
+bool Tracker::startHead(GrayView grey, Box& box, bool fitted) {
+    if (fitted) {
+        const Box face = shapeBox(shape_);
+        const bool inside = face.x >= 0 && face.y >= 0 && face.x + face.w <= grey.width() &&
+                            face.y + face.h <= grey.height();
+        const double cx = (grey.width() - 1) * 0.5, cy = (grey.height() - 1) * 0.5;
+        LandmarkPose lp;
+        if (inside && poseFromLandmarks(shape_, params_.focalPx, cx, cy, lp)) {
+            const EulerDeg e = lp.pose.euler();
+            const double turnedDeg = logSO3(lp.pose.R).norm() * 180 / M_PI;
+            const bool turned = turnedDeg >= params_.minTurnedStartDeg;
+            if (turned && std::abs(e.yaw) <= params_.maxStartYawDeg && std::abs(e.pitch) <= params_.maxStartTiltDeg &&
+                std::abs(e.roll) <= params_.maxStartTiltDeg && head_.init(current(), lp.face, kMeanFaceSizeMm)) {
+                box = face;
+                landmarkOffset_ = Mat3::Identity();
+                return true;
+            }
+            if (!turned && head_.init(current(), box)) {
+                // Frontal: the landmarks' own reading of this frame is the reference they
+                // are compared with from now on.
+                landmarkOffset_ = lp.pose.R.transpose();
+                return true;
+            }
+        }
+    }
+    landmarkOffset_ = Mat3::Identity();
+    return static_cast<bool>(head_.init(current(), box));
 }
 
 void Tracker::track(int64_t timestampUs) {
@@ -127,6 +163,16 @@ void Tracker::track(int64_t timestampUs) {
         framesInSearch_ = 0;  // the detector runs on the next frame
         return;
     }
+    if (!checkLandmarks(current().level(0), timestampUs)) {
+        head_.reset();
+        features_.reset();
+        for (FeaturePoint& p : result_.features) p = FeaturePoint{};
+        result_.state = TrackState::Lost;
+        result_.lostReason = "the landmarks and the head model disagree";
+        result_.confidence = 0;
+        framesInSearch_ = 0;
+        return;
+    }
     result_.state = TrackState::Track;
     result_.pose = head_.pose();
     result_.face = projectedBox();
@@ -135,6 +181,58 @@ void Tracker::track(int64_t timestampUs) {
     const double dtS = std::clamp(static_cast<double>(timestampUs - lastUs_) * 1e-6, 1e-3, 0.5);
     lastUs_ = timestampUs;
     features_.track(pyramids_[1 - cur_], current(), head_, dtS, result_.features);
+}
+
+namespace {
+
+// The box of the mean face's landmarks projected at `meanFace` (empty when it is behind the camera).
+Box projectedMeanFaceBox(const Pose& meanFace, double f, double cx, double cy) {
+    Eigen::Vector2d lo(1e9, 1e9), hi(-1e9, -1e9);
+    for (const Eigen::Vector3f& p : kMeanFace68) {
+        const Vec3 X = meanFace.toCamera(p.cast<double>());
+        if (X.z() <= 1) return Box{};
+        const Eigen::Vector2d uv = HeadPoseTracker::project(X, f, cx, cy);
+        lo = lo.cwiseMin(uv);
+        hi = hi.cwiseMax(uv);
+    }
+    return Box{static_cast<int>(lo.x()), static_cast<int>(lo.y()), static_cast<int>(hi.x() - lo.x()),
+               static_cast<int>(hi.y() - lo.y())};
+}
+
+}  // namespace
+
+bool Tracker::checkLandmarks(GrayView grey, int64_t timestampUs) {
+    if (timestampUs - lastLandmarkUs_ < static_cast<int64_t>(params_.landmarkIntervalMs) * 1000) return true;
+    lastLandmarkUs_ = timestampUs;
+    // Where the last fit was (the cascade's own fixed point follows the face better than the
+    // mean face at the model's pose), else where the model puts the mean face.
+    const Pose& head = head_.pose();
+    const Pose meanFace{head.R, head.T / head_.faceScale() - head.R * kMeanFaceCentreMm};
+    const double f = params_.focalPx, cx = (grey.width() - 1) * 0.5, cy = (grey.height() - 1) * 0.5;
+    const Box box = landmarksValid_ ? shapeBox(shape_) : projectedMeanFaceBox(meanFace, f, cx, cy);
+    landmarksValid_ = false;
+    if (box.w <= 0 || box.x < 0 || box.y < 0 || box.x + box.w > grey.width() || box.y + box.h > grey.height())
+        return true;
+    if (!landmarks_.fit(grey, box, shape_)) return true;
+    LandmarkPose lp;
+    if (!poseFromLandmarks(shape_, f, cx, cy, lp, {}, &meanFace)) return true;
+    landmarksValid_ = true;
+    const Mat3 byLandmarksR = lp.pose.R * landmarkOffset_;
+    const double disagreeDeg = logSO3(byLandmarksR * head.R.transpose()).norm() * 180 / M_PI;
+    wildDisagreements_ = disagreeDeg > params_.lostDisagreeDeg ? wildDisagreements_ + 1 : 0;
+    if (wildDisagreements_ >= 3) return false;
+    // Well conditioned where the landmarks themselves see the face frontal.
+    const EulerDeg seen = lp.pose.euler();
+    if (std::abs(seen.yaw) > params_.reregisterMaxYawDeg || std::abs(seen.pitch) > params_.reregisterMaxPitchDeg)
+        return true;
+    const EulerDeg byLandmarks = Pose{byLandmarksR, Vec3::Zero()}.euler(), byModel = head.euler();
+    const Mat3 target = Pose::fromEuler({byLandmarks.yaw, byModel.pitch, byLandmarks.roll}, Vec3::Zero()).R;
+    const Vec3 w = logSO3(target * head.R.transpose());
+    const double angleDeg = w.norm() * 180 / M_PI;
+    if (angleDeg <= params_.reregisterDeadbandDeg) return true;
+    const double stepDeg = std::min(params_.reregisterGain * angleDeg, params_.reregisterMaxStepDeg);
+    head_.reregister(current(), expSO3(w * (stepDeg / angleDeg)) * head.R);
+    return true;
 }
 
 // The head model's size comes from the box width, so the box must span the face from cheek

@@ -4,9 +4,10 @@
 // every buffer it needs, so process() allocates nothing once warmed up.
 //
 // SEARCH: the face detector runs on every detectEvery-th frame. A face found starts the
-// cylinder head tracker on that frame (taken as frontal), and the state is TRACK from that
-// frame on: each frame the pose is registered on the frame's pyramid, the detector does not
-// run. When registration fails the frame is LOST with the reason, and the next frame is
+// cylinder head tracker on that frame (at the pose of its fitted landmarks when they see it
+// turned, else frontal), and the state is TRACK from that frame on: each frame the pose is
+// registered on the frame's pyramid, the detector does not run, and every ~90 ms the
+// landmarks are fitted again and re-register the model when the two disagree. When registration fails the frame is LOST with the reason, and the next frame is
 // back in SEARCH with the detector. On the frame the head tracker starts, the 68 landmarks
 // are fitted in the face box and the 17 feature points start from them (METHOD.md section 4,
 // feature_tracker.h); from then on they are tracked each frame after the pose, and their
@@ -37,6 +38,29 @@ struct TrackerParams {
     // cheeks (a share of their grey) is not taken for a face (see vision::eyeContrast(): faces big
     // enough to track measured 0.071 and more, non-faces 0.035 and less).         [0, 1]
     double minEyeContrast = 0.05;
+    // The start (METHOD.md section 3): a face whose landmark pose is turned at least
+    // minTurnedStartDeg from frontal starts at that pose, within the limits below (the
+    // cascade was trained on faces within about 30 deg of frontal); a nearer-frontal one
+    // starts frontal in its box, as the seed does, with the landmarks' reading of that frame
+    // taken as their frontal from then on.
+    double minTurnedStartDeg = 15;  //                                 [0, 90]
+    double maxStartYawDeg = 50;     //                                 [0, 90]
+    double maxStartTiltDeg = 35;    // pitch and roll                  [0, 90]
+    // Re-registration: in TRACK, the landmarks are fitted every landmarkIntervalMs where the
+    // last fit was and their pose is compared with the model's. Where the landmarks see the
+    // face near frontal (the yaw and pitch below: farther turned, the cascade's points
+    // regress toward the frontal mean and the pose reads too little turn) and the two
+    // disagree by more than the dead band, the model's yaw and roll are pulled toward the
+    // landmarks' by `gain` of the difference, at most maxStep a time. Pitch stays the model's:
+    // the landmarks' pitch depends on how the visitor's proportions depart from the mean
+    // face's. Disagreeing by more than lostDisagreeDeg three checks running is LOST.
+    int landmarkIntervalMs = 90;         //                              [0, 10000]
+    double reregisterMaxYawDeg = 15;     //                              [0, 90]
+    double reregisterMaxPitchDeg = 20;   //                              [0, 90]
+    double reregisterDeadbandDeg = 1.5;  //                              [0, 45]
+    double reregisterGain = 0.15;        //                              [0, 1]
+    double reregisterMaxStepDeg = 3;     //                              [0, 45]
+    double lostDisagreeDeg = 30;         //                              [5, 180]
     DetectorParams detector;
     HeadPoseParams headPose;     // focalPx and radiusMm are taken from the two above
     FeatureTrackerParams features;
@@ -66,6 +90,9 @@ private:
 
     void search(const YuvView& frame);
     void track(int64_t timestampUs);
+    bool startHead(GrayView grey, Box& box, bool fitted);
+    // The landmark check of re-registration (above); false when the two disagree wildly.
+    bool checkLandmarks(GrayView grey, int64_t timestampUs);
     const Pyramid& current() const { return pyramids_[cur_]; }
     // The face box of the tracked head: the initial box moved and scaled with the head's
     // projected centre and depth.
@@ -88,6 +115,10 @@ private:
     Vec3 initT_ = Vec3::Zero();
     TrackResult result_;
     uint64_t framesInSearch_ = 0;
+    int64_t lastLandmarkUs_ = 0;
+    int wildDisagreements_ = 0;
+    bool landmarksValid_ = false;
+    Mat3 landmarkOffset_ = Mat3::Identity();  // the landmarks' pose times this is the model's frame  // shape_ holds the last landmark check's fit
     bool reinit_ = false;
 };
 

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The pose accuracy table, end to end as a user runs the mirror: avatar-mirror on each clip
+# or scenario (pace=consumer, so the run is repeatable), then avatar-tool eval against its
+# truth, relative (first frames aligned) and absolute. Prints one row per clip with each
+# target and whether it is met. Needs the release build (scripts/build.sh release).
+#   scripts/accuracy.sh [BUILD_DIR]      (default build/release)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build="${1:-build/release}"
+mirror="$build/app/avatar-mirror" tool="$build/tools/avatar-tool"
+for exe in "$mirror" "$tool"; do
+  [ -x "$exe" ] || { echo "accuracy: $exe is missing: run scripts/build.sh release first" >&2; exit 1; }
+done
+out="$(mktemp -d)"
+trap 'rm -rf "$out"' EXIT
+
+fig() { awk -v k="$1" '$1 == k { print $2 }' "$2"; }
+# met VALUE BOUND: "yes" when VALUE <= BOUND.
+met() { awk -v v="$1" -v b="$2" 'BEGIN { print (v <= b) ? "yes" : "NO" }'; }
+
+printf '%-22s %-9s %6s %6s %6s %6s %7s %6s  %s\n' clip mode yaw pitch roll max tracked first "met (<= target deg per angle, share >= target)"
+row() {  # name track.csv truth.csv target-deg target-share
+  local name="$1" csv="$2" truth="$3" deg="$4" share="$5" first
+  first=$(awk -F, 'NR > 1 && $3 == "TRACK" { print $1; exit }' "$csv")
+  for mode in relative absolute; do
+    local flag=""
+    [ "$mode" = absolute ] && flag=--absolute
+    [ "$mode" = absolute ] && deg="$6"
+    if ! "$tool" eval "$csv" "$truth" $flag > "$out/eval.txt" 2> "$out/eval.err"; then
+      printf '%-22s %-9s %s\n' "$name" "$mode" "$(cat "$out/eval.err")"
+      continue
+    fi
+    local y p r s m ok
+    y=$(fig yaw_mae_deg "$out/eval.txt") p=$(fig pitch_mae_deg "$out/eval.txt")
+    r=$(fig roll_mae_deg "$out/eval.txt") s=$(fig track_share "$out/eval.txt")
+    m=$(printf '%s\n' "$y" "$p" "$r" | sort -g | tail -1)
+    ok="$(met "$m" "$deg")"
+    [ "$(awk -v s="$s" -v t="$share" 'BEGIN { print (s >= t) }')" = 1 ] || ok="NO (tracked)"
+    printf '%-22s %-9s %6.2f %6.2f %6.2f %6.2f %7.3f %6s  %s\n' "$name" "$mode" "$y" "$p" "$r" "$m" "$s" "${first:--}" "$ok"
+  done
+}
+
+# Independent clips (another renderer; targets of the unseen-faces issue: 2 deg relative,
+# 3 absolute, 97 % tracked, 90 % for the grey one).
+for clip in salley savage shimkus_grey; do
+  share=0.97
+  [ "$clip" = shimkus_grey ] && share=0.90
+  "$mirror" --config tests/data/independent_clips/clip.toml \
+    --camera "file:tests/data/independent_clips/$clip.mp4?pace=consumer" \
+    --track-csv "$out/$clip.csv" > /dev/null 2>&1 || echo "accuracy: avatar-mirror failed on $clip" >&2
+  row "$clip" "$out/$clip.csv" "tests/data/independent_clips/${clip}_truth.csv" 2.0 "$share" 3.0
+done
+# The project's synthetic scenarios (its own renderer; 1.5 deg relative per angle).
+for s in slow_turns yaw30 fast_turns nods lighting expressions turns_60s; do
+  "$mirror" --camera "synthetic:tests/data/synthetic/$s.toml?pace=consumer" --display none \
+    --button none --track-csv "$out/$s.csv" --truth-csv "$out/$s.truth.csv" > /dev/null 2>&1 ||
+    echo "accuracy: avatar-mirror failed on $s" >&2
+  row "synthetic:$s" "$out/$s.csv" "$out/$s.truth.csv" 1.5 0.97 99
+done

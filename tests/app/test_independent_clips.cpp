@@ -1,0 +1,87 @@
+// The whole program on clips from a renderer that is not the project's (tests/data/
+// independent_clips: real face photos on a face mesh over real backgrounds, exact pose
+// truth), end to end as a user runs it: avatar-mirror, then avatar-tool eval, relative (first
+// frames aligned) and absolute. The bounds hold today's figures with a margin (the issue's
+// targets, 2 deg relative and 3 absolute per angle, are not all met yet: docs/accuracy.md);
+// they catch a start or a re-registration that regresses.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <ostream>
+#include <string>
+
+#include "eval_output.h"
+#include "process.h"
+#include "test_data.h"
+
+namespace am {
+namespace {
+
+struct ClipBounds {
+    const char* name;
+    long maxFirstTrackFrame;
+    double minTrackShare;
+    double relYaw, relPitch, relRoll;  // MAE bounds, degrees
+    double absYaw, absPitch, absRoll;
+};
+
+// The first frame the track calls TRACK (-1: none).
+long firstTrackFrame(const std::string& csv) {
+    std::ifstream in(csv);
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+        const size_t a = line.find(','), b = line.find(',', a + 1);
+        if (line.compare(b + 1, 5, "TRACK") == 0) return std::stol(line.substr(0, a));
+    }
+    return -1;
+}
+
+// The clip's name, not its bytes, in the test's name and messages.
+void PrintTo(const ClipBounds& c, std::ostream* os) { *os << c.name; }
+
+class IndependentClip : public ::testing::TestWithParam<ClipBounds> {};
+
+TEST_P(IndependentClip, TracksWithinTheBounds) {
+    const ClipBounds& c = GetParam();
+    const std::string dir = test::scratchDir(std::string("independent_") + c.name);
+    const std::string csv = dir + "/track.csv";
+    const std::string clip = test::dataPath(std::string("independent_clips/") + c.name + ".mp4");
+    const std::string truth = test::dataPath(std::string("independent_clips/") + c.name + "_truth.csv");
+    const auto run = test::runProcess({AM_MIRROR_EXE, "--config", test::dataPath("independent_clips/clip.toml"),
+                                       "--camera", "file:" + clip + "?pace=consumer", "--track-csv", csv},
+                                      600);
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const long first = firstTrackFrame(csv);
+    std::printf("%s: first TRACK at frame %ld\n", c.name, first);
+    EXPECT_GE(first, 0);
+    EXPECT_LE(first, c.maxFirstTrackFrame);
+
+    for (const bool absolute : {false, true}) {
+        std::vector<std::string> args = {AM_TOOL_EXE, "eval", csv, truth};
+        if (absolute) args.push_back("--absolute");
+        const auto eval = test::runProcess(args, 60);
+        ASSERT_EQ(eval.exitCode, 0) << eval.err;
+        auto v = test::parseEvalOutput(eval.out);
+        std::printf("%s %s: yaw %.2f pitch %.2f roll %.2f deg, tracked %.3f\n", c.name,
+                    absolute ? "absolute" : "relative", v["yaw_mae_deg"], v["pitch_mae_deg"],
+                    v["roll_mae_deg"], v["track_share"]);
+        EXPECT_GE(v["track_share"], c.minTrackShare);
+        EXPECT_LE(v["yaw_mae_deg"], absolute ? c.absYaw : c.relYaw);
+        EXPECT_LE(v["pitch_mae_deg"], absolute ? c.absPitch : c.relPitch);
+        EXPECT_LE(v["roll_mae_deg"], absolute ? c.absRoll : c.relRoll);
+    }
+}
+
+// Measured (docs/accuracy.md), yaw / pitch / roll: salley 4.67 / 1.62 / 1.22 relative,
+// 5.45 / 1.98 / 0.84 absolute; savage 5.58 / 2.27 / 1.06 both ways (it starts frontal); both
+// tracked on every frame from the first. The bounds are those + 25 %. The grey clip is not
+// here: its face is not found (docs/accuracy.md).
+INSTANTIATE_TEST_SUITE_P(MirrorProcess, IndependentClip,
+                         ::testing::Values(ClipBounds{"salley", 10, 0.97, 5.8, 2.1, 1.6, 6.8, 2.5, 1.1},
+                                           ClipBounds{"savage", 10, 0.97, 7.0, 2.9, 1.4, 7.0, 2.9, 1.4}),
+                         [](const auto& p) { return std::string(p.param.name); });
+
+}  // namespace
+}  // namespace am
