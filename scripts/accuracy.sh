@@ -19,10 +19,11 @@ fig() { awk -v k="$1" '$1 == k { print $2 }' "$2"; }
 met() { awk -v v="$1" -v b="$2" 'BEGIN { print (v <= b) ? "yes" : "NO" }'; }
 
 printf '%-22s %-9s %6s %6s %6s %6s %7s %6s  %s\n' clip mode yaw pitch roll max tracked first "met (<= target deg per angle, share >= target)"
-row() {  # name track.csv truth.csv target-deg target-share
-  local name="$1" csv="$2" truth="$3" deg="$4" share="$5" first
+row() {  # name track.csv truth.csv relative-target-deg target-share [absolute-target-deg]
+  local name="$1" csv="$2" truth="$3" deg="$4" share="$5" first modes=relative
+  [ -n "${6:-}" ] && modes="relative absolute"
   first=$(awk -F, 'NR > 1 && $3 == "TRACK" { print $1; exit }' "$csv")
-  for mode in relative absolute; do
+  for mode in $modes; do
     local flag=""
     [ "$mode" = absolute ] && flag=--absolute
     [ "$mode" = absolute ] && deg="$6"
@@ -50,10 +51,12 @@ for clip in salley savage shimkus_grey; do
     --track-csv "$out/$clip.csv" > /dev/null 2>&1 || echo "accuracy: avatar-mirror failed on $clip" >&2
   row "$clip" "$out/$clip.csv" "tests/data/independent_clips/${clip}_truth.csv" 2.0 "$share" 3.0
 done
-# The project's synthetic scenarios (its own renderer; 1.5 deg relative per angle).
+# The project's synthetic scenarios (its own renderer; 1.5 deg relative per angle). Relative
+# only: the synthetic head's mesh is warped onto a photo of a turned face, so its truth frame
+# is not the frame the face appears to look in.
 for s in slow_turns yaw30 fast_turns nods lighting expressions turns_60s; do
   "$mirror" --camera "synthetic:tests/data/synthetic/$s.toml?pace=consumer" --display none \
     --button none --track-csv "$out/$s.csv" --truth-csv "$out/$s.truth.csv" > /dev/null 2>&1 ||
     echo "accuracy: avatar-mirror failed on $s" >&2
-  row "synthetic:$s" "$out/$s.csv" "$out/$s.truth.csv" 1.5 0.97 99
+  row "synthetic:$s" "$out/$s.csv" "$out/$s.truth.csv" 1.5 0.97
 done

@@ -1,0 +1,85 @@
+// Vision time per tracked frame, the whole tracker stage (Tracker::process: pyramid, head
+// pose, the landmark checks of re-registration every ~90 ms, feature points) on a real
+// 640x480 clip: the first 120 frames of tests/data/independent_clips/savage.mp4 (a face
+// about 150 px wide turning to 35 deg), played forwards then backwards so that the motion
+// never jumps, at the clip's 30 fps time stamps. "landmark_checks" is the same with the
+// re-registration's landmark fits off (landmarkIntervalMs beyond the run): their cost is the
+// difference.
+#include <benchmark/benchmark.h>
+
+#include <string>
+#include <vector>
+
+#include "core/frame.h"
+#include "core/image.h"
+#include "hal/camera.h"
+#include "vision/tracker.h"
+
+namespace {
+
+using namespace am;
+
+struct Clip {
+    std::vector<GrayImage> y, u, v;
+    std::string error;
+};
+
+const Clip& clip() {
+    static const Clip c = [] {
+        Clip out;
+        auto camera = hal::openCamera(std::string("file:") + AM_TEST_DATA_DIR +
+                                          "/independent_clips/savage.mp4?pace=consumer",
+                                      hal::CameraConfig{});
+        if (!camera || !(*camera)->start()) return out.error = "cannot open the clip", out;
+        for (int i = 0; i < 120; ++i) {
+            FrameRef f;
+            if ((*camera)->capture(f, 2000) != hal::CaptureStatus::Ok || f->format != PixelFormat::I420)
+                return out.error = "cannot decode the clip as I420", out;
+            const int cw = (f->width + 1) / 2, ch = (f->height + 1) / 2;
+            auto copy = [](const Plane& p, int w, int h) {
+                GrayImage img(w, h);
+                for (int r = 0; r < h; ++r)
+                    std::copy_n(p.data + static_cast<size_t>(r) * p.stride, w, img.row(r));
+                return img;
+            };
+            out.y.push_back(copy(f->planes[0], f->width, f->height));
+            out.u.push_back(copy(f->planes[1], cw, ch));
+            out.v.push_back(copy(f->planes[2], cw, ch));
+        }
+        return out;
+    }();
+    return c;
+}
+
+void run(benchmark::State& state, bool landmarkChecks) {
+    const Clip& c = clip();
+    if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
+    vision::TrackerParams params;
+    params.focalPx = 600;
+    if (!landmarkChecks) params.landmarkIntervalMs = 10000000;
+    auto tracker = vision::Tracker::create(AM_SOURCE_DIR "/assets", params);
+    if (!tracker) return state.SkipWithError(tracker.error().c_str());
+    const int n = static_cast<int>(c.y.size());
+    uint64_t seq = 0;
+    int tracked = 0;
+    for (auto _ : state) {
+        // 0, 1, ..., n-1, n-2, ..., 1, 0, 1, ...
+        const int k = static_cast<int>(seq % static_cast<uint64_t>(2 * n - 2));
+        const size_t i = static_cast<size_t>(k < n ? k : 2 * n - 2 - k);
+        vision::YuvView view{c.y[i].view(), c.u[i].view(), c.v[i].view(), static_cast<int64_t>(seq) * 33333};
+        const vision::TrackResult& r = (*tracker)->process(view, seq++);
+        tracked += r.state == vision::TrackState::Track;
+        benchmark::DoNotOptimize(r);
+    }
+    state.counters["tracked_share"] = static_cast<double>(tracked) / static_cast<double>(seq);
+}
+
+void BM_Tracker(benchmark::State& state) { run(state, true); }
+void BM_TrackerNoLandmarkChecks(benchmark::State& state) { run(state, false); }
+BENCHMARK(BM_Tracker)->Name("tracker/640x480/savage")->Unit(benchmark::kMillisecond)->Iterations(720);
+BENCHMARK(BM_TrackerNoLandmarkChecks)
+    ->Name("tracker/640x480/savage/no_landmark_checks")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(720);
+
+}  // namespace
