@@ -2,8 +2,10 @@
 # Cross-builds the firmware and its tests for aarch64 (CMake preset "aarch64", warnings as
 # errors) and runs the tests that need no GPU under qemu-aarch64 through ctest. Needs
 # scripts/setup-cross.sh first. Extra arguments go to ctest (e.g. -R Lk). Prints the time
-# of each part. The GL tests (golden images, headless runs) also pass under qemu with
-# Mesa's softpipe but take about 10 minutes more: ctest --preset aarch64-gl.
+# of each part. It builds the programs and the test executables that run here; the GL
+# tests (golden images, headless runs) also pass under qemu with Mesa's softpipe but take
+# about 10 minutes more: cmake --build --preset aarch64 (every target), then
+# ctest --preset aarch64-gl.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -21,7 +23,10 @@ fi
 
 start=$SECONDS
 cmake --preset aarch64 -DAM_WERROR=ON >/dev/null
-cmake --build --preset aarch64
+# The executables whose tests the aarch64 preset runs (test_render and test_integration
+# hold only GL-labelled tests, which it leaves out).
+cmake --build --preset aarch64 --target avatar-mirror avatar-tool test_core test_vision test_hal \
+  test_app test_tools fuzz_config fuzz_y4m fuzz_uri
 built=$SECONDS
 echo "cross-test: aarch64 build: $((built - start)) s"
 
