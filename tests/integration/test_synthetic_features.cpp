@@ -23,6 +23,7 @@
 #include "core/image_io.h"
 #include "render/synthetic_head.h"
 #include "synthetic_truth.h"
+#include "test_data.h"
 #include "vision/feature_tracker.h"
 #include "vision/head_pose.h"
 #include "vision/pyramid.h"
@@ -250,6 +251,7 @@ TEST(SyntheticFeatures, ExpressionsComeThrough) {
     ASSERT_EQ(r.error, "");
     EXPECT_EQ(r.lost, 0);
     if (trace()) {
+        const std::string dir = test::scratchDir("synthetic_features_trace");
         for (size_t f : {size_t(0), size_t(13)}) {
             GrayImage g = run.frames[f];
             for (size_t k = 0; k < kF; ++k) {
@@ -258,7 +260,7 @@ TEST(SyntheticFeatures, ExpressionsComeThrough) {
                 const auto& o = r.out[f][k];
                 g.row(static_cast<int>(std::lround(o.y)))[std::lround(o.x)] = 0;
             }
-            (void)savePng("/tmp/expr_" + std::to_string(f) + ".png", g.view());
+            (void)savePng(dir + "/expr_" + std::to_string(f) + ".png", g.view());
         }
     }
     std::array<double, kF> err{};

@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "ci_skip.h"
 #include "core/image_io.h"
 #include "hal/display.h"
 #include "render/avatar.h"
@@ -126,7 +127,7 @@ private:
 #define OPEN_HEADLESS_OR_SKIP(h, name)                                                      \
     do {                                                                                    \
         const std::string why = (h).open(name);                                             \
-        if (!why.empty()) GTEST_SKIP() << "no headless EGL display here: " << why;           \
+        if (!why.empty()) AM_SKIP_UNLESS_CI("no headless EGL display here: " << why);         \
     } while (0)
 
 // The named test inputs: visitor dv in mm, head frame (y down), as the tracker gives them.
@@ -202,7 +203,7 @@ TEST(AvatarGolden, GoldenRendersDifferFromEachOther) {
     // The tolerance would not hide a broken expression: every golden differs from the
     // neutral one by much more than it.
     auto neutralImg = loadRgb(kGoldenDir + "/avatar_neutral.png");
-    if (!neutralImg) GTEST_SKIP() << "no goldens yet: " << neutralImg.error();
+    if (!neutralImg) AM_SKIP_UNLESS_CI("no goldens yet: " << neutralImg.error());
     for (const std::string& name : kGoldens) {
         if (name == "neutral") continue;
         auto img = loadRgb(kGoldenDir + "/avatar_" + name + ".png");

@@ -59,7 +59,7 @@ std::string writeScenario(const std::string& dir, int w, int h, double fps, doub
 struct Clip {
     std::vector<RgbImage> frames;
     std::vector<std::vector<std::string>> truth;  // rows, split at commas, header first
-    double msPerFrame = 0;
+    long delivered = 0;  // frames captured, kept or not
 };
 
 std::vector<std::string> splitCsv(const std::string& line) {
@@ -79,24 +79,20 @@ std::string runClip(const std::string& scenario, const std::string& truthPath, C
     auto cam = hal::openCamera("synthetic:" + scenario, config);
     if (!cam) return cam.error();
     if (auto s = (*cam)->start(); !s) return s.error();
-    long n = 0, timed = 0;
-    auto t0 = std::chrono::steady_clock::now();
+    long n = 0;
     for (;;) {
-        if (n == 1) t0 = std::chrono::steady_clock::now();  // the first frame builds the GL state
         FrameRef frame;
         const hal::CaptureStatus st = (*cam)->capture(frame, 5000);
         if (st == hal::CaptureStatus::EndOfStream) break;
         if (st != hal::CaptureStatus::Ok) return "capture: " + (*cam)->error();
         ++n;
-        if (n > 1) ++timed;
         if (keepFrames) {
             RgbImage rgb;
             frameToRgb(*frame, rgb);
             clip.frames.push_back(std::move(rgb));
         }
     }
-    clip.msPerFrame = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
-                      static_cast<double>(std::max(1L, timed));
+    clip.delivered = n;
     (*cam)->stop();
     cam->reset();
     std::ifstream in(truthPath);
@@ -373,7 +369,9 @@ TEST(SyntheticCamera, LeaveReenterHasSearchRowsAndEveryFrame) {
     std::printf("leave_reenter: %ld of %ld frames SEARCH\n", search, expected);
 }
 
-TEST(SyntheticCamera, RenderTime) {
+// Every frame of a turning, talking head comes out at both sizes. (How long a frame takes to
+// render is a benchmark's question, not a test's.)
+TEST(SyntheticCamera, DeliversEveryFrameAtBothSizes) {
     for (auto [w, h] : {std::pair{320, 240}, std::pair{640, 480}}) {
         const std::string dir = test::scratchDir("synthetic_time_" + std::to_string(w));
         Clip clip;
@@ -381,8 +379,8 @@ TEST(SyntheticCamera, RenderTime) {
                                         "[[key]]\nt_s = 0\ntz_mm = 600\n[[key]]\nt_s = 1\nyaw_deg = 40\nmouth_open = 1\n"),
                           dir + "/truth.csv", clip, false),
                   "");
-        std::printf("render + read back + I420 + truth at %dx%d: %.2f ms/frame\n", w, h, clip.msPerFrame);
-        EXPECT_EQ(clip.frames.size(), 30u);
+        EXPECT_EQ(clip.delivered, 30) << w << "x" << h;
+        EXPECT_EQ(clip.truth.size(), 31u) << "a header and one truth row per frame";
     }
 }
 
@@ -455,7 +453,7 @@ TEST(SyntheticCamera, CaptureAllocatesNothingPerFrame) {
 
 TEST(SyntheticCamera, OtherCamerasRefuseTruthCsv) {
     hal::CameraConfig config;
-    config.truthCsv = "/tmp/truth.csv";
+    config.truthCsv = test::scratchDir("synthetic_refuse") + "/truth.csv";
     auto cam = hal::openCamera("file:" + test::dataPath("faces/einstein.jpg"), config);
     ASSERT_FALSE(cam.ok());
     EXPECT_NE(cam.error().find("--truth-csv"), std::string::npos) << cam.error();

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "alloc_counter.h"
+#include "ci_skip.h"
 #include "core/image_io.h"
 #include "test_data.h"
 #include "vision/face_detector.h"
@@ -373,7 +374,7 @@ TEST_F(FaceDetect, LoadNamesTheBadFile) {
 // OpenCV's Haar cascade (default parameters) on the same luma planes and the same scoring.
 TEST_F(FaceDetect, ComparedWithTheOpenCvCascade) {
     cv::CascadeClassifier cascade;
-    if (!cascade.load(AM_HAAR_CASCADE_PATH)) GTEST_SKIP() << "no " << AM_HAAR_CASCADE_PATH;
+    if (!cascade.load(AM_HAAR_CASCADE_PATH)) AM_SKIP_UNLESS_CI("no " << AM_HAAR_CASCADE_PATH);
     auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     Score ours, haar, haar40;
@@ -392,8 +393,13 @@ TEST_F(FaceDetect, ComparedWithTheOpenCvCascade) {
     print("ours", ours);
     print("OpenCV Haar cascade", haar);
     print("OpenCV Haar cascade, minSize 40 (as our minFaceWidth)", haar40);
-    // Issue 3: fewer false detections than the cascade (measured 9 against 11).
+    // Issue 3: fewer false detections than the cascade (measured 9 against 11), and against
+    // the cascade held to our minimum face size too (11); on the faces at least 60 px wide,
+    // at least the cascade's recall at either setting (measured 7/7 against 4/7 and 4/7).
     EXPECT_LT(ours.falses, haar.falses);
+    EXPECT_LT(ours.falses, haar40.falses);
+    EXPECT_GE(ours.found60, haar.found60);
+    EXPECT_GE(ours.found60, haar40.found60);
 }
 
 #endif
