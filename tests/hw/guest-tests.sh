@@ -677,11 +677,11 @@ main() {
   (while :; do date +%s >"$results/heartbeat"; sleep 5; done) &
   save_kallsyms
   [ "${AM_CI:-}" = true ] && note "CI=true: the full suite; AM_HW_ONLY, AM_HW_MIN_FPS and AM_HW_KMS_LOOPS are ignored"
-  # unit, time limit (about three times the longest measured), what runs it
+  # unit, time limit (about three times the longest measured: docs/hw-tests.md), what runs it
   local units=(
     "v4l2 240 test_v4l2"
-    "kms.vkms 150 kms_prepare_and test_kms_vkms"
-    "kms.avatar 200 kms_prepare_and test_kms_avatar"
+    "kms.vkms 240 kms_prepare_and test_kms_vkms"
+    "kms.avatar 240 kms_prepare_and test_kms_avatar"
     "kms.bochs 100 kms_prepare_and test_kms_card bochs-drm"
     "kms.virtio 100 kms_prepare_and test_kms_card virtio_gpu"
     "gpio 120 test_gpio"
