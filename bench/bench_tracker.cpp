@@ -27,13 +27,14 @@ struct Clip {
 const Clip& clip() {
     static const Clip c = [] {
         Clip out;
-        auto camera = hal::openCamera(std::string("file:") + AM_TEST_DATA_DIR +
-                                          "/independent_clips/savage.mp4?pace=consumer",
-                                      hal::CameraConfig{});
+        auto camera = hal::openCamera(
+            std::string("file:") + AM_TEST_DATA_DIR + "/independent_clips/savage.mp4?pace=consumer",
+            hal::CameraConfig{});
         if (!camera || !(*camera)->start()) return out.error = "cannot open the clip", out;
         for (int i = 0; i < 120; ++i) {
             FrameRef f;
-            if ((*camera)->capture(f, 2000) != hal::CaptureStatus::Ok || f->format != PixelFormat::I420)
+            if ((*camera)->capture(f, 2000) != hal::CaptureStatus::Ok ||
+                f->format != PixelFormat::I420)
                 return out.error = "cannot decode the clip as I420", out;
             const int cw = (f->width + 1) / 2, ch = (f->height + 1) / 2;
             auto copy = [](const Plane& p, int w, int h) {
@@ -66,7 +67,8 @@ void run(benchmark::State& state, bool landmarkChecks) {
         // 0, 1, ..., n-1, n-2, ..., 1, 0, 1, ...
         const int k = static_cast<int>(seq % static_cast<uint64_t>(2 * n - 2));
         const size_t i = static_cast<size_t>(k < n ? k : 2 * n - 2 - k);
-        vision::YuvView view{c.y[i].view(), c.u[i].view(), c.v[i].view(), static_cast<int64_t>(seq) * 33333};
+        vision::YuvView view{c.y[i].view(), c.u[i].view(), c.v[i].view(),
+                             static_cast<int64_t>(seq) * 33333};
         const vision::TrackResult& r = (*tracker)->process(view, seq++);
         tracked += r.state == vision::TrackState::Track;
         benchmark::DoNotOptimize(r);
@@ -74,9 +76,16 @@ void run(benchmark::State& state, bool landmarkChecks) {
     state.counters["tracked_share"] = static_cast<double>(tracked) / static_cast<double>(seq);
 }
 
-void BM_Tracker(benchmark::State& state) { run(state, true); }
-void BM_TrackerNoLandmarkChecks(benchmark::State& state) { run(state, false); }
-BENCHMARK(BM_Tracker)->Name("tracker/640x480/savage")->Unit(benchmark::kMillisecond)->Iterations(720);
+void BM_Tracker(benchmark::State& state) {
+    run(state, true);
+}
+void BM_TrackerNoLandmarkChecks(benchmark::State& state) {
+    run(state, false);
+}
+BENCHMARK(BM_Tracker)
+    ->Name("tracker/640x480/savage")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(720);
 BENCHMARK(BM_TrackerNoLandmarkChecks)
     ->Name("tracker/640x480/savage/no_landmark_checks")
     ->Unit(benchmark::kMillisecond)

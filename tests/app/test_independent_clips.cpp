@@ -39,7 +39,9 @@ long firstTrackFrame(const std::string& csv) {
 }
 
 // The clip's name, not its bytes, in the test's name and messages.
-void PrintTo(const ClipBounds& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const ClipBounds& c, std::ostream* os) {
+    *os << c.name;
+}
 
 class IndependentClip : public ::testing::TestWithParam<ClipBounds> {};
 
@@ -48,10 +50,12 @@ TEST_P(IndependentClip, TracksWithinTheBounds) {
     const std::string dir = test::scratchDir(std::string("independent_") + c.name);
     const std::string csv = dir + "/track.csv";
     const std::string clip = test::dataPath(std::string("independent_clips/") + c.name + ".mp4");
-    const std::string truth = test::dataPath(std::string("independent_clips/") + c.name + "_truth.csv");
-    const auto run = test::runProcess({AM_MIRROR_EXE, "--config", test::dataPath("independent_clips/clip.toml"),
-                                       "--camera", "file:" + clip + "?pace=consumer", "--track-csv", csv},
-                                      600);
+    const std::string truth =
+        test::dataPath(std::string("independent_clips/") + c.name + "_truth.csv");
+    const auto run =
+        test::runProcess({AM_MIRROR_EXE, "--config", test::dataPath("independent_clips/clip.toml"),
+                          "--camera", "file:" + clip + "?pace=consumer", "--track-csv", csv},
+                         600);
     ASSERT_EQ(run.exitCode, 0) << run.err;
     const long first = firstTrackFrame(csv);
     std::printf("%s: first TRACK at frame %ld\n", c.name, first);
@@ -78,10 +82,11 @@ TEST_P(IndependentClip, TracksWithinTheBounds) {
 // 5.45 / 1.98 / 0.84 absolute; savage 5.58 / 2.27 / 1.06 both ways (it starts frontal); both
 // tracked on every frame from the first. The bounds are those + 25 %. The grey clip is not
 // here: its face is not found (docs/accuracy.md).
-INSTANTIATE_TEST_SUITE_P(MirrorProcess, IndependentClip,
-                         ::testing::Values(ClipBounds{"salley", 10, 0.97, 5.8, 2.1, 1.6, 6.8, 2.5, 1.1},
-                                           ClipBounds{"savage", 10, 0.97, 7.0, 2.9, 1.4, 7.0, 2.9, 1.4}),
-                         [](const auto& p) { return std::string(p.param.name); });
+INSTANTIATE_TEST_SUITE_P(
+    MirrorProcess, IndependentClip,
+    ::testing::Values(ClipBounds{"salley", 10, 0.97, 5.8, 2.1, 1.6, 6.8, 2.5, 1.1},
+                      ClipBounds{"savage", 10, 0.97, 7.0, 2.9, 1.4, 7.0, 2.9, 1.4}),
+    [](const auto& p) { return std::string(p.param.name); });
 
 }  // namespace
 }  // namespace am

@@ -17,8 +17,8 @@ inline bool underCi() {
 
 }  // namespace am::test
 
-#define AM_SKIP_UNLESS_CI(reason)                                                   \
-    do {                                                                            \
+#define AM_SKIP_UNLESS_CI(reason)                                                         \
+    do {                                                                                  \
         if (::am::test::underCi()) FAIL() << "CI=true, so this is a failure: " << reason; \
-        GTEST_SKIP() << reason;                                                     \
+        GTEST_SKIP() << reason;                                                           \
     } while (0)

@@ -17,11 +17,14 @@ constexpr double kF = 600, kCx = 319.5, kCy = 239.5;
 Shape68 project(const Pose& pose) {
     Shape68 s;
     for (size_t i = 0; i < s.size(); ++i)
-        s[i] = HeadPoseTracker::project(pose.toCamera(kMeanFace68[i].cast<double>()), kF, kCx, kCy).cast<float>();
+        s[i] = HeadPoseTracker::project(pose.toCamera(kMeanFace68[i].cast<double>()), kF, kCx, kCy)
+                   .cast<float>();
     return s;
 }
 
-double angleDeg(const Mat3& a, const Mat3& b) { return logSO3(a * b.transpose()).norm() * 180 / M_PI; }
+double angleDeg(const Mat3& a, const Mat3& b) {
+    return logSO3(a * b.transpose()).norm() * 180 / M_PI;
+}
 
 TEST(LandmarkPose, RecoversExactPosesOverTheRangeItStartsFrom) {
     for (const double yaw : {-45.0, -30.0, -10.0, 0.0, 20.0, 40.0})
@@ -29,7 +32,8 @@ TEST(LandmarkPose, RecoversExactPosesOverTheRangeItStartsFrom) {
             for (const double roll : {-15.0, 0.0, 10.0}) {
                 const Pose truth = Pose::fromEuler({yaw, pitch, roll}, Vec3(30, -20, 600));
                 LandmarkPose lp;
-                ASSERT_TRUE(poseFromLandmarks(project(truth), kF, kCx, kCy, lp)) << yaw << " " << pitch;
+                ASSERT_TRUE(poseFromLandmarks(project(truth), kF, kCx, kCy, lp))
+                    << yaw << " " << pitch;
                 EXPECT_LT(angleDeg(lp.pose.R, truth.R), 0.05) << yaw << " " << pitch << " " << roll;
                 EXPECT_LT((lp.pose.T - truth.T).norm(), 0.5);
                 EXPECT_LT(lp.rmsPx, 0.01);
@@ -99,7 +103,8 @@ TEST(LandmarkPose, StartsTheHeadModelAtThePose) {
     GrayImage img(640, 480);
     for (int y = 0; y < img.height(); ++y)
         for (int x = 0; x < img.width(); ++x)
-            img.row(y)[x] = static_cast<uint8_t>(128 + 60 * std::sin(x * 0.21) * std::cos(y * 0.17));
+            img.row(y)[x] =
+                static_cast<uint8_t>(128 + 60 * std::sin(x * 0.21) * std::cos(y * 0.17));
     PyramidParams pp;
     pp.gradients = true;
     pp.maxLevel = 2;

@@ -4,7 +4,8 @@
 // tracker re-registers against when the cylinder drifts.
 //
 //   LandmarkPose lp;
-//   if (poseFromLandmarks(shape, focalPx, cx, cy, lp)) head.init(pyramid, lp.face, kMeanFaceSizeMm);
+//   if (poseFromLandmarks(shape, focalPx, cx, cy, lp))
+//       head.init(pyramid, lp.face, kMeanFaceSizeMm);
 #pragma once
 
 #include <Eigen/Core>
@@ -29,16 +30,16 @@ inline const Eigen::Vector2d kMeanFaceSizeMm{153.3, 145.1};
 inline const Vec3 kMeanFaceCentreMm{0.0, 21.47, 9.92};
 
 struct LandmarkPoseParams {
-    int iterations = 12;         // Gauss-Newton iterations per start   [1, 50]
-    double huberPx = 0.03;       // Huber threshold, share of the eye distance [0.005, 0.5]
-    double maxRmsShare = 0.12;   // RMS reprojection error above this share of the eye
-                                 // distance: not a fit                 [0.01, 1]
+    int iterations = 12;        // Gauss-Newton iterations per start   [1, 50]
+    double huberPx = 0.03;      // Huber threshold, share of the eye distance [0.005, 0.5]
+    double maxRmsShare = 0.12;  // RMS reprojection error above this share of the eye
+                                // distance: not a fit                 [0.01, 1]
 };
 
 struct LandmarkPose {
-    Pose pose;          // the mean face's head frame in the camera frame (mm)
-    Pose face;          // the same rotation, T moved to kMeanFaceCentreMm (head_pose.h init)
-    double rmsPx = 0;   // RMS reprojection error of the points used
+    Pose pose;         // the mean face's head frame in the camera frame (mm)
+    Pose face;         // the same rotation, T moved to kMeanFaceCentreMm (head_pose.h init)
+    double rmsPx = 0;  // RMS reprojection error of the points used
     double eyeDistancePx = 0;
 };
 
@@ -46,7 +47,8 @@ struct LandmarkPose {
 // contour, whose points slide along the cheek's silhouette as the head turns), by Gauss-Newton
 // with Huber weights from three starting yaws (-30, 0, +30 deg) or from `start` when given.
 // Fails when no start converges below maxRmsShare, or on a degenerate shape.
-Status poseFromLandmarks(const Shape68& shape, double focalPx, double cx, double cy, LandmarkPose& out,
-                         const LandmarkPoseParams& params = {}, const Pose* start = nullptr);
+Status poseFromLandmarks(const Shape68& shape, double focalPx, double cx, double cy,
+                         LandmarkPose& out, const LandmarkPoseParams& params = {},
+                         const Pose* start = nullptr);
 
 }  // namespace am::vision
