@@ -79,13 +79,13 @@ TEST_P(IndependentClip, TracksWithinTheBounds) {
 }
 
 // Measured (docs/accuracy.md), yaw / pitch / roll: salley 4.67 / 1.62 / 1.22 relative,
-// 5.45 / 1.98 / 0.84 absolute; savage 5.58 / 2.27 / 1.06 both ways (it starts frontal); both
+// 5.45 / 1.98 / 0.84 absolute; savage 1.30 / 1.40 / 0.64 both ways (it starts frontal); both
 // tracked on every frame from the first. The bounds are those + 25 %. The grey clip is not
 // here: its face is not found (docs/accuracy.md).
 INSTANTIATE_TEST_SUITE_P(
     MirrorProcess, IndependentClip,
     ::testing::Values(ClipBounds{"salley", 10, 0.97, 5.8, 2.1, 1.6, 6.8, 2.5, 1.1},
-                      ClipBounds{"savage", 10, 0.97, 7.0, 2.9, 1.4, 7.0, 2.9, 1.4}),
+                      ClipBounds{"savage", 10, 0.97, 1.65, 1.75, 0.8, 1.65, 1.75, 0.8}),
     [](const auto& p) { return std::string(p.param.name); });
 
 }  // namespace

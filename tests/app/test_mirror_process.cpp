@@ -187,10 +187,12 @@ TEST(MirrorProcess, FollowsTheSyntheticHeadAsTheTruthSays) {
     // landmarks have no dark eyes (eye contrast 0.007), so the tracker takes the next
     // candidate, the face, and never loses it.
     EXPECT_EQ(v["frames_lost"], 0);
-    // Measured: yaw 1.59, pitch 1.24, roll 0.19 deg (yaw 5.4 while the neck was taken on the
+    // Measured: yaw 2.03, pitch 0.80, roll 0.58 deg (yaw 5.4 while the neck was taken on the
     // first frame). Issue 5's 1.5 deg target is NOT met end to end on yaw: the bound is the
-    // measured figure + 25 %.
-    EXPECT_LT(v["yaw_mae_deg"], 2.0);
+    // measured figure + 25 %. The start on the landmarks' midline (tracker.cpp,
+    // frontalStartBox) cost this scenario 0.4 deg of yaw for 4.3 on the unseen savage clip
+    // (docs/accuracy.md).
+    EXPECT_LT(v["yaw_mae_deg"], 2.5);
     EXPECT_LT(v["pitch_mae_deg"], 1.5);
     EXPECT_LT(v["roll_mae_deg"], 1.5);
     // The feature points through +-45 deg of yaw: measured 2.3 px mean, NME 0.055.

@@ -19,6 +19,22 @@ HeadPoseParams headPoseParams(const TrackerParams& p) {
     return h;
 }
 
+// The box a frontal start places the cylinder in: as wide and tall as the fitted landmarks'
+// box (the convention HeadPoseParams::faceWidthShare is measured in; the skin and detector
+// boxes come out about 10 % narrower), centred across on the face's midline (nose ridge, lips,
+// chin: the plane of symmetry, which holds the axis the head turns about) and at the height of
+// `box`. The box's own centre is off that line on a face that looks slightly aside or whose
+// jaw outline is not symmetric, and the cylinder then reads that offset as yaw.
+Box frontalStartBox(const Shape68& shape, const Box& box) {
+    constexpr std::array<int, 10> kMidline = {27, 28, 29, 30, 33, 51, 57, 62, 66, 8};
+    float midX = 0;
+    for (const int i : kMidline) midX += shape[static_cast<size_t>(i)].x();
+    midX /= static_cast<float>(kMidline.size());
+    const Box face = shapeBox(shape);
+    return Box{static_cast<int>(std::lround(midX)) - face.w / 2, box.y + box.h / 2 - face.h / 2,
+               face.w, face.h};
+}
+
 }  // namespace
 
 Result<std::unique_ptr<Tracker>> Tracker::create(const std::string& assetsDir,
@@ -28,7 +44,8 @@ Result<std::unique_ptr<Tracker>> Tracker::create(const std::string& assetsDir,
     if (!detector) return Error{"tracker: " + detector.error()};
     auto landmarks = LandmarkDetector::load(assetsDir + "/landmarks.bin");
     if (!landmarks) return Error{"tracker: " + landmarks.error()};
-    return std::unique_ptr<Tracker>(new Tracker(params, std::move(*detector), std::move(*landmarks)));
+    return std::unique_ptr<Tracker>(
+        new Tracker(params, std::move(*detector), std::move(*landmarks)));
 }
 
 Tracker::Tracker(const TrackerParams& params, FaceDetector detector, LandmarkDetector landmarks)
@@ -120,8 +137,9 @@ void Tracker::search(const YuvView& frame) {
 }
 
 // The head model starts at the pose of the fitted landmarks (a visitor who walks in turned
-// starts turned), on the cylinder placed by them; without a trusted landmark pose, frontal in
-// the box. `box` becomes the face box the tracked box moves from.
+// starts turned), on the cylinder placed by them; nearer frontal, frontal on the landmarks'
+// midline (frontalStartBox); without landmarks, frontal in the box. `box` becomes the face box
+// the tracked box moves from.
 bool Tracker::startHead(GrayView grey, Box& box, bool fitted) {
     if (fitted) {
         const Box face = shapeBox(shape_);
@@ -133,15 +151,19 @@ bool Tracker::startHead(GrayView grey, Box& box, bool fitted) {
             const EulerDeg e = lp.pose.euler();
             const double turnedDeg = logSO3(lp.pose.R).norm() * 180 / M_PI;
             const bool turned = turnedDeg >= params_.minTurnedStartDeg;
-            if (turned && std::abs(e.yaw) <= params_.maxStartYawDeg && std::abs(e.pitch) <= params_.maxStartTiltDeg &&
-                std::abs(e.roll) <= params_.maxStartTiltDeg && head_.init(current(), lp.face, kMeanFaceSizeMm)) {
+            if (turned && std::abs(e.yaw) <= params_.maxStartYawDeg &&
+                std::abs(e.pitch) <= params_.maxStartTiltDeg &&
+                std::abs(e.roll) <= params_.maxStartTiltDeg &&
+                head_.init(current(), lp.face, kMeanFaceSizeMm)) {
                 box = face;
                 landmarkOffset_ = Mat3::Identity();
                 return true;
             }
-            if (!turned && head_.init(current(), box)) {
+            const Box start = frontalStartBox(shape_, box);
+            if (!turned && head_.init(current(), start)) {
                 // Frontal: the landmarks' own reading of this frame is the reference they
                 // are compared with from now on.
+                box = start;
                 landmarkOffset_ = lp.pose.R.transpose();
                 return true;
             }
@@ -185,7 +207,8 @@ void Tracker::track(int64_t timestampUs) {
 
 namespace {
 
-// The box of the mean face's landmarks projected at `meanFace` (empty when it is behind the camera).
+// The box of the mean face's landmarks projected at `meanFace` (empty when it is behind the
+// camera).
 Box projectedMeanFaceBox(const Pose& meanFace, double f, double cx, double cy) {
     Eigen::Vector2d lo(1e9, 1e9), hi(-1e9, -1e9);
     for (const Eigen::Vector3f& p : kMeanFace68) {
@@ -195,14 +218,15 @@ Box projectedMeanFaceBox(const Pose& meanFace, double f, double cx, double cy) {
         lo = lo.cwiseMin(uv);
         hi = hi.cwiseMax(uv);
     }
-    return Box{static_cast<int>(lo.x()), static_cast<int>(lo.y()), static_cast<int>(hi.x() - lo.x()),
-               static_cast<int>(hi.y() - lo.y())};
+    return Box{static_cast<int>(lo.x()), static_cast<int>(lo.y()),
+               static_cast<int>(hi.x() - lo.x()), static_cast<int>(hi.y() - lo.y())};
 }
 
 }  // namespace
 
 bool Tracker::checkLandmarks(GrayView grey, int64_t timestampUs) {
-    if (timestampUs - lastLandmarkUs_ < static_cast<int64_t>(params_.landmarkIntervalMs) * 1000) return true;
+    if (timestampUs - lastLandmarkUs_ < static_cast<int64_t>(params_.landmarkIntervalMs) * 1000)
+        return true;
     lastLandmarkUs_ = timestampUs;
     // Where the last fit was (the cascade's own fixed point follows the face better than the
     // mean face at the model's pose), else where the model puts the mean face.
@@ -211,7 +235,8 @@ bool Tracker::checkLandmarks(GrayView grey, int64_t timestampUs) {
     const double f = params_.focalPx, cx = (grey.width() - 1) * 0.5, cy = (grey.height() - 1) * 0.5;
     const Box box = landmarksValid_ ? shapeBox(shape_) : projectedMeanFaceBox(meanFace, f, cx, cy);
     landmarksValid_ = false;
-    if (box.w <= 0 || box.x < 0 || box.y < 0 || box.x + box.w > grey.width() || box.y + box.h > grey.height())
+    if (box.w <= 0 || box.x < 0 || box.y < 0 || box.x + box.w > grey.width() ||
+        box.y + box.h > grey.height())
         return true;
     if (!landmarks_.fit(grey, box, shape_)) return true;
     LandmarkPose lp;
@@ -223,14 +248,17 @@ bool Tracker::checkLandmarks(GrayView grey, int64_t timestampUs) {
     if (wildDisagreements_ >= 3) return false;
     // Well conditioned where the landmarks themselves see the face frontal.
     const EulerDeg seen = lp.pose.euler();
-    if (std::abs(seen.yaw) > params_.reregisterMaxYawDeg || std::abs(seen.pitch) > params_.reregisterMaxPitchDeg)
+    if (std::abs(seen.yaw) > params_.reregisterMaxYawDeg ||
+        std::abs(seen.pitch) > params_.reregisterMaxPitchDeg)
         return true;
     const EulerDeg byLandmarks = Pose{byLandmarksR, Vec3::Zero()}.euler(), byModel = head.euler();
-    const Mat3 target = Pose::fromEuler({byLandmarks.yaw, byModel.pitch, byLandmarks.roll}, Vec3::Zero()).R;
+    const Mat3 target =
+        Pose::fromEuler({byLandmarks.yaw, byModel.pitch, byLandmarks.roll}, Vec3::Zero()).R;
     const Vec3 w = logSO3(target * head.R.transpose());
     const double angleDeg = w.norm() * 180 / M_PI;
     if (angleDeg <= params_.reregisterDeadbandDeg) return true;
-    const double stepDeg = std::min(params_.reregisterGain * angleDeg, params_.reregisterMaxStepDeg);
+    const double stepDeg =
+        std::min(params_.reregisterGain * angleDeg, params_.reregisterMaxStepDeg);
     head_.reregister(current(), expSO3(w * (stepDeg / angleDeg)) * head.R);
     return true;
 }
@@ -246,7 +274,8 @@ Box Tracker::fitToSkin(const Box& box, int frameWidth) const {
     const GrayImage& mask = detector_.skinMask();
     if (mask.empty() || box.w <= 0) return box;
     const int cell = std::max(1, frameWidth / mask.width());
-    const int mx0 = std::max(0, box.x / cell), mx1 = std::min(mask.width() - 1, (box.x + box.w) / cell);
+    const int mx0 = std::max(0, box.x / cell),
+              mx1 = std::min(mask.width() - 1, (box.x + box.w) / cell);
     const int cx = std::clamp((box.x + box.w / 2) / cell, mx0, mx1);
     int widths[64], centres[64], n = 0;
     for (int k = 0; k < 64 && n < 64; ++k) {
@@ -280,8 +309,9 @@ Box Tracker::projectedBox() const {
     const double dy = f * (T.y() / T.z() - T0.y() / T0.z());
     const double cx = initBox_.x + 0.5 * initBox_.w + dx, cy = initBox_.y + 0.5 * initBox_.h + dy;
     const double w = initBox_.w * scale, h = initBox_.h * scale;
-    return Box{static_cast<int>(std::lround(cx - 0.5 * w)), static_cast<int>(std::lround(cy - 0.5 * h)),
-               static_cast<int>(std::lround(w)), static_cast<int>(std::lround(h))};
+    return Box{static_cast<int>(std::lround(cx - 0.5 * w)),
+               static_cast<int>(std::lround(cy - 0.5 * h)), static_cast<int>(std::lround(w)),
+               static_cast<int>(std::lround(h))};
 }
 
 }  // namespace am::vision
