@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <sstream>
+#include <type_traits>
 
 namespace am::app {
 
@@ -75,6 +76,8 @@ std::vector<ConfigField> configFields(Config& c) {
         {"log", "level", &c.log.level, 0, 0, levels, "error, warn, info or debug"},
         {"log", "stats_every_s", &c.log.statsEveryS, 0, 3600, {},
          "a line of per-stage timings every N seconds (0: never)"},
+        {"log", "status", &c.log.status, 0, 0, {},
+         "status file for technicians, replaced once a second (empty: none)"},
         {"assets", "dir", &c.assetsDir, 0, 0, {},
          "folder of the trained assets and the avatar (empty: the installed ones)"},
     };
@@ -210,6 +213,21 @@ Status loadConfigFile(const std::string& path, Config& config) {
     std::fclose(file);
     if (readError) return fail("config " + path + ": read error");
     return parseConfig(text, path, config);
+}
+
+std::vector<std::string> changedKeys(const Config& constA, const Config& constB) {
+    Config a = constA, b = constB;  // configFields() wants mutable targets
+    const std::vector<ConfigField> fa = configFields(a), fb = configFields(b);
+    std::vector<std::string> changed;
+    for (size_t i = 0; i < fa.size(); ++i) {
+        const bool same = std::visit(
+            [&](auto* x) {
+                return *x == *std::get<std::remove_reference_t<decltype(x)>>(fb[i].target);
+            },
+            fa[i].target);
+        if (!same) changed.push_back(std::string(fa[i].table) + "." + fa[i].key);
+    }
+    return changed;
 }
 
 // The shortest text that reads back to the same double, always with a decimal point.

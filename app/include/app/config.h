@@ -66,6 +66,7 @@ struct AvatarSection {
 struct LogSection {
     std::string level = "info";  // error, warn, info, debug
     int statsEveryS = 5;         // a line of per-stage timings every N seconds (0: never)
+    std::string status;          // the status file for technicians (empty: none), status.h
 };
 
 struct Config {
@@ -96,6 +97,9 @@ std::vector<ConfigField> configFields(Config& config);
 // file, the key and the reason: unknown keys, wrong types and out-of-range values.
 Status loadConfigFile(const std::string& path, Config& config);
 Status parseConfig(std::string_view text, const std::string& sourceName, Config& config);
+
+// The keys ("table.key") whose values differ between a and b, in the order of configFields().
+std::vector<std::string> changedKeys(const Config& a, const Config& b);
 
 // The effective configuration as TOML, every key, in the order of configFields().
 std::string printConfig(const Config& config);
