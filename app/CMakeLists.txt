@@ -4,7 +4,10 @@ add_library(am_app
   src/log.cpp
   src/frame_adapter.cpp
   src/mirror.cpp
+  src/json.cpp
+  src/latency.cpp
   src/options.cpp
+  src/status.cpp
   src/track_csv.cpp
 )
 target_include_directories(am_app PUBLIC include)
