@@ -3,14 +3,20 @@
 #include <GLES3/gl3.h>
 #include <poll.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <future>
+#include <mutex>
 #include <thread>
 
 #include "app/frame_adapter.h"
 #include "app/latest_ring.h"
+#include "app/latency.h"
 #include "app/log.h"
+#include "app/status.h"
 #include "app/track_csv.h"
 #include "core/clock.h"
 #include "render/avatar.h"
@@ -48,8 +54,44 @@ struct StageTime {
 struct Counters {
     std::atomic<long> captured{0}, dropped{0}, corrupt{0}, processed{0}, rendered{0};
     std::atomic<long> stalls{0}, reconnects{0};
+    std::atomic<long> cameraRestarts{0};  // successful camera starts after the first
+    std::atomic<long> visitors{0};        // tracks started (see kSameVisitorUs)
+    std::atomic<int> state{static_cast<int>(vision::TrackState::Search)};
     StageTime track, draw, present, latency;
 };
+
+// A track that starts within this long of the last one's end is the same visitor (the
+// tracker lost them for a moment); later, another visitor.
+constexpr int64_t kSameVisitorUs = 3'000'000;
+// Percentiles are taken over the last minute.
+constexpr int64_t kWindowUs = 60'000'000;
+// Waiting for the frames of a replaced camera to come back before freeing it.
+constexpr int64_t kDrainTimeoutUs = 2'000'000;
+
+vision::TrackerParams trackerParams(const Config& config) {
+    vision::TrackerParams p;
+    p.detectEvery = config.tracker.detectEvery;
+    p.focalPx = config.tracker.focalPx;
+    p.headRadiusMm = config.tracker.headRadiusMm;
+    p.detector.eigenCount = config.tracker.eigenCount;
+    p.features.smooth = config.features.smoothing;
+    p.features.smoothing = {config.features.minCutoffHz, config.features.beta,
+                            config.features.dCutoffHz};
+    return p;
+}
+
+bool sameCameraDevice(const CameraSection& a, const CameraSection& b) {
+    return a.uri == b.uri && a.device.width == b.device.width &&
+           a.device.height == b.device.height && a.device.fps == b.device.fps &&
+           a.device.bufferCount == b.device.bufferCount && a.device.truthCsv == b.device.truthCsv;
+}
+
+// The local calendar day, for "visitors today".
+int localDay(time_t t) {
+    tm local{};
+    localtime_r(&t, &local);
+    return (local.tm_year + 1900) * 1000 + local.tm_yday;
+}
 
 // systemd's notify protocol: READY once up, STATUS on changes, and the watchdog.
 class Notifier {
@@ -97,20 +139,21 @@ enum class CaptureEnd { Running, EndOfClip, Failed, Stopped };
 
 class Pipeline {
 public:
-    Pipeline(const Config& config, const RunLimits& limits, const std::atomic<bool>& stop)
-        : config_(config), limits_(limits), externalStop_(stop) {}
+    Pipeline(const Config& config, const RunLimits& limits, const std::atomic<bool>& stop,
+             const Reload& reload)
+        : config_(config), limits_(limits), externalStop_(stop), reload_(reload),
+          captureCfg_(config.camera), renderDisplay_(config.display) {
+        startUs_ = monotonicUs();
+        statusSampleUs_ = startUs_;
+        for (LatencyWindow& w : windows_) w.setEpoch(startUs_);
+        if (!config_.log.status.empty())
+            statusFile_ = std::make_unique<StatusFile>(config_.log.status);
+        day_ = localDay(std::time(nullptr));
+    }
 
     int run() {
         const std::string assets = resolveAssetsDir(config_);
-        vision::TrackerParams trackerParams;
-        trackerParams.detectEvery = config_.tracker.detectEvery;
-        trackerParams.focalPx = config_.tracker.focalPx;
-        trackerParams.headRadiusMm = config_.tracker.headRadiusMm;
-        trackerParams.detector.eigenCount = config_.tracker.eigenCount;
-        trackerParams.features.smooth = config_.features.smoothing;
-        trackerParams.features.smoothing = {config_.features.minCutoffHz, config_.features.beta,
-                                            config_.features.dCutoffHz};
-        auto tracker = vision::Tracker::create(assets, trackerParams);
+        auto tracker = vision::Tracker::create(assets, trackerParams(config_));
         if (!tracker) return failWith(tracker.error());
         tracker_ = std::move(*tracker);
 
@@ -134,26 +177,16 @@ public:
             log(LogLevel::Info, "tracker: focal length %.1f px from the camera (config says %.1f)",
                 ci.focalPx, config_.tracker.focalPx);
             tracker_->setFocalPx(ci.focalPx);
+            cameraFocalPx_ = ci.focalPx;
         }
         if (auto s = button_->start(); !s) return failWith(s.error());
 
         if (display_->drawable() && config_.avatar.scene == "avatar") {
-            auto avatar = loadAvatar(assets + "/avatar");
+            auto avatar = loadAvatar(assets + "/avatar", config_.avatar);
             if (!avatar) return failWith(avatar.error());
             avatar_ = std::move(*avatar);
         }
-        if (display_->drawable()) {
-            std::promise<Status> started;
-            auto ready = started.get_future();
-            renderThread_ = std::thread([this, &started] { renderLoop(started); });
-            Status s = ready.get();
-            if (!s) {
-                renderThread_.join();
-                return failWith(s.error());
-            }
-            log(LogLevel::Info, "display %s: %dx%d", config_.display.uri.c_str(),
-                display_->width(), display_->height());
-        }
+        if (auto s = startRender(); !s) return failWith(s.error());
         processThread_ = std::thread([this] { processLoop(); });
         captureThread_ = std::thread([this] { captureLoop(); });
         notifier_.ready();
@@ -170,16 +203,47 @@ public:
         camera_->stop();
         if (auto s = csv_.close(); !s) return failWith(s.error());
         log(LogLevel::Info, "done: captured %ld, processed %ld, rendered %ld, dropped %ld, "
-            "corrupt %ld, stalls %ld, reconnects %ld",
+            "corrupt %ld, stalls %ld, reconnects %ld, camera restarts %ld",
             counters_.captured.load(), counters_.processed.load(), counters_.rendered.load(),
             counters_.dropped.load(), counters_.corrupt.load(), counters_.stalls.load(),
-            counters_.reconnects.load());
+            counters_.reconnects.load(), counters_.cameraRestarts.load());
         return code;
     }
 
 private:
-    Result<std::unique_ptr<render::Avatar>> loadAvatar(const std::string& dir) const {
-        const AvatarSection& a = config_.avatar;
+    // Starts the render thread on display_ (nothing for a display that draws nothing).
+    // Main thread; the render thread is not running.
+    Status startRender() {
+        drawable_ = display_->drawable();
+        if (!drawable_) return {};
+        std::promise<Status> started;
+        auto ready = started.get_future();
+        renderActive_ = true;
+        renderThread_ = std::thread([this, &started] { renderLoop(started); });
+        Status s = ready.get();
+        if (!s) {
+            renderThread_.join();
+            renderActive_ = false;
+            drawable_ = false;
+            return s;
+        }
+        log(LogLevel::Info, "display %s: %dx%d", renderDisplay_.uri.c_str(), display_->width(),
+            display_->height());
+        return {};
+    }
+
+    // Ends the render thread for a restart (main thread).
+    void stopRender() {
+        if (!renderThread_.joinable()) return;
+        renderRestart_ = true;
+        resultRing_.wake();
+        renderThread_.join();
+        renderRestart_ = false;
+        renderActive_ = false;
+    }
+
+    Result<std::unique_ptr<render::Avatar>> loadAvatar(const std::string& dir,
+                                                       const AvatarSection& a) const {
         const auto rgb = [](const Colour& c) {
             return render::Rgb{static_cast<float>(c[0]), static_cast<float>(c[1]),
                                static_cast<float>(c[2])};
@@ -214,7 +278,7 @@ private:
             } else {
                 std::this_thread::sleep_for(std::chrono::milliseconds(5));
             }
-            const int64_t now = monotonicUs();
+            int64_t now = monotonicUs();
             hal::ButtonEvent event;
             while (button_->poll(event, static_cast<uint64_t>(counters_.processed.load()), now)) {
                 if (event == hal::ButtonEvent::Press) {
@@ -226,9 +290,22 @@ private:
                 }
             }
             notifier_.tick(now);
+            if (reload_.requested && reload_.requested->exchange(false)) {
+                applyReload();
+                now = monotonicUs();  // making a tracker or a display takes a while
+            }
+            if (trackerRetired_.exchange(false)) {
+                std::lock_guard<std::mutex> lock(pendingMutex_);
+                // The replaced one: freed here, off the process thread's path.
+                if (!trackerPending_) pendingTracker_.reset();
+            }
             if (config_.log.statsEveryS > 0 && now - lastStatsUs >= config_.log.statsEveryS * 1000000LL) {
-                logStats(static_cast<double>(now - lastStatsUs) / 1e6);
+                logStats(static_cast<double>(now - lastStatsUs) / 1e6, now);
                 lastStatsUs = now;
+            }
+            if (statusFile_ && now - lastStatusUs_ >= 1000000) {
+                writeStatus(now);
+                lastStatusUs_ = now;
             }
             if (fatal_) return kExitFailure;
             if (externalStop_) {
@@ -236,12 +313,191 @@ private:
                 return kExitOk;
             }
             if (limitReached_) return kExitOk;
-            const bool pipelineDone = display_->drawable() ? renderDone_.load() : processDone_.load();
+            const bool pipelineDone = drawable_ ? renderDone_.load() : processDone_.load();
             if (pipelineDone) return captureEnd_ == CaptureEnd::Failed ? kExitFailure : kExitOk;
         }
     }
 
-    void logStats(double seconds) {
+    // --- configuration reload (main thread) ------------------------------------------------
+
+    void applyReload() {
+        const char* path = reload_.path.empty() ? "(none)" : reload_.path.c_str();
+        if (!reload_.load) return;
+        auto loaded = reload_.load();
+        if (!loaded) {
+            ++reloadFailures_;
+            log(LogLevel::Warn, "%s; keeping the running configuration", loaded.error().c_str());
+            return;
+        }
+        Config& next = *loaded;
+        const std::vector<std::string> changed = changedKeys(config_, next);
+        if (changed.empty() && next.camera.device.truthCsv == config_.camera.device.truthCsv) {
+            ++reloads_;
+            log(LogLevel::Info, "config %s reloaded: nothing changed", path);
+            return;
+        }
+        auto changedIn = [&](std::initializer_list<const char*> prefixes) {
+            for (const std::string& key : changed)
+                for (const char* prefix : prefixes)
+                    if (key.rfind(prefix, 0) == 0) return true;
+            return false;
+        };
+        const bool cameraDevice = !sameCameraDevice(config_.camera, next.camera);
+        const bool cameraTimes = next.camera.timeoutMs != config_.camera.timeoutMs ||
+                                 next.camera.restartDelayMs != config_.camera.restartDelayMs;
+        const bool tracker = changedIn({"tracker.", "features.", "assets."});
+        const bool render = changedIn({"display.", "avatar.", "assets."});
+        const bool button = changedIn({"button."});
+
+        // Everything that can fail is made before anything changes: a reload either applies
+        // whole or not at all.
+        auto refuse = [&](const std::string& why) {
+            ++reloadFailures_;
+            log(LogLevel::Warn, "config %s: %s; keeping the running configuration", path,
+                why.c_str());
+        };
+        std::unique_ptr<hal::Camera> camera;
+        if (cameraDevice) {
+            auto c = hal::openCamera(next.camera.uri, next.camera.device);
+            if (!c) return refuse("camera.uri: " + c.error());
+            camera = std::move(*c);
+        }
+        std::unique_ptr<vision::Tracker> newTracker;
+        if (tracker) {
+            auto t = vision::Tracker::create(resolveAssetsDir(next), trackerParams(next));
+            if (!t) return refuse(t.error());
+            newTracker = std::move(*t);
+            if (cameraFocalPx_ > 0) newTracker->setFocalPx(cameraFocalPx_);
+        }
+        std::unique_ptr<hal::Display> display;
+        std::unique_ptr<render::Avatar> avatar;
+        if (render) {
+            auto d = hal::openDisplay(next.display.uri, next.display.device);
+            if (!d) return refuse("display.uri: " + d.error());
+            display = std::move(*d);
+            if (display->drawable() && next.avatar.scene == "avatar") {
+                auto a = loadAvatar(resolveAssetsDir(next) + "/avatar", next.avatar);
+                if (!a) return refuse(a.error());
+                avatar = std::move(*a);
+            }
+        }
+        std::unique_ptr<hal::Button> newButton;
+        if (button) {
+            auto b = hal::openButton(next.button.uri, next.button.device);
+            if (!b) return refuse("button.uri: " + b.error());
+            newButton = std::move(*b);
+        }
+
+        std::string keys, restarts;
+        for (const std::string& key : changed) keys += (keys.empty() ? "" : ", ") + key;
+        const std::pair<bool, const char*> parts[] = {
+            {cameraDevice, "camera"}, {tracker, "tracker"}, {render, "display"},
+            {button, "button"}};
+        for (const auto& [on, name] : parts)
+            if (on) restarts += (restarts.empty() ? "" : ", ") + std::string(name);
+        log(LogLevel::Info, "config %s reloaded: %s changed; restarting %s", path, keys.c_str(),
+            restarts.empty() ? "nothing" : restarts.c_str());
+        ++reloads_;
+
+        LogLevel level = LogLevel::Info;
+        parseLogLevel(next.log.level.c_str(), level);
+        setLogLevel(level);
+        if (next.log.status != config_.log.status)
+            statusFile_ = next.log.status.empty() ? nullptr
+                                                  : std::make_unique<StatusFile>(next.log.status);
+        if (cameraDevice || cameraTimes) {
+            std::lock_guard<std::mutex> lock(pendingMutex_);
+            pendingCamera_ = next.camera;
+            if (camera) pendingCameraDevice_ = std::move(camera);
+            cameraPending_ = true;
+        }
+        if (newTracker) {
+            std::lock_guard<std::mutex> lock(pendingMutex_);
+            pendingTracker_ = std::move(newTracker);
+            trackerPending_ = true;
+        }
+        if (newButton) {
+            button_ = std::move(newButton);
+            if (auto s = button_->start(); !s) {
+                log(LogLevel::Warn, "%s; running without a button", s.error().c_str());
+                if (auto none = hal::openButton("none", next.button.device))
+                    button_ = std::move(*none);
+            }
+        }
+        const std::string previousDisplay = config_.display.uri;
+        config_ = next;
+        if (render) {
+            stopRender();
+            avatar_ = std::move(avatar);
+            display_ = std::move(display);
+            renderDisplay_ = next.display;
+            if (auto s = startRender(); !s) {
+                log(LogLevel::Error, "%s (display changed from %s by a reload)", s.error().c_str(),
+                    previousDisplay.c_str());
+                fatal_ = true;
+            }
+        }
+    }
+
+    // --- statistics and the status file (main thread) -------------------------------------
+
+    void takePercentiles(int64_t now, Percentiles (&out)[kStageCount]) {
+        for (int s = 0; s < kStageCount; ++s)
+            out[s] = windows_[s].percentiles(now, kWindowUs, scratch_);
+    }
+
+    void writeStatus(int64_t now) {
+        StatusReport r;
+        r.version = AM_VERSION;
+        r.pid = static_cast<long>(::getpid());
+        timespec wall{};
+        clock_gettime(CLOCK_REALTIME, &wall);
+        r.writtenUnixMs = static_cast<int64_t>(wall.tv_sec) * 1000 + wall.tv_nsec / 1000000;
+        r.uptimeS = static_cast<double>(now - startUs_) / 1e6;
+        r.state = vision::toString(static_cast<vision::TrackState>(counters_.state.load()));
+        const long visitors = counters_.visitors.load();
+        if (const int today = localDay(wall.tv_sec); today != day_) {
+            day_ = today;
+            visitorsAtMidnight_ = visitors;
+        }
+        r.visitorsToday = visitors - visitorsAtMidnight_;
+        r.visitorsTotal = visitors;
+        r.captured = counters_.captured.load();
+        r.processed = counters_.processed.load();
+        r.rendered = counters_.rendered.load();
+        const double dt = static_cast<double>(now - statusSampleUs_) / 1e6;
+        if (dt > 0) {
+            r.fpsIn = (r.captured - statusCaptured_) / dt;
+            r.fpsProcessed = (r.processed - statusProcessed_) / dt;
+            r.fpsOut =
+                (drawable_ ? r.rendered - statusRendered_ : r.processed - statusProcessed_) / dt;
+        }
+        statusSampleUs_ = now;
+        statusCaptured_ = r.captured;
+        statusProcessed_ = r.processed;
+        statusRendered_ = r.rendered;
+        r.windowS = static_cast<int>(kWindowUs / 1000000);
+        takePercentiles(now, r.latency);
+        r.dropped = counters_.dropped.load();
+        r.corrupt = counters_.corrupt.load();
+        r.cameraUri = config_.camera.uri.c_str();
+        r.cameraRestarts = counters_.cameraRestarts.load();
+        r.cameraStalls = counters_.stalls.load();
+        r.cameraReconnects = counters_.reconnects.load();
+        r.configPath = reload_.path.c_str();
+        r.reloads = reloads_;
+        r.reloadFailures = reloadFailures_;
+        const size_t n = formatStatusJson(r, statusText_, sizeof statusText_);
+        Status s = n > 0 ? statusFile_->write(statusText_, n)
+                         : Status(fail("status " + statusFile_->path() + ": report too long"));
+        if (!s && !statusFailing_)
+            log(LogLevel::Warn, "%s (retrying every second)", s.error().c_str());
+        else if (s && statusFailing_)
+            log(LogLevel::Info, "status %s: written", statusFile_->path().c_str());
+        statusFailing_ = !s;
+    }
+
+    void logStats(double seconds, int64_t now) {
         double trackMean, trackMax, drawMean, drawMax, presentMean, presentMax, latMean, latMax;
         counters_.track.take(trackMean, trackMax);
         counters_.draw.take(drawMean, drawMax);
@@ -249,12 +505,26 @@ private:
         counters_.latency.take(latMean, latMax);
         const long rendered = counters_.rendered.load();
         const long processed = counters_.processed.load();
+        Percentiles p[kStageCount];
+        takePercentiles(now, p);
+        char pct[512];
+        size_t used = 0;
+        for (int s = 0; s < kStageCount && used < sizeof pct; ++s) {
+            const int n = p[s].samples > 0
+                ? std::snprintf(pct + used, sizeof pct - used, "%s%s %.2f/%.2f/%.2f",
+                                s ? ", " : "", stageLabel(s), p[s].p50Ms, p[s].p95Ms, p[s].p99Ms)
+                : std::snprintf(pct + used, sizeof pct - used, "%s%s -", s ? ", " : "",
+                                stageLabel(s));
+            used += n > 0 ? static_cast<size_t>(n) : 0;
+        }
         log(LogLevel::Info,
             "stats: %.1f fps processed, %.1f fps rendered; ms mean/max: track %.2f/%.2f, draw "
-            "%.2f/%.2f, present %.2f/%.2f, capture-to-present %.1f/%.1f; dropped %ld, corrupt %ld",
+            "%.2f/%.2f, present %.2f/%.2f, capture-to-present %.1f/%.1f; dropped %ld, corrupt %ld; "
+            "ms p50/p95/p99 over %d s: %s",
             (processed - lastProcessed_) / seconds, (rendered - lastRendered_) / seconds,
             trackMean, trackMax, drawMean, drawMax, presentMean, presentMax, latMean, latMax,
-            counters_.dropped.load(), counters_.corrupt.load());
+            counters_.dropped.load(), counters_.corrupt.load(),
+            static_cast<int>(kWindowUs / 1000000), pct);
         lastProcessed_ = processed;
         lastRendered_ = rendered;
     }
@@ -265,9 +535,15 @@ private:
         int64_t lastFrameUs = monotonicUs();
         long corruptLogged = 0;
         while (!stop_) {
+            if (cameraPending_.load(std::memory_order_acquire)) {
+                applyCameraChange();
+                lastFrameUs = monotonicUs();
+                continue;  // stopped again, or another change came meanwhile: look again
+            }
             if (restartRequested_.exchange(false)) {
                 restartCamera("restart requested by the button");
                 lastFrameUs = monotonicUs();
+                continue;
             }
             FrameRef frame;
             const hal::CaptureStatus st = camera_->capture(frame, 100);
@@ -290,10 +566,10 @@ private:
                     break;
                 }
                 case hal::CaptureStatus::Timeout:
-                    if (now - lastFrameUs > config_.camera.timeoutMs * 1000LL) {
+                    if (now - lastFrameUs > captureCfg_.timeoutMs * 1000LL) {
                         counters_.stalls.fetch_add(1);
                         log(LogLevel::Warn, "camera %s: no frame for %lld ms, restarting",
-                            config_.camera.uri.c_str(),
+                            captureCfg_.uri.c_str(),
                             static_cast<long long>((now - lastFrameUs) / 1000));
                         restartCamera("stall");
                         lastFrameUs = monotonicUs();
@@ -306,7 +582,7 @@ private:
                     lastFrameUs = monotonicUs();
                     break;
                 case hal::CaptureStatus::EndOfStream:
-                    log(LogLevel::Info, "camera %s: end of clip", config_.camera.uri.c_str());
+                    log(LogLevel::Info, "camera %s: end of clip", captureCfg_.uri.c_str());
                     finishCapture(CaptureEnd::EndOfClip);
                     return;
                 case hal::CaptureStatus::Error:
@@ -329,19 +605,80 @@ private:
         if (auto s = camera_->start(); !s) {
             log(LogLevel::Warn, "camera restart (%s) failed: %s", why, s.error().c_str());
             reconnectCamera();
+        } else {
+            counters_.cameraRestarts.fetch_add(1);
         }
+    }
+
+    // A reload changed the camera section: new timeouts are taken as they are; a new device
+    // (URI, size, rate, buffers) replaces the camera. The old one's frames may still be in
+    // the rings and the stages' hands, so it is freed only once they have all come back.
+    void applyCameraChange() {
+        std::unique_ptr<hal::Camera> next;
+        {
+            std::lock_guard<std::mutex> lock(pendingMutex_);
+            cameraPending_ = false;
+            captureCfg_ = pendingCamera_;
+            next = std::move(pendingCameraDevice_);
+        }
+        if (!next) return;
+        camera_->stop();
+        std::unique_ptr<hal::Camera> old = std::exchange(camera_, std::move(next));
+        if (!drainFrames()) {
+            log(LogLevel::Warn,
+                "camera: the replaced camera's frames did not come back within %lld ms; "
+                "keeping it until exit", static_cast<long long>(kDrainTimeoutUs / 1000));
+            retiredCameras_.push_back(std::move(old));
+        }
+        old.reset();
+        if (auto s = camera_->start(); !s) {
+            log(LogLevel::Warn, "%s; waiting for it to come back", s.error().c_str());
+            reconnectCamera();
+            return;
+        }
+        counters_.cameraRestarts.fetch_add(1);
+        const hal::CameraInfo ci = camera_->info();
+        log(LogLevel::Info, "camera %s: %dx%d %s at %.2f fps (restarted by a reload)",
+            captureCfg_.uri.c_str(), ci.width, ci.height, std::string(toString(ci.format)).c_str(),
+            ci.fps);
+    }
+
+    // Pushes two empty slots through the capture ring (so no unconsumed slot keeps a frame
+    // of the stopped camera) and waits until the process thread has done the same to the
+    // result ring and the process and render threads have each been back at the top of
+    // their loop, where they hold no frame. True when every frame is back.
+    bool drainFrames() {
+        for (int i = 0; i < 2; ++i) {
+            captureRing_.back().frame.reset();
+            captureRing_.publish();
+            captureRing_.back().frame.reset();
+        }
+        // Only now: a process thread that sees the new generation finds no old frame left
+        // in the capture ring (what it took before, it has dropped at the top of its loop).
+        const uint64_t gen = cameraGen_.fetch_add(1, std::memory_order_acq_rel) + 1;
+        const int64_t deadline = monotonicUs() + kDrainTimeoutUs;
+        while (monotonicUs() < deadline && !stop_) {
+            const bool processed = processFlushedGen_.load(std::memory_order_acquire) >= gen;
+            const bool rendered = !renderActive_.load(std::memory_order_acquire) ||
+                                  renderSeenGen_.load(std::memory_order_acquire) >= gen;
+            if (processed && rendered) return true;
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        }
+        return false;
     }
 
     void reconnectCamera() {
         camera_->stop();
         std::string lastError;
         while (!stop_) {
-            std::this_thread::sleep_for(std::chrono::milliseconds(config_.camera.restartDelayMs));
-            if (stop_) return;
+            std::this_thread::sleep_for(std::chrono::milliseconds(captureCfg_.restartDelayMs));
+            // A reload may bring the camera that works: the capture loop takes it.
+            if (stop_ || cameraPending_.load(std::memory_order_acquire)) return;
             Status s = camera_->start();
             if (s) {
                 counters_.reconnects.fetch_add(1);
-                log(LogLevel::Info, "camera %s: back", config_.camera.uri.c_str());
+                counters_.cameraRestarts.fetch_add(1);
+                log(LogLevel::Info, "camera %s: back", captureCfg_.uri.c_str());
                 notifier_.status("running");
                 return;
             }
@@ -354,25 +691,50 @@ private:
 
     void processLoop() {
         FrameAdapter adapter;
+        uint64_t flushedGen = 0;
         for (;;) {
+            // Here this thread holds no frame. A replaced camera: clear the result ring's
+            // unconsumed slots of its frames too, and say so (drainFrames()).
+            const uint64_t gen = cameraGen_.load(std::memory_order_acquire);
+            if (gen != flushedGen) {
+                for (int i = 0; i < 2; ++i) {
+                    resultRing_.back().frame.reset();
+                    resultRing_.publish();
+                    resultRing_.back().frame.reset();
+                }
+                flushedGen = gen;
+                processFlushedGen_.store(gen, std::memory_order_release);
+            }
+            if (trackerPending_.load(std::memory_order_acquire)) {
+                std::lock_guard<std::mutex> lock(pendingMutex_);
+                std::swap(tracker_, pendingTracker_);  // the old one is freed by the main thread
+                trackerPending_ = false;
+                trackerRetired_ = true;
+                faceShown_ = tracking_ = false;
+            }
             if (!captureRing_.waitConsume(50)) {
                 if (stop_) break;
                 if (captureEnd_ == CaptureEnd::Running) continue;
                 if (!captureRing_.consume()) break;  // drained: the camera has ended
             }
             FrameRef frame = std::move(captureRing_.front().frame);
+            if (!frame) continue;  // an empty slot pushed by drainFrames()
             if (reinitRequested_.exchange(false)) tracker_->requestReinit();
             const int64_t t0 = monotonicUs();
             const vision::YuvView yuv = adapter.adapt(*frame);
             const vision::TrackResult& result = tracker_->process(yuv, frame->sequence);
-            counters_.track.add(monotonicUs() - t0);
+            const int64_t t1 = monotonicUs();
+            counters_.track.add(t1 - t0);
+            windows_[kStageTrack].add(t1, t1 - t0);
+            windows_[kStageCaptureToTrack].add(t1, t1 - frame->timestampUs);
             reportFace(result);
+            countVisitor(result.state, t1);
             if (auto s = csv_.write(result); !s) {
                 log(LogLevel::Error, "%s", s.error().c_str());
                 fatal_ = true;
                 break;
             }
-            if (display_->drawable()) {
+            if (drawable_.load(std::memory_order_acquire)) {
                 ResultSlot& out = resultRing_.back();
                 out.result = result;
                 out.frame = std::move(frame);
@@ -388,6 +750,16 @@ private:
         }
         processDone_ = true;
         resultRing_.wake();
+    }
+
+    void countVisitor(vision::TrackState state, int64_t nowUs) {
+        counters_.state.store(static_cast<int>(state), std::memory_order_relaxed);
+        const bool tracking = state == vision::TrackState::Track;
+        if (tracking && !visitorTracked_ && (!everTracked_ || nowUs - trackEndUs_ > kSameVisitorUs))
+            counters_.visitors.fetch_add(1, std::memory_order_relaxed);
+        if (!tracking && visitorTracked_) trackEndUs_ = nowUs;
+        everTracked_ = everTracked_ || tracking;
+        visitorTracked_ = tracking;
     }
 
     // One log line when a face appears, is tracked, is lost or goes; not one per frame.
@@ -422,7 +794,8 @@ private:
         // GL objects live in this scope and are deleted while the context is current.
         drawFrames(started);
         display_->stop();
-        renderDone_ = true;
+        if (!renderRestart_) renderDone_ = true;
+        renderActive_ = false;
     }
 
     void drawFrames(std::promise<Status>& started) {
@@ -445,6 +818,10 @@ private:
         int imageW = 0, imageH = 0;
         int64_t captureUs = 0;
         for (;;) {
+            // Here this thread holds no frame (drainFrames()).
+            renderSeenGen_.store(processFlushedGen_.load(std::memory_order_acquire),
+                                 std::memory_order_release);
+            if (renderRestart_) break;
             bool fresh = resultRing_.waitConsume(redrawIdle ? 5 : 50);
             if (!fresh) {
                 if (stop_) break;
@@ -466,6 +843,7 @@ private:
             drawScene(quad, last, imageW, imageH, t0);
             const int64_t t1 = monotonicUs();
             counters_.draw.add(t1 - t0);
+            windows_[kStageDraw].add(t1, t1 - t0);
             if (auto s = display_->present(); !s) {
                 log(LogLevel::Error, "%s", s.error().c_str());
                 fatal_ = true;
@@ -473,8 +851,10 @@ private:
             }
             const int64_t t2 = monotonicUs();
             counters_.present.add(t2 - t1);
+            windows_[kStagePresent].add(t2, t2 - t1);
             if (fresh) {
                 counters_.latency.add(t2 - captureUs);
+                windows_[kStageCaptureToPresent].add(t2, t2 - captureUs);
                 counters_.rendered.fetch_add(1);
             }
         }
@@ -505,17 +885,20 @@ private:
         for (int i = 0; i < kFeatureCount; ++i) input.dv[i] = result.features[i].dv;
         input.timeS = static_cast<double>(nowUs) * 1e-6;
         avatar_->draw(input, 0, 0, w, h);
-        if (config_.display.inset) {
-            const int iw = static_cast<int>(w * config_.display.insetScale);
+        if (renderDisplay_.inset) {
+            const int iw = static_cast<int>(w * renderDisplay_.insetScale);
             const int ih = iw * imageH / imageW;
             const int margin = std::max(4, w / 80);
             quad.draw(w - iw - margin, margin, iw, ih, /*mirror=*/true);
         }
     }
 
-    const Config& config_;
+    Config config_;  // the running configuration: the main thread's (each thread has its copy)
     const RunLimits& limits_;
     const std::atomic<bool>& externalStop_;
+    const Reload& reload_;
+    CameraSection captureCfg_;      // the capture thread's
+    DisplaySection renderDisplay_;  // the render thread's (changed only while it is stopped)
 
     std::unique_ptr<hal::Camera> camera_;
     std::unique_ptr<hal::Display> display_;
@@ -528,6 +911,32 @@ private:
     Notifier notifier_;
     Counters counters_;
     long lastProcessed_ = 0, lastRendered_ = 0;
+    bool visitorTracked_ = false, everTracked_ = false;  // process thread
+    int64_t trackEndUs_ = 0;
+
+    // The last minute of each stage's timings, and the status file (main thread).
+    int64_t startUs_ = 0;
+    LatencyWindow windows_[kStageCount];
+    LatencyWindow::Scratch scratch_{};
+    std::unique_ptr<StatusFile> statusFile_;
+    char statusText_[8192];
+    bool statusFailing_ = false;
+    int64_t lastStatusUs_ = 0, statusSampleUs_ = 0;
+    long statusCaptured_ = 0, statusProcessed_ = 0, statusRendered_ = 0;
+    int day_ = 0;
+    long visitorsAtMidnight_ = 0;
+    long reloads_ = 0, reloadFailures_ = 0;
+
+    // Handed from the main thread (a reload) to the capture and process threads.
+    std::mutex pendingMutex_;
+    CameraSection pendingCamera_;
+    std::unique_ptr<hal::Camera> pendingCameraDevice_;
+    std::unique_ptr<vision::Tracker> pendingTracker_;
+    std::atomic<bool> cameraPending_{false}, trackerPending_{false}, trackerRetired_{false};
+    std::atomic<double> cameraFocalPx_{0};
+    std::vector<std::unique_ptr<hal::Camera>> retiredCameras_;  // capture thread; see drainFrames()
+    std::atomic<uint64_t> cameraGen_{0}, processFlushedGen_{0}, renderSeenGen_{0};
+    std::atomic<bool> drawable_{false}, renderActive_{false}, renderRestart_{false};
 
     LatestRing<CaptureSlot> captureRing_;
     LatestRing<ResultSlot> resultRing_;
@@ -545,9 +954,11 @@ private:
 
 }  // namespace
 
-int runMirror(const Config& config, const RunLimits& limits, const std::atomic<bool>& stop) {
-    Pipeline pipeline(config, limits, stop);
-    return pipeline.run();
+int runMirror(const Config& config, const RunLimits& limits, const std::atomic<bool>& stop,
+              const Reload& reload) {
+    // On the heap: the latency windows are a few hundred KiB.
+    auto pipeline = std::make_unique<Pipeline>(config, limits, stop, reload);
+    return pipeline->run();
 }
 
 }  // namespace am::app

@@ -8,7 +8,7 @@ namespace am::app {
 const char* usageText() {
     return "usage: avatar-mirror [--config FILE] [--camera URI] [--display URI] [--button URI]\n"
            "                     [--frames N] [--track-csv FILE] [--truth-csv FILE]\n"
-           "                     [--print-config]\n"
+           "                     [--print-config] [--status]\n"
            "\n"
            "  --config FILE     configuration (default: " AM_INSTALL_CONFIG
            " if present, else built-in)\n"
@@ -21,7 +21,11 @@ const char* usageText() {
            "  --truth-csv FILE  synthetic camera: write the exact pose and feature points of\n"
            "                    each delivered frame, in the --track-csv columns\n"
            "  --print-config    print the effective configuration and exit\n"
-           "  --help, --version\n";
+           "  --status          print the running mirror's status file ([log] status of the\n"
+           "                    configuration) and exit: 1 when missing or stale\n"
+           "  --help, --version\n"
+           "\n"
+           "SIGHUP reloads the configuration file; SIGINT and SIGTERM stop.\n";
 }
 
 Result<Options> parseOptions(int argc, const char* const* argv) {
@@ -63,6 +67,7 @@ Result<Options> parseOptions(int argc, const char* const* argv) {
                 return fail("option --frames: '" + *v + "' is not a positive integer");
             o.frames = n;
         } else if (arg == "--print-config" && !inlineValue) o.printConfig = true;
+        else if (arg == "--status" && !inlineValue) o.status = true;
         else if ((arg == "--help" || arg == "-h") && !inlineValue) o.help = true;
         else if (arg == "--version" && !inlineValue) o.version = true;
         else return fail("unknown option '" + std::string(argv[i]) + "' (see --help)");

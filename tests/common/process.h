@@ -75,4 +75,68 @@ inline ProcessResult runProcess(const std::vector<std::string>& argv, int timeou
     return r;
 }
 
+// A program left running in the background (to send it signals), its stdout and stderr
+// going to files. The destructor kills it if it is still running.
+class BackgroundProcess {
+public:
+    BackgroundProcess(const std::vector<std::string>& argv, const std::string& outPath,
+                      const std::string& errPath) {
+        pid_ = fork();
+        if (pid_ == 0) {
+            const int out = open(outPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            const int err = open(errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            const int devnull = open("/dev/null", O_RDONLY);
+            dup2(out, 1);
+            dup2(err, 2);
+            dup2(devnull, 0);
+            std::vector<char*> args;
+            for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+            args.push_back(nullptr);
+            execv(args[0], args.data());
+            _exit(127);
+        }
+    }
+    BackgroundProcess(const BackgroundProcess&) = delete;
+    BackgroundProcess& operator=(const BackgroundProcess&) = delete;
+    ~BackgroundProcess() {
+        if (pid_ > 0 && exitCode_ == kRunning) {
+            kill(pid_, SIGKILL);
+            waitpid(pid_, nullptr, 0);
+        }
+    }
+
+    bool started() const { return pid_ > 0; }
+    void signal(int sig) const {
+        if (pid_ > 0) kill(pid_, sig);
+    }
+    // True while the program runs (reaps it when it has ended).
+    bool running() {
+        if (pid_ <= 0 || exitCode_ != kRunning) return false;
+        int status = 0;
+        if (waitpid(pid_, &status, WNOHANG) != pid_) return true;
+        exitCode_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+        return false;
+    }
+    // Waits up to timeoutS for the program to end: its exit code, -1 for a signal, -2 if it
+    // is still running (then it is killed).
+    int wait(int timeoutS) {
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeoutS);
+        while (running()) {
+            if (std::chrono::steady_clock::now() > deadline) {
+                kill(pid_, SIGKILL);
+                waitpid(pid_, nullptr, 0);
+                exitCode_ = -2;
+                return -2;
+            }
+            usleep(20000);
+        }
+        return exitCode_;
+    }
+
+private:
+    static constexpr int kRunning = -100;
+    pid_t pid_ = -1;
+    int exitCode_ = kRunning;
+};
+
 }  // namespace am::test

@@ -17,6 +17,7 @@ struct Options {
     std::optional<std::string> trackCsv;
     std::optional<std::string> truthCsv;  // the synthetic camera's truth, same columns
     bool printConfig = false;
+    bool status = false;  // print the status file ([log] status of the configuration) and exit
     bool help = false;
     bool version = false;
 };
