@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "app/json.h"
+#include "core/image_io.h"
 #include "process.h"
 #include "test_data.h"
 
@@ -205,6 +206,86 @@ TEST(MirrorProcessReload, SighupAppliesAGoodFileAndKeepsTheCamera) {
     const std::string err = readFile(dir + "/err.txt");
     EXPECT_NE(err.find(", camera restarts 1\n"), std::string::npos) << err;
     EXPECT_TRUE(linesWith(err, "error:").empty()) << err;
+}
+
+// The display and the avatar are made again on the render thread when their keys change,
+// while the camera streams on; a camera change with the renderer running waits for the old
+// camera's frames to leave the renderer before freeing it.
+TEST(MirrorProcessReload, RestartsTheDisplayAloneAndThenTheCameraUnderIt) {
+    const std::string dir = test::scratchDir("mirror_reload_display");
+    const std::string config = dir + "/mirror.toml";
+    const std::string statusPath = dir + "/status.json";
+    auto file = [&](const std::string& uri, const char* background) {
+        return "[camera]\nuri = \"file:" + kClip + uri + "\"\n[display]\nuri = \"headless:" + dir +
+               "/out\"\nwidth = 160\nheight = 120\nsnapshot_every = 10\ninset = false\n"
+               "[avatar]\nbackground = " +
+               background +
+               "\n[log]\nstats_every_s = 0\n"
+               "status = \"" +
+               statusPath + "\"\n";
+    };
+    // The top left pixel of the newest snapshot (the last written: a restarted headless
+    // display numbers its snapshots from 0 again): the background.
+    auto corner = [&](int channel) {
+        std::filesystem::path newest;
+        std::filesystem::file_time_type newestTime{};
+        std::error_code ec;
+        for (const auto& entry : std::filesystem::directory_iterator(dir + "/out", ec)) {
+            if (entry.path().extension() != ".png") continue;
+            const auto t = entry.last_write_time(ec);
+            if (!ec && (newest.empty() || t > newestTime)) {
+                newest = entry.path();
+                newestTime = t;
+            }
+        }
+        if (newest.empty()) return -1;
+        auto image = loadRgb(newest.string());
+        return image ? image->row(1)[3 + channel] : -1;
+    };
+    writeFile(config, file("?loop=1", "[1.0, 0.0, 0.0]"));
+    test::BackgroundProcess mirror({AM_MIRROR_EXE, "--config", config}, dir + "/out.txt",
+                                   dir + "/err.txt");
+    ASSERT_TRUE(mirror.started());
+    ASSERT_TRUE(waitFor([&] { return number(status(statusPath), "frames.rendered") > 20; }, 120))
+        << readFile(dir + "/err.txt");
+    EXPECT_GT(corner(0), 240) << "red";
+
+    // The background: display and avatar again, the camera untouched. A headless display
+    // starts a new out.y4m, numbering its snapshots from 0 again.
+    writeFile(config, file("?loop=1", "[0.0, 0.0, 1.0]"));
+    mirror.signal(SIGHUP);
+    ASSERT_TRUE(waitFor([&] { return number(status(statusPath), "config.reloads") == 1; }, 60));
+    ASSERT_TRUE(waitFor([&] { return corner(2) > 240 && corner(0) < 15; }, 60))
+        << "the new background is drawn\n"
+        << readFile(dir + "/err.txt");
+    {
+        const std::string err = readFile(dir + "/err.txt");
+        const auto reloaded = linesWith(err, "reloaded:");
+        ASSERT_EQ(reloaded.size(), 1u) << err;
+        EXPECT_NE(reloaded[0].find("avatar.background changed; restarting display"),
+                  std::string::npos)
+            << reloaded[0];
+        EXPECT_EQ(linesWith(err, "display headless:").size(), 2u) << err;
+        EXPECT_EQ(number(status(statusPath), "camera.restarts"), 0);
+    }
+
+    // The camera under a running renderer.
+    writeFile(config, file("?loop=1&fps=20", "[0.0, 0.0, 1.0]"));
+    mirror.signal(SIGHUP);
+    ASSERT_TRUE(waitFor([&] { return number(status(statusPath), "camera.restarts") == 1; }, 60))
+        << readFile(dir + "/err.txt");
+    const double rendered = number(status(statusPath), "frames.rendered");
+    ASSERT_TRUE(
+        waitFor([&] { return number(status(statusPath), "frames.rendered") > rendered + 5; }, 60))
+        << "frames of the new camera are drawn\n"
+        << readFile(dir + "/err.txt");
+    mirror.signal(SIGTERM);
+    EXPECT_EQ(mirror.wait(60), 0) << readFile(dir + "/err.txt");
+    const std::string err = readFile(dir + "/err.txt");
+    EXPECT_TRUE(linesWith(err, "did not come back").empty()) << "the old camera was freed\n" << err;
+    EXPECT_TRUE(linesWith(err, "error:").empty()) << err;
+    EXPECT_EQ(linesWith(err, "display headless:").size(), 2u)
+        << "the display was not restarted again";
 }
 
 // The status file while the mirror runs: every read of it is one whole JSON object (it is
