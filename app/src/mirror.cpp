@@ -321,8 +321,12 @@ private:
     // --- configuration reload (main thread) ------------------------------------------------
 
     void applyReload() {
-        const char* path = reload_.path.empty() ? "(none)" : reload_.path.c_str();
         if (!reload_.load) return;
+        if (reload_.path.empty()) {
+            log(LogLevel::Info, "reload: no configuration file (built-in defaults): nothing to read");
+            return;
+        }
+        const char* path = reload_.path.c_str();
         auto loaded = reload_.load();
         if (!loaded) {
             ++reloadFailures_;
