@@ -11,6 +11,7 @@
 
 #include "alloc_counter.h"
 #include "cylinder_scene.h"
+#include "jacobian.h"
 #include "vision/feature_tracker.h"
 #include "vision/head_pose.h"
 
@@ -127,7 +128,8 @@ TEST(FeatureTracker, StabilisationTakesOutWhatThePoseMissed) {
         const Vec3& v = features.neutral()[static_cast<size_t>(f)];
         const double z = head.pose().toCamera(v).z();
         const Vec3 removed = features.correctionT() + features.correctionW().cross(v);
-        EXPECT_NEAR(removed.x(), 2.0 * z / kF, 0.05 * 2.0 * z / kF) << kFeatureNames[static_cast<size_t>(f)];
+        EXPECT_NEAR(removed.x(), 2.0 * z / kF, 0.05 * 2.0 * z / kF)
+            << kFeatureNames[static_cast<size_t>(f)];
         EXPECT_NEAR(removed.y(), 0.0, 0.05 * 2.0 * z / kF) << kFeatureNames[static_cast<size_t>(f)];
     }
 }
@@ -140,7 +142,8 @@ TEST(FeatureTracker, LightChangeIsNotMotion) {
     Scene a(frontal());
     GrayImage darker = a.image;
     for (int y = 0; y < darker.height(); ++y)
-        for (int x = 0; x < darker.width(); ++x) darker(x, y) = static_cast<uint8_t>(std::lround(a.image(x, y) * 0.6));
+        for (int x = 0; x < darker.width(); ++x)
+            darker(x, y) = static_cast<uint8_t>(std::lround(a.image(x, y) * 0.6));
     Scene b(darker);
     struct Outcome {
         double gain = 0, worstDv = 0;
@@ -163,8 +166,10 @@ TEST(FeatureTracker, LightChangeIsNotMotion) {
         return o;
     };
     const Outcome matched = run(true), raw = run(false);
-    std::printf("light to 60 %%: gain %.3f; matched: %d of 17 re-found, worst |dv| %.3f mm; unmatched: %d re-found\n",
-                matched.gain, matched.refound, matched.worstDv, raw.refound);
+    std::printf(
+        "light to 60 %%: gain %.3f; matched: %d of 17 re-found, worst |dv| %.3f mm; unmatched: %d "
+        "re-found\n",
+        matched.gain, matched.refound, matched.worstDv, raw.refound);
     EXPECT_NEAR(matched.gain, 0.6, 0.01);
     EXPECT_EQ(matched.refound, 0);
     EXPECT_LT(matched.worstDv, 0.3);
@@ -180,7 +185,8 @@ TEST(FeatureTracker, UntrackablePointIsRefoundWithLowConfidence) {
     Scene b(frontal());
     const Eigen::Vector2f nose = a.points[static_cast<size_t>(Feature::NoseTip)];
     for (int y = -9; y <= 9; ++y)
-        for (int x = -9; x <= 9; ++x) b.image(static_cast<int>(nose.x()) + x, static_cast<int>(nose.y()) + y) = 128;
+        for (int x = -9; x <= 9; ++x)
+            b.image(static_cast<int>(nose.x()) + x, static_cast<int>(nose.y()) + y) = 128;
     b.rebuild();
     HeadPoseTracker head(headParams());
     ASSERT_TRUE(head.init(a.pyramid, a.box));
@@ -216,7 +222,8 @@ TEST(FeatureTracker, RefusesBadStarts) {
     ASSERT_FALSE(s);
     EXPECT_EQ(s.error(), "features: a feature point lies outside the picture");
     auto together = a.points;
-    together[static_cast<size_t>(Feature::LEyeOuter)] = together[static_cast<size_t>(Feature::REyeOuter)];
+    together[static_cast<size_t>(Feature::LEyeOuter)] =
+        together[static_cast<size_t>(Feature::REyeOuter)];
     s = features.init(a.pyramid, head, together);
     ASSERT_FALSE(s);
     EXPECT_EQ(s.error(), "features: the eye corners are too close together");
@@ -241,15 +248,16 @@ TEST(FeatureTracker, TrackingAllocatesNothing) {
     for (int n = 0; n < 6; ++n) {
         const bool toA = n % 2 == 0;
         ASSERT_TRUE(head.track(toA ? a.pyramid : b.pyramid).tracked);
-        features.track(toA ? b.pyramid : a.pyramid, toA ? a.pyramid : b.pyramid, head, 1.0 / 30, out);
+        features.track(toA ? b.pyramid : a.pyramid, toA ? a.pyramid : b.pyramid, head, 1.0 / 30,
+                       out);
     }
     EXPECT_EQ(test::allocations() - before, 0);
 }
 
 // The One Euro filter: white noise of 0.1 mm on a still point (what LK's sub-pixel noise
 // amounts to) is cut to under half (the 1 Hz cutoff at 30 Hz alone would keep 0.31 of it;
-// the noise's own speed opens the cutoff a little), and a step is followed within a few frames once the speed term
-// opens the cutoff; without it (beta 0) the same step takes several times longer.
+// the noise's own speed opens the cutoff a little), and a step is followed within a few frames once
+// the speed term opens the cutoff; without it (beta 0) the same step takes several times longer.
 TEST(OneEuroFilter, RemovesJitterAndFollowsSteps) {
     const OneEuroParams p{1.0, 0.3, 1.0};
     std::mt19937 rng(3);
@@ -281,6 +289,20 @@ TEST(OneEuroFilter, RemovesJitterAndFollowsSteps) {
     OneEuroFilter3 h;
     EXPECT_EQ(h.filter(Vec3(1, 2, 3), 1.0 / 30, p), Vec3(1, 2, 3));
     EXPECT_EQ(h.filter(Vec3(4, 5, 6), 0.0, p), Vec3(4, 5, 6));
+}
+
+// The stabilisation's least-squares rows are the Jacobian of the image-plane motion of a
+// stable point under the small rigid motion (t_x, t_y, w_x, w_y, w_z): x and y of t + w x v0.
+TEST(FeatureTracker, StabilisationRowsMatchCentralDifferences) {
+    for (const Vec3& v0 : {Vec3(-45, -38, -47), Vec3(0, -7, -91), Vec3(19, -37, -53)}) {
+        test::expectJacobianNear(
+            "stabilisation", FeatureTracker::stabilisationRows(v0),
+            [&](const Eigen::VectorXd& x) -> Eigen::VectorXd {
+                const Vec3 t(x(0), x(1), 0), w(x(2), x(3), x(4));
+                return (t + w.cross(v0)).head<2>();
+            },
+            Eigen::VectorXd::Zero(5));
+    }
 }
 
 }  // namespace

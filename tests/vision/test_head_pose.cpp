@@ -4,12 +4,15 @@
 // synthetic camera build on it.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <random>
+#include <string>
 
 #include "alloc_counter.h"
 #include "cylinder_scene.h"
+#include "jacobian.h"
 #include "vision/head_pose.h"
 
 namespace am::vision {
@@ -20,7 +23,9 @@ constexpr double kDeg = M_PI / 180.0;
 constexpr int kW = 320, kH = 240;
 constexpr double kF = 300, kR = 80;
 using test::Scene;
-GrayImage render(const Scene& s) { return test::renderCylinder(s, kW, kH, kF, kR); }
+GrayImage render(const Scene& s) {
+    return test::renderCylinder(s, kW, kH, kF, kR);
+}
 
 Pyramid pyramidOf(const GrayImage& image) {
     Pyramid p;
@@ -55,18 +60,35 @@ HeadPoseParams params() {
 
 TEST(HeadPose, JacobianMatchesCentralDifferences) {
     const Vec3 X(23, -41, 612);
-    const Mat26 J = HeadPoseTracker::projectionJacobian(X, kF);
-    Mat26 numeric;
-    const double h = 1e-6;
-    for (int j = 0; j < 6; ++j) {
-        Vec6 mu = Vec6::Zero();
-        mu[j] = h;
-        const Eigen::Vector2d plus = HeadPoseTracker::project(HeadPoseTracker::applyTwist(mu, X), kF, 0, 0);
-        mu[j] = -h;
-        const Eigen::Vector2d minus = HeadPoseTracker::project(HeadPoseTracker::applyTwist(mu, X), kF, 0, 0);
-        numeric.col(j) = (plus - minus) / (2 * h);
+    test::expectJacobianNear(
+        "projection", HeadPoseTracker::projectionJacobian(X, kF),
+        [&](const Eigen::VectorXd& mu) -> Eigen::VectorXd {
+            return HeadPoseTracker::project(HeadPoseTracker::applyTwist(mu, X), kF, 0, 0);
+        },
+        Vec6::Zero());
+}
+
+// The row the registration loop builds per template point: the derivative of the image
+// intensity at the moved point's projection. On an image whose intensity is linear,
+// I(u, v) = gx u + gy v, that derivative is exact, so the row must match the differences of
+// I(project(applyTwist(mu, X))) at several points and gradients.
+TEST(HeadPose, IntensityJacobianMatchesCentralDifferences) {
+    const std::array<Vec3, 3> points = {Vec3(23, -41, 612), Vec3(-60, 15, 480), Vec3(5, 70, 900)};
+    const std::array<Eigen::Vector2d, 3> gradients = {
+        Eigen::Vector2d(3.5, -1.25), Eigen::Vector2d(-2, 0.5), Eigen::Vector2d(0.1, 4)};
+    for (size_t i = 0; i < points.size(); ++i) {
+        const Vec3& X = points[i];
+        const Eigen::Vector2d& g = gradients[i];
+        test::expectJacobianNear(
+            "intensity at point " + std::to_string(i),
+            HeadPoseTracker::intensityJacobian(X, g.x(), g.y(), kF).transpose(),
+            [&](const Eigen::VectorXd& mu) -> Eigen::VectorXd {
+                const Eigen::Vector2d uv =
+                    HeadPoseTracker::project(HeadPoseTracker::applyTwist(mu, X), kF, 0, 0);
+                return Eigen::VectorXd::Constant(1, g.dot(uv));
+            },
+            Vec6::Zero());
     }
-    EXPECT_LT((J - numeric).norm(), 1e-5 * J.norm()) << J << "\n\n" << numeric;
 }
 
 TEST(HeadPose, ComposeKeepsRotationsOrthonormal) {
@@ -91,7 +113,8 @@ TEST(HeadPose, OneFrameRecoversAKnownMotion) {
     // Relative motion from frame a to b, as the tracker sees it (its own T0 estimate aside).
     const Mat3 dTrue = b.pose.R * a.pose.R.transpose();
     const Mat3 dEst = tracker.pose().R;  // started at R = I
-    const double errDeg = std::acos(std::clamp(((dTrue.transpose() * dEst).trace() - 1) / 2, -1.0, 1.0)) / kDeg;
+    const double errDeg =
+        std::acos(std::clamp(((dTrue.transpose() * dEst).trace() - 1) / 2, -1.0, 1.0)) / kDeg;
     EXPECT_LT(errDeg, 0.3);
     const EulerDeg e = tracker.pose().euler();
     EXPECT_NEAR(e.yaw, 3.0, 0.3);
@@ -160,10 +183,13 @@ TEST(HeadPose, FollowsTurnsOfFortyFiveDegreesAndNods) {
     const SequenceError e = runSequence(frames, [&](int i) {
         const double t = static_cast<double>(i) / (frames - 1);
         return Scene{poseAt(45 * std::sin(2 * M_PI * t), 20 * std::sin(4 * M_PI * t),
-                            10 * std::sin(2 * M_PI * t), T0 + Vec3(20 * std::sin(2 * M_PI * t), 0, 0))};
+                            10 * std::sin(2 * M_PI * t),
+                            T0 + Vec3(20 * std::sin(2 * M_PI * t), 0, 0))};
     });
-    std::printf("yaw +-45, pitch +-20, roll +-10: MAE yaw %.2f pitch %.2f roll %.2f deg; first/last "
-                "tenth %.2f/%.2f deg\n", e.yaw, e.pitch, e.roll, e.firstTenth, e.lastTenth);
+    std::printf(
+        "yaw +-45, pitch +-20, roll +-10: MAE yaw %.2f pitch %.2f roll %.2f deg; first/last "
+        "tenth %.2f/%.2f deg\n",
+        e.yaw, e.pitch, e.roll, e.firstTenth, e.lastTenth);
     EXPECT_EQ(e.lost, 0);
     EXPECT_LT(e.yaw, 1.5);
     EXPECT_LT(e.pitch, 1.5);
@@ -177,12 +203,15 @@ TEST(HeadPose, DoesNotDrift) {
     const int frames = 120, still = frames / 10;
     const Vec3 T0(0, 0, 480);
     const SequenceError e = runSequence(frames, [&](int i) {
-        const double t = std::clamp(static_cast<double>(i - still) / (frames - 2 * still), 0.0, 1.0);
+        const double t =
+            std::clamp(static_cast<double>(i - still) / (frames - 2 * still), 0.0, 1.0);
         return Scene{poseAt(40 * std::sin(4 * M_PI * t), 15 * std::sin(6 * M_PI * t),
                             8 * std::sin(2 * M_PI * t), T0)};
     });
-    std::printf("drift: first tenth %.3f deg, last tenth %.3f deg (MAE yaw %.2f pitch %.2f roll "
-                "%.2f)\n", e.firstTenth, e.lastTenth, e.yaw, e.pitch, e.roll);
+    std::printf(
+        "drift: first tenth %.3f deg, last tenth %.3f deg (MAE yaw %.2f pitch %.2f roll "
+        "%.2f)\n",
+        e.firstTenth, e.lastTenth, e.yaw, e.pitch, e.roll);
     EXPECT_EQ(e.lost, 0);
     EXPECT_LE(e.lastTenth, e.firstTenth + 0.1);
 }
@@ -213,7 +242,8 @@ TEST(HeadPose, ReportsLostWhenTheFaceIsCoveredOrGone) {
     std::mt19937 rng(5);
     const Box box = boxFor(T0);
     for (int y = box.y; y < box.y + box.h; ++y)
-        for (int x = box.x; x < box.x + box.w; ++x) covered(x, y) = static_cast<uint8_t>(rng() & 0xff);
+        for (int x = box.x; x < box.x + box.w; ++x)
+            covered(x, y) = static_cast<uint8_t>(rng() & 0xff);
     const PoseUpdate u = tracker.track(pyramidOf(covered));
     EXPECT_FALSE(u.tracked);
     EXPECT_NE(u.reason, LostReason::None);

@@ -1,9 +1,8 @@
 #include "vision/feature_tracker.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Cholesky>
 
 namespace am::vision {
 namespace {
@@ -36,10 +35,22 @@ constexpr std::array<double, kFeatureCount> kFeatureDepth = {
 // trusted: its texture is foreshortened or gone behind the face's curve, and LK follows
 // whatever is left.
 constexpr std::array<std::array<double, 3>, kFeatureCount> kFeatureNormal = {{
-    {-0.38, 0.34, -0.86}, {-0.45, -0.07, -0.89}, {-0.12, 0.38, -0.92}, {-0.18, 0.02, -0.98},
-    {0.38, 0.34, -0.86},  {0.45, -0.07, -0.89},  {0.12, 0.38, -0.92},  {0.18, 0.02, -0.98},
-    {-0.88, -0.06, -0.48}, {-0.11, -0.08, -0.99}, {0.88, -0.06, -0.48}, {0.11, -0.08, -0.99},
-    {-0.19, 0.21, -0.96}, {0.19, 0.21, -0.96},   {0.00, 0.13, -0.99},  {0.00, 0.42, -0.91},
+    {-0.38, 0.34, -0.86},
+    {-0.45, -0.07, -0.89},
+    {-0.12, 0.38, -0.92},
+    {-0.18, 0.02, -0.98},
+    {0.38, 0.34, -0.86},
+    {0.45, -0.07, -0.89},
+    {0.12, 0.38, -0.92},
+    {0.18, 0.02, -0.98},
+    {-0.88, -0.06, -0.48},
+    {-0.11, -0.08, -0.99},
+    {0.88, -0.06, -0.48},
+    {0.11, -0.08, -0.99},
+    {-0.19, 0.21, -0.96},
+    {0.19, 0.21, -0.96},
+    {0.00, 0.13, -0.99},
+    {0.00, 0.42, -0.91},
     {0.00, -0.15, -0.99},
 }};
 
@@ -55,11 +66,23 @@ constexpr std::array<double, kFeatureCount> kMaxDv = {
 
 // The points each feature is re-found from when it is lost: its own group.
 constexpr std::array<std::array<int8_t, 4>, kFeatureCount> kNeighbours = {{
-    {1, 2, 3, -1}, {0, 2, 3, -1}, {0, 1, 3, -1}, {0, 1, 2, -1},      // right eye
-    {5, 6, 7, -1}, {4, 6, 7, -1}, {4, 5, 7, -1}, {4, 5, 6, -1},      // left eye
-    {9, -1, -1, -1}, {8, -1, -1, -1}, {11, -1, -1, -1}, {10, -1, -1, -1},  // brows
-    {13, 14, 15, -1}, {12, 14, 15, -1}, {12, 13, 15, -1}, {12, 13, 14, -1},  // mouth
-    {-1, -1, -1, -1},                                                   // nose tip
+    {1, 2, 3, -1},
+    {0, 2, 3, -1},
+    {0, 1, 3, -1},
+    {0, 1, 2, -1},  // right eye
+    {5, 6, 7, -1},
+    {4, 6, 7, -1},
+    {4, 5, 7, -1},
+    {4, 5, 6, -1},  // left eye
+    {9, -1, -1, -1},
+    {8, -1, -1, -1},
+    {11, -1, -1, -1},
+    {10, -1, -1, -1},  // brows
+    {13, 14, 15, -1},
+    {12, 14, 15, -1},
+    {12, 13, 15, -1},
+    {12, 13, 14, -1},  // mouth
+    {-1, -1, -1, -1},  // nose tip
 }};
 
 // The stabilisation corrects the head pose by at most this rotation.
@@ -97,7 +120,8 @@ Vec3 OneEuroFilter3::filter(const Vec3& x, double dtS, const OneEuroParams& p) {
     return x_;
 }
 
-FeatureTracker::FeatureTracker(const FeatureTrackerParams& params) : params_(params), lk_(params.lk) {}
+FeatureTracker::FeatureTracker(const FeatureTrackerParams& params)
+    : params_(params), lk_(params.lk) {}
 
 Status FeatureTracker::init(const Pyramid& frame, const HeadPoseTracker& head,
                             const std::array<Eigen::Vector2f, kFeatureCount>& points) {
@@ -107,7 +131,8 @@ Status FeatureTracker::init(const Pyramid& frame, const HeadPoseTracker& head,
     const Pose& pose = head.pose();
     const double f = head.params().focalPx;
     const auto& p = points;
-    const double eyePx = (p[static_cast<int>(Feature::LEyeOuter)] - p[static_cast<int>(Feature::REyeOuter)]).norm();
+    const double eyePx =
+        (p[static_cast<int>(Feature::LEyeOuter)] - p[static_cast<int>(Feature::REyeOuter)]).norm();
     if (!(eyePx >= 4)) return fail("features: the eye corners are too close together");
     for (const auto& q : p)
         if (!(q.x() >= 0 && q.y() >= 0 && q.x() <= w - 1 && q.y() <= h - 1))
@@ -115,7 +140,8 @@ Status FeatureTracker::init(const Pyramid& frame, const HeadPoseTracker& head,
 
     // The front of the head model (the cylinder's nearest point to the camera, on the face's
     // axis) sets the face's depth; the outer-eye distance at that depth sets its scale.
-    const Vec3 frontCam = pose.toCamera(Vec3(0, 0, -head.params().radiusMm * head.params().depthRatio));
+    const Vec3 frontCam =
+        pose.toCamera(Vec3(0, 0, -head.params().radiusMm * head.params().depthRatio));
     const double frontZ = frontCam.z();
     if (!(frontZ > 1)) return fail("features: the head model is behind the camera");
     eyeDistMm_ = eyePx * frontZ / f;
@@ -133,7 +159,8 @@ Status FeatureTracker::init(const Pyramid& frame, const HeadPoseTracker& head,
 
     // The LK window follows the face's size in the picture.
     LkParams lk = params_.lk;
-    lk.windowSize = std::clamp(static_cast<int>(std::lround(params_.windowShare * eyePx)) | 1, 7, 31);
+    lk.windowSize =
+        std::clamp(static_cast<int>(std::lround(params_.windowShare * eyePx)) | 1, 7, 31);
     lk.maxLevel = std::min(lk.maxLevel, frame.levels() - 1);
     if (Status s = lk_.setParams(lk); !s) return fail("features: " + s.error());
     if (params_.anchorNearDeg > 0 || params_.matchBrightness) {
@@ -143,8 +170,10 @@ Status FeatureTracker::init(const Pyramid& frame, const HeadPoseTracker& head,
         anchorPose_ = pose;
         if (params_.matchBrightness) {
             // The first frame is its own match; the buffers are made here, not per frame.
-            if (Status s = matched_[0].build(frame.level(0), pp); !s) return fail("features: " + s.error());
-            if (Status s = matched_[1].build(frame.level(0), pp); !s) return fail("features: " + s.error());
+            if (Status s = matched_[0].build(frame.level(0), pp); !s)
+                return fail("features: " + s.error());
+            if (Status s = matched_[1].build(frame.level(0), pp); !s)
+                return fail("features: " + s.error());
             matchedCur_ = 0;
             lastMatched_ = false;
             if (scaled_.width() != w || scaled_.height() != h) scaled_ = GrayImage(w, h);
@@ -172,8 +201,8 @@ bool FeatureTracker::visible(int i, const Pose& pose) const {
     return normal.dot(toCamera) >= std::cos(params_.maxViewAngleDeg * kDeg);
 }
 
-bool FeatureTracker::displacement(int i, const HeadPoseTracker& head, const Eigen::Vector2f& uv, int width,
-                                  int height, Vec3& dv) const {
+bool FeatureTracker::displacement(int i, const HeadPoseTracker& head, const Eigen::Vector2f& uv,
+                                  int width, int height, Vec3& dv) const {
     // The ray (camera frame, through the origin) against the plane through v_0 whose normal
     // is the head's z axis, both placed by the current pose.
     const Pose& pose = head.pose();
@@ -192,21 +221,29 @@ bool FeatureTracker::displacement(int i, const HeadPoseTracker& head, const Eige
 // The points that an expression hardly moves (the eye corners and the nose tip) move with
 // the skull: their dv is what the head pose got wrong, a small rigid motion. Its least-
 // squares estimate, dv_i = t + w x v0_i in x and y (five unknowns: t_x, t_y, w), is taken
-// out of every point found (the re-found ones take theirs from these). The stable points' depths differ (the nose stands 0.5 eye distances
-// in front of the eye corners), which is what separates a small turn from a shift.
-void FeatureTracker::stabilise(const std::array<bool, kFeatureCount>& ok, std::array<Vec3, kFeatureCount>& dv) {
-    constexpr std::array<Feature, 5> stable = {Feature::REyeOuter, Feature::REyeInner, Feature::LEyeOuter,
-                                               Feature::LEyeInner, Feature::NoseTip};
+// out of every point found (the re-found ones take theirs from these). The stable points' depths
+// differ (the nose stands 0.5 eye distances in front of the eye corners), which is what separates a
+// small turn from a shift.
+Eigen::Matrix<double, 2, 5> FeatureTracker::stabilisationRows(const Vec3& v) {
+    // (w x v)_x = w_y v_z - w_z v_y,  (w x v)_y = w_z v_x - w_x v_z.
+    Eigen::Matrix<double, 2, 5> rows;
+    rows << 1, 0, 0, v.z(), -v.y(),  //
+        0, 1, -v.z(), 0, v.x();
+    return rows;
+}
+
+void FeatureTracker::stabilise(const std::array<bool, kFeatureCount>& ok,
+                               std::array<Vec3, kFeatureCount>& dv) {
+    constexpr std::array<Feature, 5> stable = {Feature::REyeOuter, Feature::REyeInner,
+                                               Feature::LEyeOuter, Feature::LEyeInner,
+                                               Feature::NoseTip};
     Eigen::Matrix<double, 10, 5> A = Eigen::Matrix<double, 10, 5>::Zero();
     Eigen::Matrix<double, 10, 1> b = Eigen::Matrix<double, 10, 1>::Zero();
     int n = 0;
     for (const Feature f : stable) {
         const size_t k = static_cast<size_t>(f);
         if (!ok[k]) continue;
-        const Vec3& v = v0_[k];
-        // (w x v)_x = w_y v_z - w_z v_y,  (w x v)_y = w_z v_x - w_x v_z;  unknowns t_x t_y w_x w_y w_z
-        A.row(2 * n) << 1, 0, 0, v.z(), -v.y();
-        A.row(2 * n + 1) << 0, 1, -v.z(), 0, v.x();
+        A.middleRows<2>(2 * n) = stabilisationRows(v0_[k]);
         b(2 * n) = dv[k].x();
         b(2 * n + 1) = dv[k].y();
         ++n;
@@ -235,9 +272,9 @@ void FeatureTracker::stabilise(const std::array<bool, kFeatureCount>& ok, std::a
 // between the eyes and below the mouth) is hardly changed by its texture moving, by an eye
 // closing or a mouth opening; a wrong gain would bias LK as a light change does.
 double FeatureTracker::estimateGain(GrayView next) const {
-    constexpr std::array<Feature, 7> corners = {Feature::REyeOuter, Feature::LEyeOuter, Feature::REyeInner,
-                                                Feature::LEyeInner, Feature::MouthRight, Feature::MouthLeft,
-                                                Feature::LipBottom};
+    constexpr std::array<Feature, 7> corners = {
+        Feature::REyeOuter,  Feature::LEyeOuter, Feature::REyeInner, Feature::LEyeInner,
+        Feature::MouthRight, Feature::MouthLeft, Feature::LipBottom};
     auto boxMean = [&](GrayView g, const std::array<Eigen::Vector2f, kFeatureCount>& pts) {
         float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;
         for (const Feature f : corners) {
@@ -245,8 +282,10 @@ double FeatureTracker::estimateGain(GrayView next) const {
             x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y());
             x1 = std::max(x1, p.x()), y1 = std::max(y1, p.y());
         }
-        const int ax = std::clamp(static_cast<int>(x0), 0, g.width() - 1), bx = std::clamp(static_cast<int>(x1), 0, g.width() - 1);
-        const int ay = std::clamp(static_cast<int>(y0), 0, g.height() - 1), by = std::clamp(static_cast<int>(y1), 0, g.height() - 1);
+        const int ax = std::clamp(static_cast<int>(x0), 0, g.width() - 1),
+                  bx = std::clamp(static_cast<int>(x1), 0, g.width() - 1);
+        const int ay = std::clamp(static_cast<int>(y0), 0, g.height() - 1),
+                  by = std::clamp(static_cast<int>(y1), 0, g.height() - 1);
         long sum = 0, n = 0;
         for (int y = ay; y <= by; y += 2) {  // every other row: plenty of pixels
             const uint8_t* row = g.row(y);
@@ -260,8 +299,8 @@ double FeatureTracker::estimateGain(GrayView next) const {
     return std::clamp(boxMean(next, nextPts_) / a, 0.25, 4.0);
 }
 
-void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadPoseTracker& head, double dtS,
-                           std::array<FeaturePoint, kFeatureCount>& out) {
+void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadPoseTracker& head,
+                           double dtS, std::array<FeaturePoint, kFeatureCount>& out) {
     if (!initialised_) {
         for (FeaturePoint& o : out) o = FeaturePoint{};
         return;
@@ -269,7 +308,8 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
     const int w = next.level(0).width(), h = next.level(0).height();
     // 1. Prediction: each point's last displacement, placed by the new pose.
     for (int i = 0; i < kFeatureCount; ++i) {
-        const Eigen::Vector2d q = head.projectHead(v0_[static_cast<size_t>(i)] + dv_[static_cast<size_t>(i)], w, h);
+        const Eigen::Vector2d q =
+            head.projectHead(v0_[static_cast<size_t>(i)] + dv_[static_cast<size_t>(i)], w, h);
         nextPts_[static_cast<size_t>(i)] = q.cast<float>();
     }
     // The frames LK compares: as they are, or brightness matched to the first frame.
@@ -286,7 +326,8 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
         if (gain_ != 1.0) {
             std::array<uint8_t, 256> lut;
             for (int v = 0; v < 256; ++v)
-                lut[static_cast<size_t>(v)] = static_cast<uint8_t>(std::clamp(std::lround(v / gain_), 0L, 255L));
+                lut[static_cast<size_t>(v)] =
+                    static_cast<uint8_t>(std::clamp(std::lround(v / gain_), 0L, 255L));
             const GrayView src = next.level(0);
             for (int y = 0; y < h; ++y) {
                 const uint8_t* in = src.row(y);
@@ -339,7 +380,8 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
             flags_[k] = FeatureStatus::Anchored;
             residual_[k] = anchorResidual_[k];
         }
-        if (found && visible(i, head.pose()) && displacement(i, head, q, w, h, dv[k]) && dv[k].norm() <= kMaxDv[k] * params_.maxDvScale * eyeDistMm_) {
+        if (found && visible(i, head.pose()) && displacement(i, head, q, w, h, dv[k]) &&
+            dv[k].norm() <= kMaxDv[k] * params_.maxDvScale * eyeDistMm_) {
             ok[k] = true;
             nextPts_[k] = q;
         }

@@ -38,12 +38,18 @@ double rayCylinder(const Vec3& origin, const Vec3& d, double r, double k) {
 
 const char* toString(LostReason reason) {
     switch (reason) {
-        case LostReason::None: return "none";
-        case LostReason::TooFewPoints: return "too few face points in view";
-        case LostReason::FewInliers: return "too few inlier pixels";
-        case LostReason::LargeResidual: return "large residual";
-        case LostReason::Implausible: return "implausible pose";
-        case LostReason::NoLikeness: return "the face no longer looks like the template";
+        case LostReason::None:
+            return "none";
+        case LostReason::TooFewPoints:
+            return "too few face points in view";
+        case LostReason::FewInliers:
+            return "too few inlier pixels";
+        case LostReason::LargeResidual:
+            return "large residual";
+        case LostReason::Implausible:
+            return "implausible pose";
+        case LostReason::NoLikeness:
+            return "the face no longer looks like the template";
     }
     return "?";
 }
@@ -52,11 +58,9 @@ HeadPoseTracker::HeadPoseTracker(const HeadPoseParams& params) : params_(params)
     params_.levels = std::clamp(params_.levels, 1, 5);
     params_.depthRatio = std::clamp(params_.depthRatio, 1.0, 2.5);
     params_.faceWidthShare = std::clamp(params_.faceWidthShare, 0.5, 2.0);
-    params_.maxKeyframes = std::clamp(params_.maxKeyframes, 1, 32);
     const size_t n = static_cast<size_t>(std::max(params_.maxPoints, 1));
     allocate(current_);
-    keyframes_.resize(static_cast<size_t>(params_.maxKeyframes));
-    for (Template& k : keyframes_) allocate(k);
+    allocate(keyframe_);
     uv_.resize(n);
     sampled_.resize(n);
     gx_.resize(n);
@@ -88,15 +92,6 @@ Vec3 HeadPoseTracker::viewRay(const Eigen::Vector2d& uv, int width, int height) 
     return Vec3((uv.x() - principalX(width)) / f, (uv.y() - principalY(height)) / f, 1.0);
 }
 
-std::optional<Vec3> HeadPoseTracker::backProject(const Eigen::Vector2d& uv, int width, int height) const {
-    const Mat3 Rt = pose_.R.transpose();
-    const Vec3 origin = -(Rt * pose_.T);
-    const Vec3 d = Rt * viewRay(uv, width, height);
-    const double s = rayCylinder(origin, d, params_.radiusMm, params_.depthRatio);
-    if (s <= 0) return std::nullopt;
-    return origin + s * d;
-}
-
 Mat26 HeadPoseTracker::projectionJacobian(const Vec3& X, double f) {
     const double x = X.x(), y = X.y(), z = X.z();
     const double s = f / (z * z);
@@ -104,6 +99,14 @@ Mat26 HeadPoseTracker::projectionJacobian(const Vec3& X, double f) {
     J << -x * y, x * x + z * z, -y * z, z, 0, -x,  //
         -(y * y + z * z), x * y, x * z, 0, z, -y;
     return s * J;
+}
+
+Vec6 HeadPoseTracker::intensityJacobian(const Vec3& Xc, double gx, double gy, double f) {
+    const double x = Xc.x(), y = Xc.y(), z = Xc.z(), iz = 1.0 / z;
+    const double a = gx * f * iz, b = gy * f * iz, c = -(a * x + b * y) * iz;
+    Vec6 J;
+    J << y * c - z * b, z * a - x * c, x * b - y * a, a, b, c;
+    return J;
 }
 
 Vec3 HeadPoseTracker::applyTwist(const Vec6& mu, const Vec3& X) {
@@ -126,12 +129,14 @@ Status HeadPoseTracker::init(const Pyramid& frame, const Box& box) {
     // The mean face's width, so that faceScale() means the same after either init.
     const double widthMm = kMeanFaceSizeMm.x(), mmPerPx = widthMm / box.w, f = params_.focalPx;
     const double u = box.x + box.w * 0.5, v = box.y + box.h * 0.5;
-    const Pose face{Mat3::Identity(), Vec3((u - principalX(image.width())) * mmPerPx,
-                                           (v - principalY(image.height())) * mmPerPx, f * mmPerPx)};
+    const Pose face{Mat3::Identity(),
+                    Vec3((u - principalX(image.width())) * mmPerPx,
+                         (v - principalY(image.height())) * mmPerPx, f * mmPerPx)};
     return init(frame, face, Eigen::Vector2d(widthMm, box.h * mmPerPx));
 }
 
-Status HeadPoseTracker::init(const Pyramid& frame, const Pose& face, const Eigen::Vector2d& faceSizeMm) {
+Status HeadPoseTracker::init(const Pyramid& frame, const Pose& face,
+                             const Eigen::Vector2d& faceSizeMm) {
     if (frame.empty() || !frame.hasGradients())
         return fail("head pose: the pyramid needs gradients (PyramidParams::gradients)");
     if (!(faceSizeMm.minCoeff() > 0) || !face.T.allFinite() || face.T.z() <= 0)
@@ -152,9 +157,8 @@ Status HeadPoseTracker::init(const Pyramid& frame, const Pose& face, const Eigen
     current_.pose = pose_;
     sampleTemplate(frame, current_);
     if (current_.count < 50) return fail("head pose: too few template points on the face");
-    keyframes_[0].pose = pose_;
-    sampleTemplate(frame, keyframes_[0]);
-    keyframeCount_ = 1;
+    keyframe_.pose = pose_;
+    sampleTemplate(frame, keyframe_);
     initialised_ = true;
     return {};
 }
@@ -169,9 +173,11 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
 
     // The image box of the face part of the cylinder at this pose.
     double u0 = image.width(), v0 = image.height(), u1 = 0, v1 = 0;
-    for (double a = -params_.faceHalfAngleDeg; a <= params_.faceHalfAngleDeg; a += params_.faceHalfAngleDeg / 2)
+    for (double a = -params_.faceHalfAngleDeg; a <= params_.faceHalfAngleDeg;
+         a += params_.faceHalfAngleDeg / 2)
         for (const double y : {static_cast<double>(yMinMm_), static_cast<double>(yMaxMm_)}) {
-            const Vec3 Xc = pose.toCamera(Vec3(r * std::sin(a * kDeg), y, -k * r * std::cos(a * kDeg)));
+            const Vec3 Xc =
+                pose.toCamera(Vec3(r * std::sin(a * kDeg), y, -k * r * std::cos(a * kDeg)));
             if (Xc.z() <= 1) continue;
             const Eigen::Vector2d p = project(Xc, f, cx, cy);
             u0 = std::min(u0, p.x());
@@ -186,7 +192,8 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
     t.count = 0;
     if (u1 <= u0 || v1 <= v0) return;
     const double area = (u1 - u0) * (v1 - v0);
-    const double step = std::max<double>(params_.gridStep, std::sqrt(area / params_.maxPoints) * 1.05);
+    const double step =
+        std::max<double>(params_.gridStep, std::sqrt(area / params_.maxPoints) * 1.05);
     const double cosMax = std::cos(params_.maxNormalAngleDeg * kDeg);
     const double cosFace = std::cos(params_.faceHalfAngleDeg * kDeg);
 
@@ -216,7 +223,8 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
             uv[static_cast<size_t>(i)] = project(Xc, fl, cxl, cyl).cast<float>();
         }
         std::vector<uint8_t>& valid = valid_;
-        sampleIntensity(frame.level(level), std::span<const Vec2f>(uv.data(), static_cast<size_t>(t.count)),
+        sampleIntensity(frame.level(level),
+                        std::span<const Vec2f>(uv.data(), static_cast<size_t>(t.count)),
                         std::span<int16_t>(t.intensity[static_cast<size_t>(level)].data(),
                                            static_cast<size_t>(t.count)),
                         std::span<uint8_t>(valid.data(), static_cast<size_t>(t.count)));
@@ -232,7 +240,8 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
     // The points that judge the fit (brightness match, inliers, residual, likeness) are the
     // ones seen within coreNormalAngleDeg: taken over the oblique ones too, which hold the
     // face's outline, a face gone from the picture matched the background at 0.69.
-    const float cosCore = static_cast<float>(std::max(cosMax, std::cos(params_.coreNormalAngleDeg * kDeg)));
+    const float cosCore =
+        static_cast<float>(std::max(cosMax, std::cos(params_.coreNormalAngleDeg * kDeg)));
     const int levels = std::min(params_.levels, frame.levels());
     // The elliptic cylinder's normal at (x, y, z) is along (x, 0, z / k^2).
     const float normalZ = static_cast<float>(1.0 / (params_.depthRatio * params_.depthRatio));
@@ -254,8 +263,9 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
                 const Eigen::Vector3f Xc = Rf * t.points[static_cast<size_t>(k * stride)] + Tf;
                 cam_[static_cast<size_t>(k)] = Xc;
                 const float iz = Xc.z() > 1 ? 1.0f / Xc.z() : 0.0f;
-                uv_[static_cast<size_t>(k)] = iz > 0 ? Eigen::Vector2f(flf * Xc.x() * iz + cxf, flf * Xc.y() * iz + cyf)
-                                                     : Eigen::Vector2f(-1e6f, -1e6f);
+                uv_[static_cast<size_t>(k)] =
+                    iz > 0 ? Eigen::Vector2f(flf * Xc.x() * iz + cxf, flf * Xc.y() * iz + cyf)
+                           : Eigen::Vector2f(-1e6f, -1e6f);
             }
             const auto span = [n](auto& v) { return std::span(v.data(), static_cast<size_t>(n)); };
             sampleIntensityGradients(frame.level(level), frame.gradX(level), frame.gradY(level),
@@ -272,7 +282,8 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
                 if (!valid_[i]) continue;
                 const Eigen::Vector3f& X = t.points[static_cast<size_t>(k * stride)];
                 // The surface normal against the ray.
-                const Eigen::Vector3f normal = Rf * Eigen::Vector3f(X.x(), 0, X.z() * normalZ).normalized();
+                const Eigen::Vector3f normal =
+                    Rf * Eigen::Vector3f(X.x(), 0, X.z() * normalZ).normalized();
                 const Eigen::Vector3f& Xc = cam_[i];
                 const double c = -normal.dot(Xc) / Xc.norm();
                 if (c < cosMax) continue;
@@ -301,14 +312,14 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
                     sampled_[i] - (gain * templ[static_cast<size_t>(k * stride)] + bias));
                 sortScratch_[static_cast<size_t>(m++)] = std::abs(residual_[i]);
             }
-            std::nth_element(sortScratch_.begin(), sortScratch_.begin() + m / 2, sortScratch_.begin() + m);
-            const double sigma = std::max(1.4826 * sortScratch_[static_cast<size_t>(m / 2)], 2.0 * kI32);
+            std::nth_element(sortScratch_.begin(), sortScratch_.begin() + m / 2,
+                             sortScratch_.begin() + m);
+            const double sigma =
+                std::max(1.4826 * sortScratch_[static_cast<size_t>(m / 2)], 2.0 * kI32);
             const double huber = params_.huberSigmas * sigma;
 
-            // The normal equations. Per point, J = [X x q, q] with q = dI/dX, the image
-            // gradient pulled back through the projection: (a, b, -(a x + b y) / z) with
-            // a = gx f / z, b = gy f / z (the same as gx F0 + gy F1 of projectionJacobian,
-            // without forming F). Only H's 21 distinct sums are accumulated.
+            // The normal equations, one intensityJacobian row per point; only H's 21
+            // distinct sums are accumulated.
             double h[21] = {};
             double g6[6] = {};
             double absSum = 0;
@@ -324,10 +335,7 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
                     ++core;
                 }
                 const double w = weight_[i] * (ares <= huber ? 1.0 : huber / ares);
-                const double x = cam_[i].x(), y = cam_[i].y(), z = cam_[i].z();
-                const double iz = 1.0 / z;
-                const double a = gx_[i] * fl * iz, b = gy_[i] * fl * iz, c = -(a * x + b * y) * iz;
-                const double J[6] = {y * c - z * b, z * a - x * c, x * b - y * a, a, b, c};
+                const Vec6 J = intensityJacobian(cam_[i].cast<double>(), gx_[i], gy_[i], fl);
                 int e = 0;
                 for (int p = 0; p < 6; ++p) {
                     const double wj = w * J[p];
@@ -368,29 +376,18 @@ PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {
     Pose pose = pose_;
     PoseUpdate update = registerTemplate(frame, current_, pose);
 
-    // Drift control: against a key frame when the head is back near one; the frontal one
-    // (exact by definition) first when it is near, else the nearest.
-    int nearest = -1;
-    double nearestDeg = 1e9;
-    for (int k = 0; k < keyframeCount_; ++k) {
-        const double a = rotationAngleDeg(pose.R, keyframes_[static_cast<size_t>(k)].pose.R);
-        if (a < nearestDeg) {
-            nearestDeg = a;
-            nearest = k;
-        }
-    }
-    const int key = keyframeCount_ > 0 && rotationAngleDeg(pose.R, keyframes_[0].pose.R) < params_.keyframeNearDeg
-                        ? 0
-                        : nearestDeg < params_.keyframeNearDeg ? nearest : -1;
-    if (key >= 0) {
+    // Drift control: against the start's key frame when the head is back near its pose.
+    const bool key = rotationAngleDeg(pose.R, keyframe_.pose.R) < params_.keyframeNearDeg;
+    if (key) {
         Pose refined = pose;
-        const PoseUpdate byKey = registerTemplate(frame, keyframes_[static_cast<size_t>(key)], refined);
+        const PoseUpdate byKey = registerTemplate(frame, keyframe_, refined);
         // Taken whenever it is a good registration by the LOST criteria. The key frame is
         // older than the dynamic template, so it matches the frame less well (lighting,
         // self-occlusion) even when its pose is better: requiring 0.9 of the dynamic
         // template's inlier share rejected it on most frames and the pose drifted.
         if (byKey.points >= 50 && byKey.inlierShare >= params_.minInlierShare &&
-            byKey.correlation >= params_.minCorrelation && byKey.meanResidualGrey <= params_.maxResidualGrey) {
+            byKey.correlation >= params_.minCorrelation &&
+            byKey.meanResidualGrey <= params_.maxResidualGrey) {
             // A key frame far from the dynamic estimate may have snapped to another minimum
             // (seen on the BU clip: 20 deg in one frame); a real error is removed just as
             // well a few degrees per frame, without the avatar's head jumping.
@@ -412,9 +409,12 @@ PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {
     const int expected = current_.count;
     if (update.points < 50 || update.points < expected * params_.minVisibleShare)
         update.reason = LostReason::TooFewPoints;
-    else if (update.inlierShare < params_.minInlierShare) update.reason = LostReason::FewInliers;
-    else if (update.meanResidualGrey > params_.maxResidualGrey) update.reason = LostReason::LargeResidual;
-    else if (update.correlation < params_.minCorrelation) update.reason = LostReason::NoLikeness;
+    else if (update.inlierShare < params_.minInlierShare)
+        update.reason = LostReason::FewInliers;
+    else if (update.meanResidualGrey > params_.maxResidualGrey)
+        update.reason = LostReason::LargeResidual;
+    else if (update.correlation < params_.minCorrelation)
+        update.reason = LostReason::NoLikeness;
     else if (!pose.T.allFinite() || std::abs(e.yaw) > 85 || std::abs(e.pitch) > 60 ||
              std::abs(e.roll) > 60 || pose.T.z() < params_.radiusMm * 1.5 || pose.T.z() > 20000)
         update.reason = LostReason::Implausible;
@@ -428,13 +428,6 @@ PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {
     // The dynamic template: the face as this frame shows it, at its estimated pose.
     current_.pose = pose_;
     sampleTemplate(frame, current_);
-    // A new key frame only from a pose just registered against a key frame: one stored at
-    // a drifted pose would pull later frames toward that error.
-    if (update.keyframeUsed && nearestDeg > params_.keyframeSpacingDeg && keyframeCount_ < params_.maxKeyframes) {
-        Template& k = keyframes_[static_cast<size_t>(keyframeCount_++)];
-        k.pose = pose_;
-        sampleTemplate(frame, k);
-    }
     return update;
 }
 

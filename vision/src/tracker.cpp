@@ -110,8 +110,7 @@ void Tracker::search(const YuvView& frame) {
     for (int i = 0; i < n && !started; ++i) {
         box = fitToSkin(found[static_cast<size_t>(i)].box, frame.y.width());
         fitted = static_cast<bool>(landmarks_.fit(frame.y, box, shape_));
-        lastEyeContrast_ = fitted ? vision::eyeContrast(frame.y, shape_) : 0;
-        if (fitted && lastEyeContrast_ < params_.minEyeContrast) continue;
+        if (fitted && vision::eyeContrast(frame.y, shape_) < params_.minEyeContrast) continue;
         started = startHead(frame.y, box, fitted);
         if (started) result_.confidence = found[static_cast<size_t>(i)].score;
     }

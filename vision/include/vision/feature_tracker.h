@@ -37,10 +37,9 @@
 // All buffers are the object's: track() allocates nothing.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "core/features.h"
 #include "core/result.h"
@@ -66,22 +65,22 @@ struct FeatureTrackerParams {
     // follows the face's size in the picture. Small, because a feature's neighbourhood
     // does not move with it (the lip moves, the chin below it less): on the synthetic
     // expressions a 0.22 window followed 54 % of a mouth opening, 0.1 (7 px) 73 %.
-    double windowShare = 0.1;      //                                         [0.05, 1]
+    double windowShare = 0.1;  //                                         [0.05, 1]
     // Track from the first frame too while the pose is this near its initial one (0: off).
-    double anchorNearDeg = 20;     //                                         [0, 45]
+    double anchorNearDeg = 20;  //                                         [0, 45]
     // The anchored result is taken when it lies this near the tracked one (px).
-    double anchorAgreePx = 4.0;    //                                         [0.1, 20]
+    double anchorAgreePx = 4.0;  //                                         [0.1, 20]
     // How far each feature can move, as a multiple of a face's range of motion (eye corners
     // and nose 6 % of the outer-eye distance, lids 12 %, brows 15 %, mouth corners 25 %,
     // upper lip 20 %, lower lip 45 %): a |dv| beyond it is an outlier.
-    double maxDvScale = 1.0;       //                                         [0.2, 5]
+    double maxDvScale = 1.0;  //                                         [0.2, 5]
     // Track on frames whose brightness is matched to the first frame's (a gain from the
     // feature points' surroundings): LK compares raw grey levels, so a light change reads
     // as motion, and the first frame's view could never be taken again once it came.
     bool matchBrightness = true;
     // A point whose surface (an average face's normal there) is seen more obliquely than
     // this is re-found from its neighbours instead of tracked.
-    double maxViewAngleDeg = 75;   //                                         [30, 90]
+    double maxViewAngleDeg = 75;  //                                         [30, 90]
     OneEuroParams smoothing;
     bool smooth = true;
     // Take the head pose's remaining error out of dv, from the points an expression hardly
@@ -145,14 +144,18 @@ public:
     // translation t, tracker mm) that the stable points showed on top of the head pose.
     const Vec3& correctionW() const { return correctionW_; }
     const Vec3& correctionT() const { return correctionT_; }
+    // The stabilisation's model of a stable point v0 (head frame) moved by the small rigid
+    // motion x = (t_x, t_y, w_x, w_y, w_z): its image-plane dv, the x and y of t + w x v0,
+    // is rows(v0) * x. Its Jacobian, two rows of the least squares per point.
+    static Eigen::Matrix<double, 2, 5> stabilisationRows(const Vec3& v0);
 
 private:
     // Whether point i faces the camera within maxViewAngleDeg at this pose.
     bool visible(int i, const Pose& pose) const;
     void stabilise(const std::array<bool, kFeatureCount>& ok, std::array<Vec3, kFeatureCount>& dv);
     // dv of image point uv at the current pose: the ray against point i's plane.
-    bool displacement(int i, const HeadPoseTracker& head, const Eigen::Vector2f& uv, int width, int height,
-                      Vec3& dv) const;
+    bool displacement(int i, const HeadPoseTracker& head, const Eigen::Vector2f& uv, int width,
+                      int height, Vec3& dv) const;
 
     FeatureTrackerParams params_;
     LkTracker lk_;
@@ -172,7 +175,7 @@ private:
     double eyeDistMm_ = 0;
     std::array<Vec3, kFeatureCount> v0_{};
     Vec3 correctionW_ = Vec3::Zero(), correctionT_ = Vec3::Zero();
-    std::array<Vec3, kFeatureCount> dv_{};        // last dv, unsmoothed
+    std::array<Vec3, kFeatureCount> dv_{};  // last dv, unsmoothed
     std::array<Vec3, kFeatureCount> dvSmooth_{};
     std::array<OneEuroFilter3, kFeatureCount> filters_{};
     std::array<FeatureStatus, kFeatureCount> flags_{};

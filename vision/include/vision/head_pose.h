@@ -4,13 +4,12 @@
 // face looking toward -z) with an elliptic cross-section: half width r across, depthRatio * r
 // toward the face (depthRatio 1: the circular cylinder). At initialisation R = I and T
 // follows from the face box and the focal length. Each frame, the template (points on the
-// cylinder surface with their intensities) is registered to the new image by Gauss-Newton over the twist
-// mu = [wx, wy, wz, tx, ty, tz], coarse to fine on the shared pyramid, with robust (Huber
+// cylinder surface with their intensities) is registered to the new image by Gauss-Newton over the
+// twist mu = [wx, wy, wz, tx, ty, tz], coarse to fine on the shared pyramid, with robust (Huber
 // IRLS) and geometric (surface angle, self-occlusion) weights; the pose is composed with
 // the exponential map. The template is then taken again from the new frame at its pose
-// (the dynamic template), and, when the pose is near a stored key frame (the initial
-// frontal one first, more as the head turns), the frame is registered against that key
-// frame too, so that error does not accumulate.
+// (the dynamic template), and, when the pose is near the key frame taken at the start, the
+// frame is registered against that key frame too, so that error does not accumulate.
 //
 // Intensities and gradients are the fixed-point ones of flow_sample.h (I32 = 32 * grey,
 // Scharr = 32 * dI/dx); only the 6x6 normal equations are solved in floating point. All
@@ -20,7 +19,6 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
-#include <optional>
 #include <vector>
 
 #include "core/pose.h"
@@ -35,15 +33,15 @@ using Mat26 = Eigen::Matrix<double, 2, 6>;
 using Mat66 = Eigen::Matrix<double, 6, 6>;
 
 struct HeadPoseParams {
-    double focalPx = 500;          // focal length at pyramid level 0       [50, 10000]
-    double cx = -1, cy = -1;       // principal point; -1: the image centre
-    double radiusMm = 80;          // cylinder half width (radius across)     [40, 150]
+    double focalPx = 500;     // focal length at pyramid level 0       [50, 10000]
+    double cx = -1, cy = -1;  // principal point; -1: the image centre
+    double radiusMm = 80;     // cylinder half width (radius across)     [40, 150]
     // The cylinder's depth (front to axis) over its half width. A face is not round: its
     // centre (eyes, nose, mouth) sits far in front of the axis it turns about, while its
     // outline barely moves as it turns. A circular cylinder fitted to the face's width
     // therefore predicts too little parallax between centre and sides, and the tracker
     // made up for it with yaw (1.5x too much on the synthetic head); 1.6 measured best.
-    double depthRatio = 1.6;       //                                         [1, 2.5]
+    double depthRatio = 1.6;  //                                         [1, 2.5]
     // The share of the cylinder's width that the face box spans. The box (the 68 landmarks'
     // box, jaw to jaw) is wider than the part of the face that moves like a cylinder, so
     // the cylinder is fitted narrower than the box: the template then holds the eyes,
@@ -61,36 +59,40 @@ struct HeadPoseParams {
     // and they hold most of the texture left in view. Dropped beyond 70 deg and the rest
     // weighted by the cosine itself, the yaw error of slow turns was 2.4 deg; now 0.8
     // (docs/head-pose.md).
-    double maxNormalAngleDeg = 89; //                                         [30, 89]
+    double maxNormalAngleDeg = 89;  //                                         [30, 89]
     // The brightness match and the LOST statistics (inliers, residual, likeness) are taken
     // over the points seen within this angle only (see head_pose.cpp).
     double coreNormalAngleDeg = 70;  //                                       [30, 89]
-    double minInlierShare = 0.4;   // fewer inliers (|r| < 12 grey) than this: LOST [0, 1]
-    double maxResidualGrey = 28;   // mean |residual| above this: LOST        [1, 255]
-    double minVisibleShare = 0.5;  // fewer template points in view: LOST     [0, 1]
-    double minCorrelation = 0.6;   // template/image correlation below: LOST  [0, 1]
-    // Register against a key frame this near. The frontal key frame pulls the pose back
-    // from this far (25 measured; 35 converged to wrong minima on fast turns).
-    double keyframeNearDeg = 20;   //                                         [0, 45]
-    double keyframeSpacingDeg = 20;  // a new key frame this far from the others [5, 90]
-    // Key frames kept, the frontal one included. Further key frames are stored at
-    // estimated poses and so keep those poses' error: on the synthetic scenarios, with up
-    // to 7 the yaw error of slow turns was 2.2 deg against 1.2 with the frontal one alone.
-    double maxKeyframeStepDeg = 2;  // a key frame moves the pose at most this much a frame [0.1, 45]
-    int maxKeyframes = 1;          //                                         [1, 32]
+    double minInlierShare = 0.4;     // fewer inliers (|r| < 12 grey) than this: LOST [0, 1]
+    double maxResidualGrey = 28;     // mean |residual| above this: LOST        [1, 255]
+    double minVisibleShare = 0.5;    // fewer template points in view: LOST     [0, 1]
+    double minCorrelation = 0.6;     // template/image correlation below: LOST  [0, 1]
+    // Register against the start's key frame this near; it pulls the pose back from this far.
+    // A wider basin converges to wrong minima on fast turns. One key frame: further ones
+    // would be stored at estimated poses and keep those poses' error (docs/head-pose.md).
+    double keyframeNearDeg = 20;  //                                         [0, 45]
+    double maxKeyframeStepDeg =
+        2;  // a key frame moves the pose at most this much a frame [0.1, 45]
 };
 
 // Why a frame was not tracked.
-enum class LostReason : uint8_t { None, TooFewPoints, FewInliers, LargeResidual, Implausible, NoLikeness };
+enum class LostReason : uint8_t {
+    None,
+    TooFewPoints,
+    FewInliers,
+    LargeResidual,
+    Implausible,
+    NoLikeness
+};
 const char* toString(LostReason reason);
 
 struct PoseUpdate {
     bool tracked = false;
     LostReason reason = LostReason::None;
-    double inlierShare = 0;     // of the template points visible in the image
+    double inlierShare = 0;  // of the template points visible in the image
     double meanResidualGrey = 0;
-    double correlation = 0;     // of template and image over the points, -1..1
-    int points = 0;             // template points used at level 0
+    double correlation = 0;  // of template and image over the points, -1..1
+    int points = 0;          // template points used at level 0
     bool keyframeUsed = false;
 };
 
@@ -122,27 +124,26 @@ public:
 
     bool initialised() const { return initialised_; }
     // Forgets the face (until the next init()).
-    void reset() {
-        initialised_ = false;
-        keyframeCount_ = 0;
-    }
+    void reset() { initialised_ = false; }
     const Pose& pose() const { return pose_; }
     const HeadPoseParams& params() const { return params_; }
-    int keyframes() const { return keyframeCount_; }
 
     // The image point (level 0 of a width x height frame) of a head-frame point at the
     // current pose.
     Eigen::Vector2d projectHead(const Vec3& pHead, int width, int height) const;
     // The camera-frame direction (z = 1) of the ray through image point uv.
     Vec3 viewRay(const Eigen::Vector2d& uv, int width, int height) const;
-    // Where the ray through image point uv first meets the cylinder at the current pose, in
-    // the head frame (the face side when uv lies on the face), or nothing when it misses.
-    std::optional<Vec3> backProject(const Eigen::Vector2d& uv, int width, int height) const;
 
     // The projection of a camera-frame point X at focal f: u = f * (x, y) / z + c, and its
     // Jacobian with respect to mu at mu = 0 (METHOD.md: F_mu). Public for tests.
     static Eigen::Vector2d project(const Vec3& X, double f, double cx, double cy);
     static Mat26 projectionJacobian(const Vec3& X, double f);
+    // The derivative with respect to mu (at mu = 0) of the image intensity at the projection
+    // of camera-frame point Xc, for the image gradient (gx, gy) there: J = [Xc x q, q] with
+    // q = (a, b, -(a x + b y) / z), a = gx f / z, b = gy f / z, the gradient pulled back
+    // through the projection (gx F0 + gy F1 of projectionJacobian without forming F). One
+    // row of the registration's normal equations per template point.
+    static Vec6 intensityJacobian(const Vec3& Xc, double gx, double gy, double f);
     // The point X moved by the twist mu, exactly as the pose update applies it.
     static Vec3 applyTwist(const Vec6& mu, const Vec3& X);
     // Pose after the twist mu in camera coordinates: R' = exp(w) R, T' = exp(w) T + t.
@@ -151,10 +152,10 @@ public:
 private:
     // Template points on the cylinder and their intensities at every pyramid level.
     struct Template {
-        std::vector<Eigen::Vector3f> points;                  // head frame, mm
-        std::array<std::vector<int16_t>, 5> intensity;         // I32 per level
+        std::vector<Eigen::Vector3f> points;            // head frame, mm
+        std::array<std::vector<int16_t>, 5> intensity;  // I32 per level
         int count = 0;
-        Pose pose;                                             // pose it was taken at
+        Pose pose;  // pose it was taken at
     };
 
     void allocate(Template& t) const;
@@ -164,7 +165,9 @@ private:
     // Returns the level-0 statistics.
     PoseUpdate registerTemplate(const Pyramid& frame, const Template& t, Pose& pose);
     double principalX(int width) const { return params_.cx >= 0 ? params_.cx : (width - 1) * 0.5; }
-    double principalY(int height) const { return params_.cy >= 0 ? params_.cy : (height - 1) * 0.5; }
+    double principalY(int height) const {
+        return params_.cy >= 0 ? params_.cy : (height - 1) * 0.5;
+    }
 
     HeadPoseParams params_;
     Pose pose_;
@@ -173,8 +176,7 @@ private:
     double faceScale_ = 1;
 
     Template current_;
-    std::vector<Template> keyframes_;
-    int keyframeCount_ = 0;
+    Template keyframe_;  // the start's, at the init() pose
 
     // Per-point scratch for one pass (maxPoints long).
     std::vector<Eigen::Vector2f> uv_;

@@ -7,12 +7,12 @@
 // cylinder head tracker on that frame (at the pose of its fitted landmarks when they see it
 // turned, else frontal), and the state is TRACK from that frame on: each frame the pose is
 // registered on the frame's pyramid, the detector does not run, and every ~90 ms the
-// landmarks are fitted again and re-register the model when the two disagree. When registration fails the frame is LOST with the reason, and the next frame is
-// back in SEARCH with the detector. On the frame the head tracker starts, the 68 landmarks
-// are fitted in the face box and the 17 feature points start from them (METHOD.md section 4,
-// feature_tracker.h); from then on they are tracked each frame after the pose, and their
-// dv is the expression. A face whose landmarks cannot be fitted is still tracked, its
-// feature points with confidence 0.
+// landmarks are fitted again and re-register the model when the two disagree. When registration
+// fails the frame is LOST with the reason, and the next frame is back in SEARCH with the detector.
+// On the frame the head tracker starts, the 68 landmarks are fitted in the face box and the 17
+// feature points start from them (METHOD.md section 4, feature_tracker.h); from then on they are
+// tracked each frame after the pose, and their dv is the expression. A face whose landmarks cannot
+// be fitted is still tracked, its feature points with confidence 0.
 #pragma once
 
 #include <cstdint>
@@ -31,9 +31,9 @@
 namespace am::vision {
 
 struct TrackerParams {
-    double focalPx = 500;        // camera focal length in pixels      [50, 10000]
-    double headRadiusMm = 80;    // cylinder radius of the head model   [40, 150]
-    int detectEvery = 3;         // in SEARCH, run the detector on every Nth frame [1, 30]
+    double focalPx = 500;      // camera focal length in pixels      [50, 10000]
+    double headRadiusMm = 80;  // cylinder radius of the head model   [40, 150]
+    int detectEvery = 3;       // in SEARCH, run the detector on every Nth frame [1, 30]
     // A detection whose fitted landmarks show eyes less this much darker than the nose and
     // cheeks (a share of their grey) is not taken for a face (see vision::eyeContrast(): faces big
     // enough to track measured 0.071 and more, non-faces 0.035 and less).         [0, 1]
@@ -62,7 +62,7 @@ struct TrackerParams {
     double reregisterMaxStepDeg = 3;     //                              [0, 45]
     double lostDisagreeDeg = 30;         //                              [5, 180]
     DetectorParams detector;
-    HeadPoseParams headPose;     // focalPx and radiusMm are taken from the two above
+    HeadPoseParams headPose;  // focalPx and radiusMm are taken from the two above
     FeatureTrackerParams features;
 };
 
@@ -79,8 +79,6 @@ public:
     // detector finds it in (the detector runs on that next frame).
     void requestReinit() { reinit_ = true; }
     const TrackerParams& params() const { return params_; }
-    // The eye contrast of the last detection's landmarks (0 before any).
-    double lastEyeContrast() const { return lastEyeContrast_; }
     // The camera's focal length, when the camera knows it better than the config (before
     // the first frame: it re-makes the head tracker's buffers).
     void setFocalPx(double focalPx);
@@ -108,7 +106,6 @@ private:
     Pyramid pyramids_[2];  // this frame's and the last one's (feature LK runs between them)
     int cur_ = 0;
     int64_t lastUs_ = 0;
-    double lastEyeContrast_ = 0;
     PyramidParams pyramidParams_;
     HeadPoseTracker head_;
     Box initBox_;
@@ -118,7 +115,8 @@ private:
     int64_t lastLandmarkUs_ = 0;
     int wildDisagreements_ = 0;
     bool landmarksValid_ = false;
-    Mat3 landmarkOffset_ = Mat3::Identity();  // the landmarks' pose times this is the model's frame  // shape_ holds the last landmark check's fit
+    Mat3 landmarkOffset_ = Mat3::Identity();  // the landmarks' pose times this is the model's frame
+                                              // // shape_ holds the last landmark check's fit
     bool reinit_ = false;
 };
 
