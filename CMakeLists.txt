@@ -21,6 +21,24 @@ endif()
 include(GNUInstallDirs)
 include(cmake/Dependencies.cmake)
 
+# Linker: mold when it is there (scripts/setup.sh installs it), else the toolchain's
+# default (GNU ld); only link time changes. GCC 12 finds mold through -fuse-ld=mold on the
+# host; the cross compiler looks for aarch64-linux-gnu-ld.mold, so it is given mold's
+# directory of "ld" instead (-B, as mold's documentation says). AM_LINKER=default: GNU ld.
+set(AM_LINKER "auto" CACHE STRING "Linker: auto (mold if it works, else the default) or default")
+if(AM_LINKER STREQUAL "auto")
+  include(CheckLinkerFlag)
+  check_linker_flag(CXX "-fuse-ld=mold" AM_LINKER_FUSE_LD_MOLD)
+  if(AM_LINKER_FUSE_LD_MOLD)
+    add_link_options(-fuse-ld=mold)
+  elseif(EXISTS /usr/libexec/mold/ld)
+    check_linker_flag(CXX "-B/usr/libexec/mold" AM_LINKER_B_MOLD)
+    if(AM_LINKER_B_MOLD)
+      add_link_options(-B/usr/libexec/mold)
+    endif()
+  endif()
+endif()
+
 add_compile_options(-Wall -Wextra -Wshadow)
 if(AM_WERROR)
   add_compile_options(-Werror)

@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   # build
-  build-essential cmake ninja-build pkg-config git
+  build-essential cmake ninja-build pkg-config git mold
   # firmware libraries
   libeigen3-dev libtomlplusplus-dev libstb-dev libyuv-dev
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
