@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <fstream>
 #include <cctype>
-#include <regex>
 #include <sstream>
 
 namespace am::vision {
@@ -23,11 +22,25 @@ bool readText(const std::string& path, std::string& out) {
     return true;
 }
 
+// The value of attribute `name` in an element's attributes: the first place where
+// name\s*=\s* is followed by a value in single or double quotes (what the regular expression
+// name\s*=\s*'([^']*)'|name\s*=\s*"([^"]*)" finds, as a plain scan: compiling that
+// expression for each of the ~3,800 attributes of the training XML took 4-5 s of every test
+// process that loads it under ASan).
 std::string attr(const std::string& tag, const std::string& name) {
-    const std::regex re(name + "\\s*=\\s*'([^']*)'|" + name + "\\s*=\\s*\"([^\"]*)\"");
-    std::smatch m;
-    if (!std::regex_search(tag, m, re)) return {};
-    return m[1].matched ? m[1].str() : m[2].str();
+    const auto space = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
+    for (size_t at = tag.find(name); at != std::string::npos; at = tag.find(name, at + 1)) {
+        size_t i = at + name.size();
+        while (i < tag.size() && space(tag[i])) ++i;
+        if (i >= tag.size() || tag[i] != '=') continue;
+        ++i;
+        while (i < tag.size() && space(tag[i])) ++i;
+        if (i >= tag.size() || (tag[i] != '\'' && tag[i] != '"')) continue;
+        const size_t end = tag.find(tag[i], i + 1);
+        if (end == std::string::npos) continue;
+        return tag.substr(i + 1, end - i - 1);
+    }
+    return {};
 }
 
 // The next <name ...> element of `text` from `pos`: its attributes and its body (empty for
