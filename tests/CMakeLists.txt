@@ -2,16 +2,6 @@
 include(GoogleTest)
 set(AM_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
 
-# GoogleTest, Eigen and the standard headers most test files include are parsed once per
-# test executable (a precompiled header) instead of once per file: about 4 s of CPU per
-# file under ASan. The allocation counter (operator new/delete) is compiled on its own.
-option(AM_TEST_PCH "Precompile the common headers of the test executables" ON)
-set(AM_TEST_PCH_HEADERS
-  <gtest/gtest.h> <Eigen/Dense>
-  <algorithm> <array> <cmath> <cstdio> <cstdlib> <cstring> <filesystem> <fstream>
-  <functional> <map> <random> <sstream> <string> <vector>)
-set_source_files_properties(common/alloc_counter.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
-
 function(am_test_module name)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
   if(NOT sources)
@@ -20,9 +10,6 @@ function(am_test_module name)
   add_executable(test_${name} ${sources} common/alloc_counter.cpp)
   target_include_directories(test_${name} PRIVATE common)
   target_link_libraries(test_${name} PRIVATE GTest::gtest_main GTest::gmock ${ARGN})
-  if(AM_TEST_PCH)
-    target_precompile_headers(test_${name} PRIVATE ${AM_TEST_PCH_HEADERS})
-  endif()
   target_compile_definitions(test_${name} PRIVATE
     AM_TEST_DATA_DIR="${AM_TEST_DATA_DIR}"
     AM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
