@@ -13,7 +13,7 @@ add_library(am_app
 target_include_directories(am_app PUBLIC include)
 target_link_libraries(am_app
   PUBLIC am_core am_vision am_render am_hal Threads::Threads
-  PRIVATE PkgConfig::TOMLPP libyuv::libyuv)
+  PRIVATE PkgConfig::TOMLPP PkgConfig::NLOHMANN_JSON libyuv::libyuv)
 target_compile_definitions(am_app PRIVATE
   AM_INSTALL_CONFIG="${AM_INSTALL_CONFIG}"
   AM_SOURCE_ASSETS_DIR="${AM_SOURCE_ASSETS_DIR}"

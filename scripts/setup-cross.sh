@@ -13,7 +13,7 @@ set -euo pipefail
 
 host_packages=(
   crossbuild-essential-arm64 qemu-user qemu-user-binfmt
-  cmake ninja-build pkg-config mold libeigen3-dev   # Eigen is headers only (Architecture: all)
+  cmake ninja-build pkg-config mold libeigen3-dev nlohmann-json3-dev  # headers only (Architecture: all)
 )
 # The firmware's libraries (cmake/Dependencies.cmake), GoogleTest, and Mesa's EGL with
 # llvmpipe so that the GL tests can run under qemu. No OpenCV and no Google Benchmark:

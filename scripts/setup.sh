@@ -8,7 +8,7 @@ packages=(
   # build
   build-essential cmake ninja-build pkg-config git mold
   # firmware libraries
-  libeigen3-dev libtomlplusplus-dev libstb-dev libyuv-dev
+  libeigen3-dev libtomlplusplus-dev libstb-dev libyuv-dev nlohmann-json3-dev
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
   libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri libgbm-dev libdrm-dev
   libcamera-dev libgpiod-dev libturbojpeg0-dev libsystemd-dev libtinyobjloader-dev

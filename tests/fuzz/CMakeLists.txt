@@ -1,8 +1,9 @@
 # Fuzz targets: libFuzzer programs with clang (-DAM_FUZZ=ON), otherwise the deterministic
 # driver, run by ctest on the seed corpus plus seeded mutations.
 option(AM_FUZZ "Build the fuzz targets as libFuzzer programs (clang)" OFF)
-set(AM_FUZZ_TARGETS config y4m uri)
+set(AM_FUZZ_TARGETS config y4m uri status)
 set(AM_FUZZ_LIBS_config am_app)
+set(AM_FUZZ_LIBS_status am_app)
 set(AM_FUZZ_LIBS_y4m am_hal)
 set(AM_FUZZ_LIBS_uri am_hal)
 foreach(target ${AM_FUZZ_TARGETS})

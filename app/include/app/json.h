@@ -1,5 +1,6 @@
-// A small strict JSON reader (RFC 8259) for the status file: `avatar-mirror --status` and
-// the tests read with it what the mirror writes. Not for per-frame use (it allocates).
+// JSON for the status file: `avatar-mirror --status` and the tests read with it what the
+// mirror writes. Parsed by nlohmann/json (Debian's nlohmann-json3-dev, strict RFC 8259) into
+// this small value tree. Not for per-frame use (it allocates).
 #pragma once
 
 #include <string>

@@ -1,0 +1,39 @@
+// `avatar-mirror --status` on an arbitrary file: one line of error or a printed status
+// (exit 0 or 1), never a crash; the JSON reader's errors are one line that says where.
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "app/json.h"
+#include "app/status.h"
+#include "fuzz.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+    const std::string text(reinterpret_cast<const char*>(data), size);
+    const auto parsed = am::app::parseJson(text);
+    if (!parsed && (parsed.error().rfind("json: offset ", 0) != 0 ||
+                    parsed.error().find('\n') != std::string::npos))
+        std::abort();
+
+    static const std::string path = [] {
+        char name[] = "/tmp/am_fuzz_status_XXXXXX";
+        const int fd = ::mkstemp(name);
+        if (fd < 0) std::abort();
+        ::close(fd);
+        return std::string(name);
+    }();
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    if (!f || std::fwrite(text.data(), 1, text.size(), f) != text.size() || std::fclose(f) != 0)
+        std::abort();
+    std::FILE* out = std::fopen("/dev/null", "w");
+    if (!out) std::abort();
+    std::string error;
+    // Any age is fresh enough: the fuzzer's files carry arbitrary times.
+    const int code = am::app::printStatus(path, out, error, 1e300);
+    std::fclose(out);
+    if (code != 0 && code != 1) std::abort();
+    if (code == 1 && (error.empty() || error.find('\n') != std::string::npos)) std::abort();
+    return 0;
+}
