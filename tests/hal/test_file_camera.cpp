@@ -175,6 +175,37 @@ TEST(FileCamera, ConsumerPaceStampsTheClipsOwnTime) {
     EXPECT_EQ(stamps[2] - stamps[0], 80000);
 }
 
+// skip=2 plays frames 0, 3, 6, ... of the clip at a third of its rate (F25:1: 120 ms apart),
+// with sequence numbers of their own, and loops on the same stride.
+TEST(FileCamera, SkipPlaysEveryNthFrameAtTheLowerRate) {
+    const std::string clip = writeY4m("skip.y4m", 16, 16, 8);
+    auto camera = open("file:" + clip + "?pace=consumer&skip=2");
+    ASSERT_TRUE(camera);
+    EXPECT_EQ(camera->info().frameCount, 3);
+    EXPECT_DOUBLE_EQ(camera->info().fps, 25.0 / 3);
+    int64_t first = 0;
+    for (int i = 0; i < 3; ++i) {
+        FrameRef f;
+        ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok) << camera->error();
+        EXPECT_EQ(f->luma()(0, 0), 3 * i);
+        EXPECT_EQ(f->sequence, static_cast<uint64_t>(i));
+        if (i == 0) first = f->timestampUs;
+        EXPECT_EQ(f->timestampUs - first, 120000 * i);
+    }
+    FrameRef end;
+    EXPECT_EQ(camera->capture(end, 1000), CaptureStatus::EndOfStream);
+
+    auto looping = open("file:" + clip + "?pace=consumer&skip=2&loop=1");
+    ASSERT_TRUE(looping);
+    for (const int expected : {0, 3, 6, 1, 4, 7, 2}) {  // 8 frames, taken on a stride of 3
+        FrameRef f;
+        ASSERT_EQ(looping->capture(f, 1000), CaptureStatus::Ok) << looping->error();
+        EXPECT_EQ(f->luma()(0, 0), expected);
+    }
+    EXPECT_FALSE(openCamera("file:" + clip + "?skip=-1", CameraConfig{}).ok());
+    EXPECT_FALSE(openCamera("file:" + clip + "?skip=x", CameraConfig{}).ok());
+}
+
 TEST(FileCamera, InjectedFaultsHappenOnceAtTheirFrame) {
     const std::string clip = writeY4m("faults.y4m", 16, 16, 20);
     auto camera = open("file:" + clip +

@@ -1,8 +1,12 @@
 // The file camera: a recorded clip played as if it were a live camera, with the faults
 // a real one has (stall, disconnect and reconnect, a damaged frame) on request.
 //
-//   file:PATH[?pace=realtime|consumer&loop=0|1&fps=N&stall_at=F&stall_ms=MS
+//   file:PATH[?pace=realtime|consumer&loop=0|1&fps=N&skip=N&stall_at=F&stall_ms=MS
 //              &disconnect_at=F&reconnect_ms=MS&corrupt_at=F]
+//
+// skip=N delivers every (N+1)-th frame of the clip at 1/(N+1) of its frame rate, as the
+// camera of a board too busy to take every frame (or an exposure too long for the rate)
+// does: the same scene, larger motion between frames.
 //
 // pace=realtime (default) delivers at the clip's frame rate; pace=consumer delivers the
 // next frame only once every earlier one has been released, so that nothing is dropped
@@ -19,9 +23,9 @@ namespace {
 class FileCamera final : public Camera {
 public:
     FileCamera(std::string uriText, std::string path, const CameraConfig& config, bool consumerPace,
-               bool loop, double fpsOverride, SimFaults faults)
+               bool loop, double fpsOverride, int skip, SimFaults faults)
         : uri_(std::move(uriText)), path_(std::move(path)), config_(config), loop_(loop),
-          fpsOverride_(fpsOverride), timeline_(uri_, consumerPace, faults) {}
+          fpsOverride_(fpsOverride), skip_(skip), timeline_(uri_, consumerPace, faults) {}
 
     ~FileCamera() override { stop(); }
 
@@ -50,7 +54,8 @@ public:
             info.width = reader_->info().width;
             info.height = reader_->info().height;
             info.fps = fps();
-            info.frameCount = reader_->info().frameCount;
+            const long clipFrames = reader_->info().frameCount;  // -1: not known
+            info.frameCount = clipFrames < 0 ? -1 : (clipFrames + skip_) / (skip_ + 1);
         }
         return info;
     }
@@ -63,28 +68,38 @@ public:
         const CaptureStatus status = timeline_.next(pool_, timeoutMs, false, frame, error_);
         if (status != CaptureStatus::Ok) return status;
 
-        ReadStatus rs = reader_->read(*frame);
-        if (rs == ReadStatus::End && loop_ && timeline_.delivered() > 0) {
-            if (auto s = reader_->rewind(); !s) {
-                error_ = "camera " + uri_ + ": " + s.error();
-                return CaptureStatus::Error;
-            }
-            rs = reader_->read(*frame);
-        }
+        // The skipped frames are read into the same buffer and overwritten.
+        const int reads = timeline_.delivered() > 0 ? skip_ + 1 : 1;
+        ReadStatus rs = ReadStatus::Ok;
+        for (int i = 0; i < reads && rs == ReadStatus::Ok; ++i) rs = readLooping(*frame);
         if (rs == ReadStatus::End) return CaptureStatus::EndOfStream;
-        if (rs == ReadStatus::Error) {
-            error_ = "camera " + uri_ + ": " + reader_->error();
-            return CaptureStatus::Error;
-        }
+        if (rs == ReadStatus::Error) return CaptureStatus::Error;
         timeline_.deliver(*frame, fps());
         out = std::move(frame);
         return CaptureStatus::Ok;
     }
 
 private:
+    // The next frame of the clip, from its start again at its end when looping; error_ says
+    // what failed.
+    ReadStatus readLooping(Frame& frame) {
+        ReadStatus rs = reader_->read(frame);
+        if (rs == ReadStatus::End && loop_ && timeline_.delivered() > 0) {
+            if (auto s = reader_->rewind(); !s) {
+                error_ = "camera " + uri_ + ": " + s.error();
+                return ReadStatus::Error;
+            }
+            rs = reader_->read(frame);
+        }
+        if (rs == ReadStatus::Error) error_ = "camera " + uri_ + ": " + reader_->error();
+        return rs;
+    }
+
     double fps() const {
-        if (fpsOverride_ > 0) return fpsOverride_;
-        return reader_ && reader_->info().fps > 0 ? reader_->info().fps : 30.0;
+        const double clip = fpsOverride_ > 0 ? fpsOverride_
+                            : reader_ && reader_->info().fps > 0 ? reader_->info().fps
+                                                                 : 30.0;
+        return clip / (skip_ + 1);
     }
 
     std::string uri_;
@@ -92,6 +107,7 @@ private:
     CameraConfig config_;
     bool loop_;
     double fpsOverride_;
+    int skip_;
     SimTimeline timeline_;  // after uri_, which it copies
 
     std::unique_ptr<ClipReader> reader_;
@@ -103,20 +119,21 @@ private:
 
 Result<std::unique_ptr<Camera>> openFileCamera(const Uri& uri, const CameraConfig& config) {
     if (uri.path.empty()) return fail("camera '" + uri.text + "': missing path (file:PATH)");
-    if (auto s = uri.onlyParams({"pace", "loop", "fps", "stall_at", "stall_ms", "disconnect_at",
-                                 "reconnect_ms", "corrupt_at"});
+    if (auto s = uri.onlyParams({"pace", "loop", "fps", "skip", "stall_at", "stall_ms",
+                                 "disconnect_at", "reconnect_ms", "corrupt_at"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, false);
     if (!consumer) return fail(consumer.error());
     auto loop = uri.boolParam("loop", false);
     auto fps = uri.intParam("fps", 0, 1, 240);
-    for (const std::string* e : {&loop.error(), &fps.error()})
+    auto skip = uri.intParam("skip", 0, 0, 100);
+    for (const std::string* e : {&loop.error(), &fps.error(), &skip.error()})
         if (!e->empty()) return fail("camera " + *e);
     auto faults = parseSimFaults(uri);
     if (!faults) return fail(faults.error());
     return std::unique_ptr<Camera>(std::make_unique<FileCamera>(
-        uri.text, uri.path, config, *consumer, *loop, static_cast<double>(*fps), *faults));
+        uri.text, uri.path, config, *consumer, *loop, static_cast<double>(*fps), *skip, *faults));
 }
 
 }  // namespace am::hal
