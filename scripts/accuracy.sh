@@ -60,3 +60,21 @@ for s in slow_turns yaw30 fast_turns nods lighting expressions turns_60s; do
     echo "accuracy: avatar-mirror failed on $s" >&2
   row "synthetic:$s" "$out/$s.csv" "$out/$s.truth.csv" 1.5 0.97
 done
+
+# The pose must not depend on the frame rate: each clip fed at half its rate (skip=1, every
+# other frame) against its full-rate track at the same frames, absolute (2 deg per angle).
+# The real BU clip has no truth; this is the one figure it has a target for on its own.
+"$mirror" --camera "file:tests/data/bu_ssm9/ssm9.mpg?pace=consumer" --display none \
+  --button none --track-csv "$out/bu.csv" > /dev/null 2>&1 || echo "accuracy: avatar-mirror failed on bu" >&2
+for clip in salley savage bu; do
+  if [ "$clip" = bu ]; then
+    uri="file:tests/data/bu_ssm9/ssm9.mpg" args=(--display none --button none)
+  else
+    uri="file:tests/data/independent_clips/$clip.mp4" args=(--config tests/data/independent_clips/clip.toml)
+  fi
+  "$mirror" "${args[@]}" --camera "$uri?pace=consumer&skip=1" --track-csv "$out/$clip.half.csv" \
+    > /dev/null 2>&1 || echo "accuracy: avatar-mirror failed on $clip at half rate" >&2
+  awk -F, -v OFS=, 'NR == 1 { print; next } $1 % 2 == 0 { $1 = $1 / 2; print }' "$out/$clip.csv" \
+    > "$out/$clip.full-even.csv"
+  row "$clip half vs full rate" "$out/$clip.half.csv" "$out/$clip.full-even.csv" 2.0 0.97 2.0
+done

@@ -88,5 +88,65 @@ INSTANTIATE_TEST_SUITE_P(
                       ClipBounds{"savage", 10, 0.97, 1.65, 1.75, 0.8, 1.65, 1.75, 0.8}),
     [](const auto& p) { return std::string(p.param.name); });
 
+// The pose must not depend on the frame rate: the clip fed at half its rate (skip=1, every
+// other frame, as a Pi under load or a long exposure gives) against the full-rate track at the
+// same frames. The target is 2 deg MAE per angle; measured, yaw / pitch / roll: salley
+// 1.20 / 0.36 / 0.25, savage 0.66 / 0.27 / 0.19. The bounds are those + 25 %.
+struct RateBounds {
+    const char* name;
+    double yaw, pitch, roll;
+};
+
+void PrintTo(const RateBounds& c, std::ostream* os) {
+    *os << c.name;
+}
+
+// The rows of a track's even frames, renumbered 0, 1, 2, ...: the frames a half-rate run sees.
+void writeEvenFrames(const std::string& from, const std::string& to) {
+    std::ifstream in(from);
+    std::ofstream out(to);
+    std::string line;
+    std::getline(in, line);
+    out << line << "\n";
+    while (std::getline(in, line)) {
+        const size_t comma = line.find(',');
+        const long frame = std::stol(line.substr(0, comma));
+        if (frame % 2 == 0) out << frame / 2 << line.substr(comma) << "\n";
+    }
+}
+
+class HalfRateClip : public ::testing::TestWithParam<RateBounds> {};
+
+TEST_P(HalfRateClip, GivesTheFullRatePose) {
+    const RateBounds& c = GetParam();
+    const std::string dir = test::scratchDir(std::string("half_rate_") + c.name);
+    const std::string clip = test::dataPath(std::string("independent_clips/") + c.name + ".mp4");
+    for (const char* skip : {"0", "1"}) {
+        const auto run = test::runProcess(
+            {AM_MIRROR_EXE, "--config", test::dataPath("independent_clips/clip.toml"), "--camera",
+             "file:" + clip + "?pace=consumer&skip=" + skip, "--track-csv",
+             dir + "/skip" + skip + ".csv"},
+            600);
+        ASSERT_EQ(run.exitCode, 0) << run.err;
+    }
+    writeEvenFrames(dir + "/skip0.csv", dir + "/full_rate_even.csv");
+    const auto eval = test::runProcess(
+        {AM_TOOL_EXE, "eval", dir + "/skip1.csv", dir + "/full_rate_even.csv", "--absolute"}, 60);
+    ASSERT_EQ(eval.exitCode, 0) << eval.err;
+    auto v = test::parseEvalOutput(eval.out);
+    std::printf("%s at half rate against full rate: yaw %.2f pitch %.2f roll %.2f deg, %.0f frames\n",
+                c.name, v["yaw_mae_deg"], v["pitch_mae_deg"], v["roll_mae_deg"],
+                v["frames_compared"]);
+    EXPECT_GE(v["frames_compared"], 170);  // of 180
+    EXPECT_LE(v["yaw_mae_deg"], c.yaw);
+    EXPECT_LE(v["pitch_mae_deg"], c.pitch);
+    EXPECT_LE(v["roll_mae_deg"], c.roll);
+}
+
+INSTANTIATE_TEST_SUITE_P(MirrorProcess, HalfRateClip,
+                         ::testing::Values(RateBounds{"salley", 1.5, 0.45, 0.32},
+                                           RateBounds{"savage", 0.82, 0.34, 0.24}),
+                         [](const auto& p) { return std::string(p.param.name); });
+
 }  // namespace
 }  // namespace am
