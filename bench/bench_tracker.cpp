@@ -4,7 +4,8 @@
 // about 150 px wide turning to 35 deg), played forwards then backwards so that the motion
 // never jumps, at the clip's 30 fps time stamps. "landmark_checks" is the same with the
 // re-registration's landmark fits off (landmarkIntervalMs beyond the run): their cost is the
-// difference.
+// difference. "all_iterations" is the tracker with a step tolerance too small to stop the
+// Gauss-Newton early, so that it runs every level's 10 iterations (the peer of the early stop).
 #include <benchmark/benchmark.h>
 
 #include <string>
@@ -52,12 +53,13 @@ const Clip& clip() {
     return c;
 }
 
-void run(benchmark::State& state, bool landmarkChecks) {
+void run(benchmark::State& state, bool landmarkChecks, bool allIterations = false) {
     const Clip& c = clip();
     if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
     vision::TrackerParams params;
     params.focalPx = 600;
     if (!landmarkChecks) params.landmarkIntervalMs = 10000000;
+    if (allIterations) params.headPose.stepTolDeg = params.headPose.stepTolMm = 1e-6;
     auto tracker = vision::Tracker::create(AM_SOURCE_DIR "/assets", params);
     if (!tracker) return state.SkipWithError(tracker.error().c_str());
     const int n = static_cast<int>(c.y.size());
@@ -82,12 +84,19 @@ void BM_Tracker(benchmark::State& state) {
 void BM_TrackerNoLandmarkChecks(benchmark::State& state) {
     run(state, false);
 }
+void BM_TrackerAllIterations(benchmark::State& state) {
+    run(state, true, true);
+}
 BENCHMARK(BM_Tracker)
     ->Name("tracker/640x480/savage")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(720);
 BENCHMARK(BM_TrackerNoLandmarkChecks)
     ->Name("tracker/640x480/savage/no_landmark_checks")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(720);
+BENCHMARK(BM_TrackerAllIterations)
+    ->Name("tracker/640x480/savage/all_iterations")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(720);
 

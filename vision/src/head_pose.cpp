@@ -75,6 +75,7 @@ HeadPoseTracker::HeadPoseTracker(const HeadPoseParams& params) : params_(params)
 void HeadPoseTracker::allocate(Template& t) const {
     const size_t n = static_cast<size_t>(std::max(params_.maxPoints, 1));
     t.points.resize(n);
+    t.normals.resize(n);
     for (auto& level : t.intensity) level.resize(n);
     t.count = 0;
 }
@@ -206,9 +207,10 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
             const Vec3 X = origin + s * d;
             if (X.y() < yMinMm_ || X.y() > yMaxMm_) continue;
             if (-X.z() / (k * r) < cosFace) continue;  // beyond the face, toward the ears
-            const Vec3 normal = pose.R * Vec3(X.x(), 0, X.z() / (k * k)).normalized();
+            const Vec3 modelNormal = Vec3(X.x(), 0, X.z() / (k * k)).normalized();
             const Vec3 Xc = pose.toCamera(X);
-            if (normal.dot(-Xc.normalized()) < cosMax) continue;
+            if ((pose.R * modelNormal).dot(-Xc.normalized()) < cosMax) continue;
+            t.normals[static_cast<size_t>(t.count)] = modelNormal.cast<float>();
             t.points[static_cast<size_t>(t.count++)] = X.cast<float>();
         }
 
@@ -243,9 +245,7 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
     const float cosCore =
         static_cast<float>(std::max(cosMax, std::cos(params_.coreNormalAngleDeg * kDeg)));
     const int levels = std::min(params_.levels, frame.levels());
-    // The elliptic cylinder's normal at (x, y, z) is along (x, 0, z / k^2).
-    const float normalZ = static_cast<float>(1.0 / (params_.depthRatio * params_.depthRatio));
-
+    const double stepTolRad = params_.stepTolDeg * kDeg, stepTolMm = params_.stepTolMm;
     for (int level = levels - 1; level >= 0; --level) {
         const double scale = 1.0 / (1 << level);
         const double fl = f * scale, cxl = (cx + 0.5) * scale - 0.5, cyl = (cy + 0.5) * scale - 0.5;
@@ -280,10 +280,8 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
                 const size_t i = static_cast<size_t>(k);
                 weight_[i] = 0;
                 if (!valid_[i]) continue;
-                const Eigen::Vector3f& X = t.points[static_cast<size_t>(k * stride)];
                 // The surface normal against the ray.
-                const Eigen::Vector3f normal =
-                    Rf * Eigen::Vector3f(X.x(), 0, X.z() * normalZ).normalized();
+                const Eigen::Vector3f normal = Rf * t.normals[static_cast<size_t>(k * stride)];
                 const Eigen::Vector3f& Xc = cam_[i];
                 const double c = -normal.dot(Xc) / Xc.norm();
                 if (c < cosMax) continue;
@@ -358,7 +356,8 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
                 result.meanResidualGrey = core > 0 ? absSum / core / kI32 : 1e9;
                 result.correlation = correlation;
             }
-            if (mu.head<3>().norm() < 1e-5 && mu.tail<3>().norm() < 1e-3) break;
+            if (mu.head<3>().norm() < stepTolRad * stride && mu.tail<3>().norm() < stepTolMm * stride)
+                break;
         }
     }
     return result;

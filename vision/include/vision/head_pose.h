@@ -52,6 +52,12 @@ struct HeadPoseParams {
     int maxPoints = 2500;          // template points at most                 [100, 20000]
     int levels = 3;                // pyramid levels used, coarse to fine     [1, 5]
     int iterations = 10;           // Gauss-Newton iterations per level       [1, 50]
+    // A level's iterations stop once a step turns the head less than stepTolDeg and moves it
+    // less than stepTolMm at level 0, twice that per coarser level (its pixels are twice as
+    // large). A hundredth of a degree is far below the pose's own error and about a
+    // thousandth of a pixel at the face's edge.
+    double stepTolDeg = 0.006;  //                                         [0, 1]
+    double stepTolMm = 0.02;    //                                         [0, 10]
     double huberSigmas = 1.5;      // Huber threshold in robust sigmas        [0.5, 5]
     // Points seen more obliquely than this are dropped; the others are weighted by the root
     // of the cosine. The cylinder's oblique parts are not oblique on a face: turned 45 deg,
@@ -153,6 +159,7 @@ private:
     // Template points on the cylinder and their intensities at every pyramid level.
     struct Template {
         std::vector<Eigen::Vector3f> points;            // head frame, mm
+        std::vector<Eigen::Vector3f> normals;           // head frame, unit surface normals
         std::array<std::vector<int16_t>, 5> intensity;  // I32 per level
         int count = 0;
         Pose pose;  // pose it was taken at
