@@ -2,6 +2,7 @@
 add_library(am_core
   src/frame.cpp
   src/image_io.cpp
+  src/input_file.cpp
   src/pose.cpp
 )
 target_include_directories(am_core PUBLIC include)

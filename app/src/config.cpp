@@ -4,14 +4,13 @@
 // here and becomes an error value, so nothing is thrown out of this file.
 #include <toml++/toml.h>
 
-#include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <sstream>
 #include <type_traits>
+
+#include "core/input_file.h"
 
 namespace am::app {
 
@@ -204,15 +203,12 @@ Status parseConfig(std::string_view text, const std::string& source, Config& con
 }
 
 Status loadConfigFile(const std::string& path, Config& config) {
-    FILE* file = std::fopen(path.c_str(), "rb");
-    if (!file) return fail("config " + path + ": cannot open: " + std::strerror(errno));
-    std::string text;
-    char buf[4096];
-    for (size_t n; (n = std::fread(buf, 1, sizeof buf, file)) > 0;) text.append(buf, n);
-    const bool readError = std::ferror(file);
-    std::fclose(file);
-    if (readError) return fail("config " + path + ": read error");
-    return parseConfig(text, path, config);
+    // A configuration is a few KiB: a bound keeps /dev/zero or a stray large file from
+    // being read into memory.
+    constexpr size_t kMaxConfigBytes = 1 << 20;
+    auto text = readRegularFile(path, kMaxConfigBytes);
+    if (!text) return fail("config " + text.error());
+    return parseConfig(*text, path, config);
 }
 
 std::vector<std::string> changedKeys(const Config& constA, const Config& constB) {

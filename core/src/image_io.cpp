@@ -9,6 +9,8 @@
 #include <limits>
 #include <memory>
 
+#include "core/input_file.h"
+
 namespace am {
 namespace {
 
@@ -18,9 +20,16 @@ struct StbFree {
 
 Result<std::unique_ptr<unsigned char, StbFree>> load(const std::string& path, int channels, int* w,
                                                      int* h) {
+    if (auto s = checkRegularFile(path); !s) return Error{s.error()};
     FILE* file = std::fopen(path.c_str(), "rb");
     if (!file) return fail(path + ": cannot open: " + std::strerror(errno));
     int n = 0;
+    // The size from the header first: a huge image is refused before it is decoded.
+    if (stbi_info_from_file(file, w, h, &n) && (*w > kMaxImageSide || *h > kMaxImageSide)) {
+        std::fclose(file);
+        return fail(path + ": " + std::to_string(*w) + "x" + std::to_string(*h) +
+                    " is larger than " + std::to_string(kMaxImageSide) + " on a side");
+    }
     unsigned char* pixels = stbi_load_from_file(file, w, h, &n, channels);
     std::fclose(file);
     if (!pixels) return fail(path + ": cannot decode image: " + stbi_failure_reason());

@@ -6,9 +6,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <sstream>
+
+#include "core/input_file.h"
 
 namespace am::tool {
 namespace {
@@ -44,8 +45,11 @@ double wrapDeg(double a) {
 }  // namespace
 
 Result<std::vector<TrackRow>> readTrackCsv(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) return fail(path + ": cannot read: " + std::strerror(errno));
+    // A row is about 300 bytes: the bound is some 1.5 million frames, 14 hours at 30 fps.
+    constexpr size_t kMaxCsvBytes = size_t{512} << 20;
+    auto text = readRegularFile(path, kMaxCsvBytes);
+    if (!text) return Error{text.error()};
+    std::istringstream in(std::move(*text));
     std::string line;
     if (!std::getline(in, line)) return fail(path + ": empty file (expected a track CSV header)");
     if (!line.empty() && line.back() == '\r') line.pop_back();

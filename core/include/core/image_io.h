@@ -8,6 +8,9 @@
 
 namespace am {
 
+// Images wider or taller than this are refused before decoding (as clips are).
+constexpr int kMaxImageSide = 8192;
+
 Result<RgbImage> loadRgb(const std::string& path);
 Result<GrayImage> loadGray(const std::string& path);  // also PGM, as the ORL faces come
 Status savePng(const std::string& path, const RgbImage& image);

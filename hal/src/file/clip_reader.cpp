@@ -17,6 +17,7 @@ extern "C" {
 #include <vector>
 
 #include "core/image_io.h"
+#include "core/input_file.h"
 
 namespace am::hal {
 namespace {
@@ -383,6 +384,8 @@ Result<std::unique_ptr<ClipReader>> openClip(const std::string& path, double fol
     const auto status = fs::status(path, ec);
     if (ec || !fs::exists(status)) return fail(path + ": no such file or folder");
     if (fs::is_directory(status)) return openImageFolder(path, folderFps);
+    // A device or a FIFO would be read without end (/dev/zero) or block the camera.
+    if (auto s = checkRegularFile(path); !s) return Error{s.error() + " or a folder of images"};
     std::string ext = fs::path(path).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
     if (ext == ".y4m") return openY4m(path);

@@ -6,8 +6,9 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
+
+#include "core/input_file.h"
 
 namespace am::hal {
 namespace {
@@ -181,11 +182,10 @@ Result<Scenario> parseScenario(const std::string& text, const std::string& sourc
 }
 
 Result<Scenario> loadScenario(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return fail(path + ": cannot open the scenario");
-    std::stringstream text;
-    text << in.rdbuf();
-    auto sc = parseScenario(text.str(), path);
+    constexpr size_t kMaxScenarioBytes = 1 << 20;  // a scenario is a few KiB of keys
+    auto text = readRegularFile(path, kMaxScenarioBytes);
+    if (!text) return Error{text.error()};
+    auto sc = parseScenario(*text, path);
     if (!sc) return sc;
     std::error_code ec;
     if (!std::filesystem::is_regular_file(sc->texture, ec))
