@@ -139,7 +139,9 @@ TEST(ToolEval, NothingToCompareIsAnErrorNotAPerfectScore) {
     const std::string truth = write(dir, "truth.csv", csv({{0, "TRACK", 0, 0, 0, 600}, {1, "TRACK", 5, 0, 0, 600}}));
     const std::string track = write(dir, "track.csv", csv({{0, "SEARCH", 0, 0, 0, 0}, {1, "LOST", 0, 0, 0, 0}}));
     const std::string empty = write(dir, "empty.csv", header() + "\n");
-    for (const std::string& t : {track, empty}) {
+    const std::string disjoint =
+        write(dir, "disjoint.csv", csv({{7, "TRACK", 0, 0, 0, 600}, {8, "TRACK", 5, 0, 0, 600}}));
+    for (const std::string& t : {track, empty, disjoint}) {
         const ProcessResult r = runProcess({AM_TOOL_EXE, "eval", t, truth});
         EXPECT_EQ(r.exitCode, 1) << r.out;
         EXPECT_NE(r.err.find("nothing to compare"), std::string::npos) << r.err;
@@ -178,7 +180,7 @@ TEST(ToolEval, BadFilesGiveOneLineNamingTheFileAndLine) {
         std::string error;
     } cases[] = {
         {{"eval", dir + "/missing.csv", good},
-         "avatar-tool eval: " + dir + "/missing.csv: cannot read: No such file or directory\n"},
+         "avatar-tool eval: " + dir + "/missing.csv: cannot open: No such file or directory\n"},
         {{"eval", badHeader, good},
          "avatar-tool eval: " + badHeader + ":1: column 4 is 'yaw', expected 'yaw_deg' (the "
                                             "--track-csv columns)\n"},
