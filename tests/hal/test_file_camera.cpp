@@ -2,6 +2,7 @@
 // fault injection and malformed clips.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <thread>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "core/clock.h"
@@ -234,6 +236,101 @@ TEST(FileCamera, TruncatedY4mIsAnErrorNamingTheFrame) {
     EXPECT_NE(camera->error().find("frame 2 is truncated"), std::string::npos) << camera->error();
 }
 
+// Plays `uri` to its end: the status that ended it, and how many frames came before.
+CaptureStatus playToTheEnd(Camera& camera, long& frames) {
+    frames = 0;
+    for (;;) {
+        FrameRef f;
+        const CaptureStatus st = camera.capture(f, 2000);
+        if (st != CaptureStatus::Ok) return st;
+        ++frames;
+    }
+}
+
+// A copy of the first half of `source` (the probe cut clips at an arbitrary byte).
+std::string firstHalfOf(const std::string& source, const std::string& name) {
+    const std::string path = clipDir() + "/" + name;
+    std::ifstream in(source, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(path, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+    return path;
+}
+
+// A clip cut short is damaged, as the README says, not a shorter clip: the MPEG program
+// stream ends inside a packet the demuxer marks corrupt, the MP4 (index at the front)
+// lists frames the file no longer holds. Both play what they hold first.
+TEST(FileCamera, ClipsCutShortAreAnErrorAfterTheirLastWholeFrame) {
+    struct Case {
+        std::string source, name, expect;
+    } cases[] = {
+        {kClip, "half.mpg", "is truncated (the file ends inside it)"},
+        {test::dataPath("independent_clips/salley.mp4"), "half.mp4", "truncated"},
+    };
+    for (const Case& c : cases) {
+        const std::string cut = firstHalfOf(c.source, c.name);
+        auto camera = open("file:" + cut + "?pace=consumer");
+        ASSERT_TRUE(camera);
+        long frames = 0;
+        EXPECT_EQ(playToTheEnd(*camera, frames), CaptureStatus::Error) << c.name;
+        EXPECT_GT(frames, 20) << c.name << ": the frames before the cut are played";
+        EXPECT_NE(camera->error().find(c.expect), std::string::npos) << camera->error();
+        EXPECT_NE(camera->error().find(cut), std::string::npos) << camera->error();
+    }
+    // The whole clips still end as clips do.
+    for (const std::string& whole : {kClip, test::dataPath("independent_clips/salley.mp4")}) {
+        auto camera = open("file:" + whole + "?pace=consumer");
+        ASSERT_TRUE(camera);
+        long frames = 0;
+        EXPECT_EQ(playToTheEnd(*camera, frames), CaptureStatus::EndOfStream) << camera->error();
+    }
+}
+
+TEST(FileCamera, AClipWithoutFramesIsAnError) {
+    const std::string headerOnly = writeY4m("header_only.y4m", 16, 16, 0);
+    auto camera = open("file:" + headerOnly + "?pace=consumer");
+    ASSERT_TRUE(camera);
+    long frames = 0;
+    EXPECT_EQ(playToTheEnd(*camera, frames), CaptureStatus::Error);
+    EXPECT_EQ(frames, 0);
+    EXPECT_NE(camera->error().find("header_only.y4m: no frames in the clip"), std::string::npos)
+        << camera->error();
+}
+
+// What is not a regular file or a folder is refused when the camera starts, never read
+// (/dev/zero would be read without end, a FIFO would block the capture thread).
+TEST(FileCamera, DevicesAndFifosAreRefusedAsClips) {
+    const std::string fifo = clipDir() + "/clip.y4m";
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+    const std::pair<std::string, std::string> cases[] = {
+        {"/dev/zero", "/dev/zero: not a regular file (a character device) or a folder of images"},
+        {fifo, fifo + ": not a regular file (a FIFO) or a folder of images"},
+    };
+    for (const auto& [path, expect] : cases) {
+        auto camera = openCamera("file:" + path, CameraConfig{});
+        ASSERT_TRUE(camera.ok()) << camera.error();
+        const auto s = (*camera)->start();
+        ASSERT_FALSE(s.ok()) << path;
+        EXPECT_NE(s.error().find(expect), std::string::npos) << s.error();
+    }
+}
+
+// Images are limited to the clips' 8192 on a side, checked in the header before a pixel is
+// decoded (a 12000x12000 PNG took 2.1 GB).
+TEST(FileCamera, AnImageLargerThanTheLimitIsRefusedBeforeDecoding) {
+    const std::string dir = test::scratchDir("file_camera_large_image");
+    RgbImage wide;
+    wide.width = kMaxImageSide + 8;
+    wide.height = 2;
+    wide.pixels.assign(static_cast<size_t>(wide.width) * wide.height * 3, 100);
+    ASSERT_TRUE(savePng(dir + "/wide.png", wide).ok());
+    auto camera = openCamera("file:" + dir, CameraConfig{});
+    ASSERT_TRUE(camera.ok()) << camera.error();
+    const auto s = (*camera)->start();
+    ASSERT_FALSE(s.ok());
+    EXPECT_NE(s.error().find("wide.png: 8200x2 is larger than 8192 on a side"), std::string::npos)
+        << s.error();
+}
+
 TEST(FileCamera, BadClipsAndUrisFailAtOpenWithOneLine) {
     struct Case {
         std::string uri;
@@ -278,9 +375,17 @@ TEST(Y4mHeader, ParsesTheFieldsAndRejectsNonsense) {
     EXPECT_EQ(h->fpsDen, 1001);
     EXPECT_FALSE(h->mono);
     EXPECT_TRUE(parseY4mHeader("YUV4MPEG2 W8 H8 Cmono")->mono);
-    for (const char* bad : {"", "YUV4MPEG", "YUV4MPEG2 H240 F30:1", "YUV4MPEG2 W0 H240",
-                            "YUV4MPEG2 W320 H-1", "YUV4MPEG2 W99999 H2", "YUV4MPEG2 W2 H2 F30:0",
-                            "YUV4MPEG2 W2 H2 Fx", "YUV4MPEG2 W2x H2", "YUV4MPEG2 W2 H2 C444"}) {
+    for (const char* good : {"C420", "C420jpeg", "C420paldv", "C420mpeg2"})
+        EXPECT_TRUE(parseY4mHeader(std::string("YUV4MPEG2 W8 H8 ") + good).ok()) << good;
+    // 10- and 12-bit samples were read as 8-bit garbage; they are named as not supported.
+    const auto deep = parseY4mHeader("YUV4MPEG2 W8 H8 C420p10");
+    ASSERT_FALSE(deep.ok());
+    EXPECT_EQ(deep.error(), "colour space '420p10' is not supported (only 8-bit 4:2:0 and mono)");
+    for (const char* bad :
+         {"", "YUV4MPEG", "YUV4MPEG2 H240 F30:1", "YUV4MPEG2 W0 H240", "YUV4MPEG2 W320 H-1",
+          "YUV4MPEG2 W99999 H2", "YUV4MPEG2 W2 H2 F30:0", "YUV4MPEG2 W2 H2 Fx", "YUV4MPEG2 W2x H2",
+          "YUV4MPEG2 W2 H2 C444", "YUV4MPEG2 W2 H2 C420p10", "YUV4MPEG2 W2 H2 C420p12",
+          "YUV4MPEG2 W2 H2 C420p16", "YUV4MPEG2 W2 H2 C420x"}) {
         auto r = parseY4mHeader(bad);
         EXPECT_FALSE(r.ok()) << "accepted: '" << bad << "'";
     }

@@ -176,20 +176,39 @@ public:
     ReadStatus read(Frame& frame) override {
         for (;;) {
             int rc = avcodec_receive_frame(decoder_, decoded_);
-            if (rc == 0) return convert(frame);
-            if (rc == AVERROR_EOF) return ReadStatus::End;
+            if (rc == 0) {
+                ++decodedFrames_;
+                return convert(frame);
+            }
+            if (rc == AVERROR_EOF) return end();
             if (rc != AVERROR(EAGAIN)) return fault("decode failed: " + ffError(rc));
-            if (draining_) return ReadStatus::End;
+            if (draining_) return end();
             rc = av_read_frame(format_, packet_);
             if (rc == AVERROR_EOF) {
+                // A clip cut short ends inside a packet the demuxer marks corrupt (the
+                // parser may still hand out the cut frame's rest after it): a damaged clip,
+                // not its end, as is corrupt data further in.
+                if (damagedPacket_ >= 0)
+                    return fault("frame " + std::to_string(damagedPacket_) +
+                                 (packets_ - damagedPacket_ <= 2
+                                      ? " is truncated (the file ends inside it)"
+                                      : " is damaged (corrupt data inside the file)"));
                 draining_ = true;
                 avcodec_send_packet(decoder_, nullptr);
                 continue;
             }
+            if (rc < 0 && avio_feof(format_->pb))
+                return fault("frame " + std::to_string(packets_) +
+                             " is truncated (the file ends inside it)");
             if (rc < 0) return fault("read failed: " + ffError(rc));
             if (packet_->stream_index == stream_) {
                 rc = avcodec_send_packet(decoder_, packet_);
-                // A damaged packet is skipped, as a player would; the decoder resyncs.
+                // A damaged packet is skipped, as a player would, and the decoder resyncs;
+                // the clip is reported damaged at its end.
+                const bool damaged =
+                    (packet_->flags & AV_PKT_FLAG_CORRUPT) != 0 || rc == AVERROR_INVALIDDATA;
+                if (damaged && damagedPacket_ < 0) damagedPacket_ = packets_;
+                ++packets_;
                 if (rc < 0 && rc != AVERROR(EAGAIN) && rc != AVERROR_INVALIDDATA) {
                     av_packet_unref(packet_);
                     return fault("decode failed: " + ffError(rc));
@@ -205,11 +224,23 @@ public:
         close();
         stream_ = -1;
         draining_ = false;
+        damagedPacket_ = -1;
+        packets_ = decodedFrames_ = 0;
         info_ = {};
         return open(path);
     }
 
 private:
+    // The decoder is drained: fewer frames than the container's index lists is a clip cut
+    // short (an MP4 keeps its index at the front when written for streaming).
+    ReadStatus end() {
+        if (info_.frameCount > 0 && decodedFrames_ < info_.frameCount)
+            return fault("ends after frame " + std::to_string(decodedFrames_) + " of the " +
+                         std::to_string(info_.frameCount) +
+                         " its index lists (the file is truncated)");
+        return ReadStatus::End;
+    }
+
     ReadStatus convert(Frame& frame) {
         if (decoded_->width != info_.width || decoded_->height != info_.height) {
             av_frame_unref(decoded_);
@@ -256,6 +287,9 @@ private:
     SwsContext* sws_ = nullptr;
     int stream_ = -1;
     bool draining_ = false;
+    long damagedPacket_ = -1;  // the first video packet marked corrupt or refused, -1: none
+    long packets_ = 0;         // video packets read
+    long decodedFrames_ = 0;
     ClipInfo info_;
     std::string error_;
 };
@@ -343,11 +377,13 @@ Result<Y4mHeader> parseY4mHeader(std::string_view line) {
                 return fail("bad frame rate '" + std::string(token) + "'");
         }
         if (tag == 'C') {
+            // 8-bit samples only: C420p10 and the like are 4:2:0 with two bytes a sample.
             if (value == "mono")
                 h.mono = true;
-            else if (value.substr(0, 3) != "420")
+            else if (value != "420" && value != "420jpeg" && value != "420paldv" &&
+                     value != "420mpeg2")
                 return fail("colour space '" + std::string(value) +
-                            "' is not supported (only 4:2:0 and mono)");
+                            "' is not supported (only 8-bit 4:2:0 and mono)");
         }
     }
     if (h.width <= 0 || h.height <= 0 || h.width > kMaxSide || h.height > kMaxSide)

@@ -71,6 +71,11 @@ public:
             }
             rs = reader_->read(*frame);
         }
+        if (rs == ReadStatus::End && timeline_.delivered() == 0) {
+            // A clip of a header alone (or an empty folder's worth) is no clip.
+            error_ = "camera " + uri_ + ": " + path_ + ": no frames in the clip";
+            return CaptureStatus::Error;
+        }
         if (rs == ReadStatus::End) return CaptureStatus::EndOfStream;
         if (rs == ReadStatus::Error) {
             error_ = "camera " + uri_ + ": " + reader_->error();
