@@ -4,6 +4,7 @@ add_library(am_core
   src/image_io.cpp
   src/input_file.cpp
   src/pose.cpp
+  src/standard_fds.cpp
 )
 target_include_directories(am_core PUBLIC include)
 target_link_libraries(am_core PUBLIC Eigen3::Eigen PRIVATE libyuv::libyuv PkgConfig::STB)

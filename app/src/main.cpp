@@ -1,7 +1,9 @@
 // avatar-mirror: the appliance process. Failures become one logged line and an exit code
 // here; below main() errors are values.
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 #include "app/config.h"
@@ -9,6 +11,7 @@
 #include "app/mirror.h"
 #include "app/options.h"
 #include "app/status.h"
+#include "core/standard_fds.h"
 
 namespace {
 
@@ -20,10 +23,41 @@ static_assert(std::atomic<bool>::is_always_lock_free);
 void onSignal(int) { gStop = true; }
 void onHangup(int) { gReload = true; }
 
+// Installed before anything slow (the tracker's assets take a while), so that no signal
+// finds its default action, which for most is to end the process mid-write.
+void installSignalHandlers() {
+    struct sigaction action {};
+    action.sa_handler = onSignal;
+    sigemptyset(&action.sa_mask);
+    for (const int sig : {SIGINT, SIGTERM, SIGXCPU}) sigaction(sig, &action, nullptr);
+    struct sigaction hangup {};
+    hangup.sa_handler = onHangup;
+    sigemptyset(&hangup.sa_mask);
+    hangup.sa_flags = SA_RESTART;
+    sigaction(SIGHUP, &hangup, nullptr);
+    // Signals that mean nothing here are ignored: by default each ends the process, which
+    // would leave a torn CSV row and a partial out.y4m frame. SIGXFSZ ignored turns a file
+    // over its size limit into a write error (EFBIG), reported as one.
+    for (const int sig : {SIGPIPE, SIGUSR1, SIGUSR2, SIGALRM, SIGVTALRM, SIGPROF, SIGIO, SIGPWR,
+                          SIGSTKFLT, SIGXFSZ})
+        std::signal(sig, SIG_IGN);
+    for (int sig = SIGRTMIN; sig <= SIGRTMAX; ++sig) std::signal(sig, SIG_IGN);
+}
+
+// What was printed to stdout reached it (a full disk, /dev/full or a closed pipe make the
+// output incomplete, which is a failure).
+int flushStdout() {
+    if (std::fflush(stdout) == 0 && !std::ferror(stdout)) return am::app::kExitOk;
+    std::fprintf(stderr, "avatar-mirror: stdout: write failed: %s\n", std::strerror(errno));
+    return am::app::kExitFailure;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     using namespace am::app;
+    if (!am::openStandardDescriptors()) return kExitFailure;
+    installSignalHandlers();
     auto options = parseOptions(argc, argv);
     if (!options) {
         std::fprintf(stderr, "avatar-mirror: %s\n", options.error().c_str());
@@ -31,11 +65,11 @@ int main(int argc, char** argv) {
     }
     if (options->help) {
         std::fputs(usageText(), stdout);
-        return kExitOk;
+        return flushStdout();
     }
     if (options->version) {
         std::printf("avatar-mirror %s\n", AM_VERSION);
-        return kExitOk;
+        return flushStdout();
     }
 
     std::error_code ec;
@@ -73,23 +107,11 @@ int main(int argc, char** argv) {
     }
     if (options->printConfig) {
         std::fputs(printConfig(config).c_str(), stdout);
-        return kExitOk;
+        return flushStdout();
     }
     LogLevel level = LogLevel::Info;
     parseLogLevel(config.log.level.c_str(), level);  // the loader has checked the name
     setLogLevel(level);
-
-    struct sigaction action {};
-    action.sa_handler = onSignal;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, nullptr);
-    sigaction(SIGTERM, &action, nullptr);
-    struct sigaction hangup {};
-    hangup.sa_handler = onHangup;
-    sigemptyset(&hangup.sa_mask);
-    hangup.sa_flags = SA_RESTART;
-    sigaction(SIGHUP, &hangup, nullptr);
-    std::signal(SIGPIPE, SIG_IGN);
 
     RunLimits limits;
     limits.frames = options->frames;

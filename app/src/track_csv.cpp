@@ -37,7 +37,9 @@ Status TrackCsv::write(const vision::TrackResult& r) {
             n += std::snprintf(row + n, sizeof row - n, ",,");
     }
     row[n++] = '\n';
-    if (std::fwrite(row, 1, static_cast<size_t>(n), file_) != static_cast<size_t>(n))
+    // Flushed row by row, so that the file holds whole rows whenever the process ends.
+    if (std::fwrite(row, 1, static_cast<size_t>(n), file_) != static_cast<size_t>(n) ||
+        std::fflush(file_) != 0)
         return fail("track csv " + path_ + ": write failed: " + std::strerror(errno));
     return {};
 }

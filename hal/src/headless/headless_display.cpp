@@ -90,8 +90,10 @@ public:
         uint8_t* u = y + static_cast<size_t>(w) * h;
         uint8_t* v = u + static_cast<size_t>(cw) * ch;
         libyuv::ABGRToI420(rgba_.data(), w * 4, y, w, u, cw, v, cw, w, -h);
+        // Flushed frame by frame, so that out.y4m holds whole frames whenever the process ends.
         if (std::fputs("FRAME\n", video_) < 0 ||
-            std::fwrite(yuv_.data(), 1, yuv_.size(), video_) != yuv_.size())
+            std::fwrite(yuv_.data(), 1, yuv_.size(), video_) != yuv_.size() ||
+            std::fflush(video_) != 0)
             return fail("display " + uri_ + ": cannot write " + dir_ + "/out.y4m: " +
                         std::strerror(errno));
 

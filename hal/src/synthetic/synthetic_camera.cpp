@@ -219,7 +219,9 @@ private:
             for (int i = 0; i < kFeatureCount; ++i) n += std::snprintf(row + n, sizeof row - n, ",,");
         }
         row[n++] = '\n';
+        // Flushed row by row, so that the file holds whole rows whenever the process ends.
         std::fwrite(row, 1, static_cast<size_t>(n), truth_);
+        std::fflush(truth_);
     }
 
     std::string uri_;
