@@ -7,6 +7,7 @@ add_library(am_app
   src/json.cpp
   src/latency.cpp
   src/options.cpp
+  src/run_files.cpp
   src/status.cpp
   src/track_csv.cpp
 )

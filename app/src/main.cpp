@@ -10,6 +10,7 @@
 #include "app/log.h"
 #include "app/mirror.h"
 #include "app/options.h"
+#include "app/run_files.h"
 #include "app/status.h"
 #include "core/standard_fds.h"
 
@@ -108,6 +109,10 @@ int main(int argc, char** argv) {
     if (options->printConfig) {
         std::fputs(printConfig(config).c_str(), stdout);
         return flushStdout();
+    }
+    if (auto s = checkRunFiles(config, path, options->trackCsv.value_or("")); !s) {
+        std::fprintf(stderr, "avatar-mirror: %s\n", s.error().c_str());
+        return kExitUsage;
     }
     LogLevel level = LogLevel::Info;
     parseLogLevel(config.log.level.c_str(), level);  // the loader has checked the name

@@ -16,6 +16,7 @@
 #include "app/latest_ring.h"
 #include "app/latency.h"
 #include "app/log.h"
+#include "app/run_files.h"
 #include "app/status.h"
 #include "app/track_csv.h"
 #include "core/clock.h"
@@ -360,6 +361,8 @@ private:
             log(LogLevel::Warn, "config %s: %s; keeping the running configuration", path,
                 why.c_str());
         };
+        if (auto s = checkRunFiles(next, reload_.path, limits_.trackCsv); !s)
+            return refuse(s.error());
         std::unique_ptr<hal::Camera> camera;
         if (cameraDevice) {
             auto c = hal::openCamera(next.camera.uri, next.camera.device);

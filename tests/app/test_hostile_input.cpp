@@ -140,6 +140,57 @@ TEST(MirrorProcessHostile, ATrackCsvKilledMidRunHoldsWholeRows) {
     EXPECT_GE(wholeCsvRows(csv), 80) << "the file ends on a whole row";
 }
 
+// An output that is an input, or two outputs that are one file, is refused before anything
+// is opened (exit 2, a bad option), and the input is left as it was.
+TEST(MirrorProcessHostile, AnOutputThatIsAnInputOrAnotherOutputIsRefused) {
+    const std::string dir = test::scratchDir("hostile_same_file");
+    const std::string clip = writeClip(dir, 3);
+    const std::string clipBytes = readFile(clip);
+    std::filesystem::create_symlink(clip, dir + "/link.csv");
+    writeFile(dir + "/c.toml", "[log]\nstats_every_s = 0\n");
+    writeFile(dir + "/status.toml", "[log]\nstatus = \"" + dir + "/t.csv\"\n");
+    const std::string camera = "file:" + clip;
+    const std::string scenario = test::dataPath("synthetic/still.toml");
+    struct Case {
+        std::vector<std::string> args;
+        std::string expect;
+    } cases[] = {
+        {{"--camera", camera, "--track-csv", clip},
+         "--track-csv " + clip + " is the same file as the camera's clip " + clip +
+             ": writing it would destroy an input"},
+        {{"--camera", camera, "--track-csv", dir + "/link.csv"},
+         "--track-csv " + dir + "/link.csv is the same file as the camera's clip"},
+        {{"--config", dir + "/c.toml", "--camera", camera, "--track-csv", dir + "/c.toml"},
+         "--track-csv " + dir + "/c.toml is the same file as --config"},
+        {{"--camera", "synthetic:" + scenario, "--track-csv", dir + "/t.csv", "--truth-csv",
+          dir + "/./sub/../t.csv"},
+         "--truth-csv " + dir + "/./sub/../t.csv is the same file as --track-csv " + dir +
+             "/t.csv: two writers would mix their output in one file"},
+        {{"--camera", "synthetic:" + scenario, "--truth-csv", scenario},
+         "--truth-csv " + scenario + " is the same file as the camera's scenario"},
+        {{"--camera", camera, "--display", "headless:" + dir, "--track-csv", dir + "/out.y4m"},
+         "the display's out.y4m " + dir + "/out.y4m is the same file as --track-csv"},
+        {{"--config", dir + "/status.toml", "--camera", camera, "--track-csv", dir + "/t.csv"},
+         "[log] status " + dir + "/t.csv is the same file as --track-csv"},
+    };
+    for (const Case& c : cases) {
+        std::vector<std::string> argv{AM_MIRROR_EXE, "--display", "none"};
+        argv.insert(argv.end(), c.args.begin(), c.args.end());
+        const auto r = test::runProcess(argv, 60);
+        EXPECT_EQ(r.exitCode, 2) << c.expect << "\n" << r.err;
+        EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
+        EXPECT_EQ(r.err.rfind("avatar-mirror: " + c.expect, 0), 0u) << r.err;
+    }
+    EXPECT_EQ(readFile(clip), clipBytes) << "the clip is untouched";
+    EXPECT_FALSE(std::filesystem::exists(dir + "/t.csv"));
+    // Different files are still fine.
+    const auto r = test::runProcess({AM_MIRROR_EXE, "--camera", camera + "?pace=consumer",
+                                     "--display", "none", "--track-csv", dir + "/track.csv"},
+                                    60);
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_EQ(wholeCsvRows(dir + "/track.csv"), 3);
+}
+
 // Started with stderr closed (`2>&-`), the mirror's first file would take descriptor 2 and
 // its log lines would land in the track CSV; 0-2 are kept open on /dev/null instead.
 TEST(MirrorProcessHostile, AClosedStderrDoesNotSendTheLogIntoTheCsv) {
