@@ -23,7 +23,7 @@ bool parseLogLevel(const char* name, LogLevel& level) {
 
 void log(LogLevel level, const char* format, ...) {
     if (level > gLevel.load(std::memory_order_relaxed)) return;
-    char line[1024];
+    char line[4096];  // room for a message quoting a 1 KiB URI or path and its reason
     va_list args;
     va_start(args, format);
     std::vsnprintf(line, sizeof line, format, args);

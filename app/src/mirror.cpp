@@ -153,20 +153,22 @@ public:
     }
 
     int run() {
+        // Opening reads the URIs (the devices are opened by start()): a failure here is a bad
+        // option or configuration, found before the tracker's assets are loaded.
+        auto camera = hal::openCamera(config_.camera.uri, config_.camera.device);
+        if (!camera) return failWith(camera.error(), kExitUsage);
+        camera_ = std::move(*camera);
+        auto display = hal::openDisplay(config_.display.uri, config_.display.device);
+        if (!display) return failWith(display.error(), kExitUsage);
+        display_ = std::move(*display);
+        auto button = hal::openButton(config_.button.uri, config_.button.device);
+        if (!button) return failWith(button.error(), kExitUsage);
+        button_ = std::move(*button);
+
         const std::string assets = resolveAssetsDir(config_);
         auto tracker = vision::Tracker::create(assets, trackerParams(config_));
         if (!tracker) return failWith(tracker.error());
         tracker_ = std::move(*tracker);
-
-        auto camera = hal::openCamera(config_.camera.uri, config_.camera.device);
-        if (!camera) return failWith(camera.error());
-        camera_ = std::move(*camera);
-        auto display = hal::openDisplay(config_.display.uri, config_.display.device);
-        if (!display) return failWith(display.error());
-        display_ = std::move(*display);
-        auto button = hal::openButton(config_.button.uri, config_.button.device);
-        if (!button) return failWith(button.error());
-        button_ = std::move(*button);
         if (!limits_.trackCsv.empty())
             if (auto s = csv_.open(limits_.trackCsv); !s) return failWith(s.error());
 
@@ -264,9 +266,9 @@ private:
         return render::Avatar::load(dir, look, retarget, options);
     }
 
-    int failWith(const std::string& message) {
+    int failWith(const std::string& message, int code = kExitFailure) {
         log(LogLevel::Error, "%s", message.c_str());
-        return kExitFailure;
+        return code;
     }
 
     int mainLoop() {

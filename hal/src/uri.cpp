@@ -1,13 +1,40 @@
 #include "hal/uri.h"
 
 #include <charconv>
+#include <cstdio>
 
 namespace am::hal {
+
+namespace {
+
+// A URI fits in one log line with its reason; a longer one is a mistake, not a device.
+constexpr size_t kMaxUriBytes = 1024;
+
+// The text with control characters (a NUL from a TOML "\u0000") as '?', for messages.
+std::string printable(std::string_view text) {
+    std::string out(text);
+    for (char& c : out)
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+    return out;
+}
+
+}  // namespace
 
 Result<Uri> Uri::parse(std::string_view text) {
     Uri uri;
     uri.text = std::string(text);
     if (text.empty()) return fail("empty device URI");
+    if (text.size() > kMaxUriBytes)
+        return fail("URI '" + printable(text.substr(0, 40)) + "...' is " +
+                    std::to_string(text.size()) + " bytes long, more than " +
+                    std::to_string(kMaxUriBytes));
+    for (size_t i = 0; i < text.size(); ++i)
+        if (const auto c = static_cast<unsigned char>(text[i]); c < 0x20 || c == 0x7f) {
+            char code[8];
+            std::snprintf(code, sizeof code, "0x%02x", c);
+            return fail("URI '" + printable(text) + "': control character " + code + " at byte " +
+                        std::to_string(i));
+        }
     // "kms?mode=1280x720" has parameters but no path: the scheme ends at ':' or '?'.
     const size_t colon = text.find_first_of(":?");
     uri.scheme = std::string(text.substr(0, colon));

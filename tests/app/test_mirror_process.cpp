@@ -9,6 +9,7 @@
 #include <map>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "core/frame.h"
@@ -310,9 +311,23 @@ TEST(MirrorProcess, SurvivesInjectedCameraFaults) {
 TEST(MirrorProcess, BadInputIsOneLineAndANonZeroExit) {
     const std::string dir = test::scratchDir("mirror_bad");
     const std::string badConfig = writeFile(dir, "bad.toml", "[camera]\nwidht = 3\n");
+    // Errors alone: a damaged clip is found once the run has started (and logged so).
+    const std::string quiet = writeFile(dir, "quiet.toml", "[log]\nlevel = \"error\"\n");
+    const std::string hugeConfig = writeFile(dir, "huge.toml", std::string(2 << 20, '#'));
+    const std::string nulUri =
+        writeFile(dir, "nul.toml", "[camera]\nuri = \"file:clip\\u0000y4m\"\n");
+    const std::string headerOnly =
+        writeFile(dir, "header.y4m", "YUV4MPEG2 W16 H16 F25:1 C420jpeg\n");
+    std::string clipBytes;
+    {
+        std::ifstream in(kClip, std::ios::binary);
+        clipBytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    const std::string halfClip =
+        writeFile(dir, "half.mpg", clipBytes.substr(0, clipBytes.size() / 2));
     struct Case {
         std::vector<std::string> args;
-        const char* expect;
+        std::string expect;
         int code;
     };
     const Case cases[] = {
@@ -322,17 +337,41 @@ TEST(MirrorProcess, BadInputIsOneLineAndANonZeroExit) {
         {{"--frames", "-3"}, "'-3' is not a positive integer", 2},
         {{"--config", dir + "/missing.toml"}, "cannot open: No such file or directory", 2},
         {{"--config", badConfig}, "unknown key 'camera.widht'", 2},
-        {{"--camera", "webcam", "--display", "none"}, "unknown scheme 'webcam'", 1},
+        // Devices and folders as a configuration: refused at once, never read (/dev/zero
+        // grew by 2 GB in 9 s), and so is a regular file past the bound.
+        {{"--config", "/dev/zero", "--print-config"},
+         "config /dev/zero: not a regular file (a character device)", 2},
+        {{"--config", "/dev/urandom", "--print-config"},
+         "config /dev/urandom: not a regular file (a character device)", 2},
+        {{"--config", dir, "--print-config"},
+         "config " + dir + ": not a regular file (a directory)", 2},
+        {{"--config", hugeConfig, "--print-config"},
+         "config " + hugeConfig + ": larger than 1 MiB", 2},
+        // A bad URI is a bad option; a clip that cannot be played is a runtime failure.
+        {{"--camera", "webcam", "--display", "none"}, "unknown scheme 'webcam'", 2},
         {{"--camera", "file:" + dir + "/nope.mp4", "--display", "none"}, "nope.mp4", 1},
-        {{"--camera", "file:" + kClip + "?speed=2", "--display", "none"}, "unknown parameter 'speed'", 1},
-        {{"--camera", "file:" + kClip, "--display", "hdmi"}, "unknown scheme 'hdmi'", 1},
-        {{"--camera", "file:" + kClip, "--display", "headless:"}, "missing output folder", 1},
+        {{"--camera", "file:" + kClip + "?speed=2", "--display", "none"},
+         "unknown parameter 'speed'", 2},
+        {{"--camera", "file:" + kClip, "--display", "hdmi"}, "unknown scheme 'hdmi'", 2},
+        {{"--camera", "file:" + kClip, "--display", "headless:"}, "missing output folder", 2},
         {{"--camera", "file:" + kClip, "--display", "none", "--button", "script:x"},
-         "'x' is not a frame number", 1},
+         "'x' is not a frame number", 2},
         {{"--camera", "file:" + kClip, "--display", "none", "--button", "knob"},
-         "unknown scheme 'knob'", 1},
+         "unknown scheme 'knob'", 2},
+        {{"--camera", "file:" + kClip, "--display", "none", "--truth-csv", dir + "/truth.csv"},
+         "only the synthetic camera knows the truth", 2},
+        {{"--camera", "file:/" + std::string(1100, 'a') + ".y4m", "--display", "none"},
+         "bytes long, more than 1024", 2},
+        {{"--config", nulUri, "--display", "none"},
+         "URI 'file:clip?y4m': control character 0x00 at byte 9", 2},
         {{"--camera", "file:" + kClip, "--display", "none", "--track-csv", "/nonexistent/t.csv"},
          "track csv /nonexistent/t.csv: cannot write", 1},
+        // Damaged clips: cut short, or a header and no frames.
+        {{"--config", quiet, "--camera", "file:" + halfClip + "?pace=consumer", "--display",
+          "none"},
+         "is truncated (the file ends inside it)", 1},
+        {{"--config", quiet, "--camera", "file:" + headerOnly, "--display", "none"},
+         "no frames in the clip", 1},
     };
     for (const Case& c : cases) {
         const auto r = mirror(c.args, 60);
