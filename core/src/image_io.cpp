@@ -68,18 +68,37 @@ Result<GrayImage> loadGray(const std::string& path) {
     return image;
 }
 
-Status savePng(const std::string& path, const RgbImage& image) {
-    if (!stbi_write_png(path.c_str(), image.width, image.height, 3, image.pixels.data(),
-                        image.width * 3))
-        return fail(path + ": cannot write PNG: " + std::strerror(errno));
+namespace {
+
+// stb's own file writer ignores write errors (a full disk left a truncated PNG and
+// success): the PNG is encoded in memory and written here, every step checked.
+Status writePng(const std::string& path, int width, int height, int channels, const void* pixels,
+                int stride) {
+    std::string png;
+    auto append = [](void* context, void* data, int size) {
+        static_cast<std::string*>(context)->append(static_cast<const char*>(data),
+                                                   static_cast<size_t>(size));
+    };
+    if (!stbi_write_png_to_func(append, &png, width, height, channels, pixels, stride))
+        return fail(path + ": cannot encode PNG");
+    FILE* file = std::fopen(path.c_str(), "wb");
+    if (!file) return fail(path + ": cannot write PNG: " + std::strerror(errno));
+    const bool written = std::fwrite(png.data(), 1, png.size(), file) == png.size();
+    const int writeErrno = errno;
+    if (std::fclose(file) != 0 || !written)
+        return fail(path + ": cannot write PNG: " + std::strerror(written ? errno : writeErrno));
     return {};
 }
 
+}  // namespace
+
+Status savePng(const std::string& path, const RgbImage& image) {
+    return writePng(path, image.width, image.height, 3, image.pixels.data(), image.width * 3);
+}
+
 Status savePng(const std::string& path, GrayView image) {
-    if (!stbi_write_png(path.c_str(), image.width(), image.height(), 1, image.data(),
-                        static_cast<int>(image.stride())))
-        return fail(path + ": cannot write PNG: " + std::strerror(errno));
-    return {};
+    return writePng(path, image.width(), image.height(), 1, image.data(),
+                    static_cast<int>(image.stride()));
 }
 
 double psnr(const RgbImage& a, const RgbImage& b) {

@@ -147,6 +147,46 @@ TEST(ToolEval, NothingToCompareIsAnErrorNotAPerfectScore) {
         EXPECT_NE(r.err.find("nothing to compare"), std::string::npos) << r.err;
         EXPECT_EQ(r.out, "");
     }
+    // A truth without the face in view (a header alone here) has nothing to compare either.
+    const ProcessResult r = runProcess({AM_TOOL_EXE, "eval", track, empty});
+    EXPECT_EQ(r.exitCode, 1) << r.out;
+    EXPECT_NE(r.err.find("no frame has the face in view"), std::string::npos) << r.err;
+    EXPECT_EQ(r.out, "");
+}
+
+// A device or a folder given as a CSV is refused at once, never read (/dev/zero grew by
+// 2 GB in 9 s).
+TEST(ToolEval, DevicesAndFoldersAreRefusedNotRead) {
+    const std::string dir = scratchDir("tool-eval-devices");
+    const std::string good = write(dir, "good.csv", csv({{0, "TRACK", 0, 0, 0, 600}}));
+    const std::pair<std::string, std::string> cases[] = {
+        {"/dev/zero", "/dev/zero: not a regular file (a character device)"},
+        {"/dev/urandom", "/dev/urandom: not a regular file (a character device)"},
+        {dir, dir + ": not a regular file (a directory)"},
+    };
+    for (const auto& [path, expect] : cases) {
+        for (const auto& args : {std::vector<std::string>{AM_TOOL_EXE, "eval", path, good},
+                                 std::vector<std::string>{AM_TOOL_EXE, "eval", good, path}}) {
+            const ProcessResult r = runProcess(args, 20);
+            EXPECT_EQ(r.exitCode, 1) << path;
+            EXPECT_EQ(r.err, "avatar-tool eval: " + expect + "\n");
+        }
+    }
+}
+
+// Output that did not arrive is a failure: stdout on a full device, or the plot.
+TEST(ToolEval, AFullDeviceForTheReportOrThePlotIsAFailure) {
+    const std::string dir = scratchDir("tool-eval-full");
+    const std::string truth =
+        write(dir, "truth.csv", csv({{0, "TRACK", 0, 0, 0, 600}, {1, "TRACK", 5, 0, 0, 600}}));
+    ProcessResult r = runProcess({"/bin/sh", "-c",
+                                  std::string("exec '") + AM_TOOL_EXE + "' eval '" + truth + "' '" +
+                                      truth + "' >/dev/full"});
+    EXPECT_EQ(r.exitCode, 1);
+    EXPECT_EQ(r.err, "avatar-tool eval: stdout: write failed: No space left on device\n");
+    r = runProcess({AM_TOOL_EXE, "eval", truth, truth, "--plot", "/dev/full"});
+    EXPECT_EQ(r.exitCode, 1);
+    EXPECT_EQ(r.err, "avatar-tool eval: /dev/full: cannot write PNG: No space left on device\n");
 }
 
 TEST(ToolEval, CombinedRotationsAreComparedAsRotationsNotAngleSums) {

@@ -115,6 +115,53 @@ TEST(ToolLandmarks, NoFaceAndBadFilesAreOneLineAndTheExitCodeSaysSo) {
 
     r = runProcess({AM_TOOL_EXE, "landmarks"});
     EXPECT_EQ(r.exitCode, 2);
+
+    // A folder given as an image says so (it said "unknown image type").
+    r = runProcess({AM_TOOL_EXE, "landmarks", "--assets", kAssetDir, dir});
+    EXPECT_EQ(r.exitCode, 1);
+    EXPECT_EQ(r.err, "avatar-tool landmarks: " + dir + ": not a regular file (a directory)\n");
+}
+
+// --box is exactly four integers in range: sscanf wrapped 99999999999 at 32 bits and
+// dropped a fifth value.
+TEST(ToolLandmarks, ABoxIsFourIntegersInRange) {
+    const std::string image = dataPath("faces/2008_001009.jpg");
+    for (const char* bad : {"99999999999,1,50,50", "1,2,3,4,5", "1,2,3", "1,2,3,", "-1,0,50,50",
+                            "0,0,0,50", "0,0,50,9000", "a,b,c,d", "1,2,3,4 "}) {
+        const ProcessResult r =
+            runProcess({AM_TOOL_EXE, "landmarks", "--assets", kAssetDir, "--box", bad, image});
+        EXPECT_EQ(r.exitCode, 2) << bad;
+        EXPECT_EQ(r.err, std::string("avatar-tool landmarks: --box '") + bad +
+                             "': expected x,y,w,h (four integers, x and y from 0, w and h from "
+                             "1, each at most 8192)\n");
+    }
+    const ProcessResult r = runProcess(
+        {AM_TOOL_EXE, "landmarks", "--assets", kAssetDir, "--box", "10,10,60,60", image});
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+}
+
+// $AM_ASSET_DIR names the assets' folder: a wrong one is the error, not a reason to take
+// ./assets instead.
+TEST(ToolLandmarks, AWrongAssetDirIsNamedNotPassedOver) {
+    const ProcessResult r = runProcess({AM_TOOL_EXE, "landmarks", dataPath("faces/einstein.jpg")},
+                                       60, {"AM_ASSET_DIR=/nonexistent"});
+    EXPECT_EQ(r.exitCode, 1);
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find("/nonexistent/landmarks.bin"), std::string::npos) << r.err;
+}
+
+// What detect and landmarks print must arrive: stdout on a full device is a failure.
+TEST(ToolLandmarks, AFullStdoutIsAFailure) {
+    const std::string image = dataPath("faces/2008_001009.jpg");
+    for (const char* command : {"detect", "landmarks"}) {
+        const ProcessResult r =
+            runProcess({"/bin/sh", "-c",
+                        std::string("exec '") + AM_TOOL_EXE + "' " + command + " --assets '" +
+                            kAssetDir + "' '" + image + "' >/dev/full"});
+        EXPECT_EQ(r.exitCode, 1) << command;
+        EXPECT_EQ(r.err, std::string("avatar-tool ") + command +
+                             ": stdout: write failed: No space left on device\n");
+    }
 }
 
 }  // namespace

@@ -6,11 +6,14 @@
 // Exit code: 0 when every image gave its points, 1 when a file could not be read (or the
 // models could not be loaded), 3 when some image had no face (and nothing worse happened),
 // 2 on bad usage. Each failure is one line on stderr.
+#include <algorithm>
 #include <array>
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "assets.h"
@@ -34,6 +37,25 @@ void drawCross(RgbImage& img, float fx, float fy, int r, uint8_t red, uint8_t gr
         }
 }
 
+// "x,y,w,h": exactly four integers within an image's size limit (sscanf wrapped values past
+// 32 bits and ignored what followed the fourth).
+bool parseBox(std::string_view text, vision::Box& box) {
+    int* fields[4] = {&box.x, &box.y, &box.w, &box.h};
+    for (int i = 0; i < 4; ++i) {
+        const size_t comma = i < 3 ? text.find(',') : text.size();
+        if (comma == std::string_view::npos) return false;
+        const std::string_view item = text.substr(0, comma);
+        int value = 0;
+        const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), value);
+        if (item.empty() || ec != std::errc() || end != item.data() + item.size() ||
+            value < (i < 2 ? 0 : 1) || value > kMaxImageSide)
+            return false;
+        *fields[i] = value;
+        text.remove_prefix(std::min(comma + 1, text.size()));
+    }
+    return true;
+}
+
 int runLandmarks(std::span<char*> args) {
     std::string assets, modelPath, debugDir;
     bool haveBox = false;
@@ -50,8 +72,11 @@ int runLandmarks(std::span<char*> args) {
             if (a == "--assets") assets = v;
             else if (a == "--model") modelPath = v;
             else if (a == "--debug") debugDir = v;
-            else if (std::sscanf(v, "%d,%d,%d,%d", &box.x, &box.y, &box.w, &box.h) != 4) {
-                std::fprintf(stderr, "avatar-tool landmarks: --box expects x,y,w,h\n");
+            else if (!parseBox(v, box)) {
+                std::fprintf(stderr,
+                             "avatar-tool landmarks: --box '%s': expected x,y,w,h (four integers, "
+                             "x and y from 0, w and h from 1, each at most %d)\n",
+                             v, kMaxImageSide);
                 return 2;
             } else {
                 haveBox = true;

@@ -1,10 +1,13 @@
 // avatar-tool: offline tools of the avatar mirror. See `avatar-tool --help`.
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <vector>
 
 #include "command.h"
+#include "core/standard_fds.h"
 
 namespace am::tool {
 namespace {
@@ -35,6 +38,7 @@ bool registerCommand(const Command& command) {
 
 int main(int argc, char** argv) {
     using namespace am::tool;
+    if (!am::openStandardDescriptors()) return 1;
     if (argc < 2) {
         usage(stderr);
         return 2;
@@ -45,7 +49,16 @@ int main(int argc, char** argv) {
         return 0;
     }
     for (const Command& c : table())
-        if (c.name == name) return c.run(std::span<char*>(argv + 2, argv + argc));
+        if (c.name == name) {
+            const int code = c.run(std::span<char*>(argv + 2, argv + argc));
+            // What was printed reached stdout: a full disk or a closed pipe is a failure.
+            if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+                std::fprintf(stderr, "avatar-tool %s: stdout: write failed: %s\n", name.c_str(),
+                             std::strerror(errno));
+                return code == 0 ? 1 : code;
+            }
+            return code;
+        }
     std::fprintf(stderr, "avatar-tool: unknown command '%s' (see avatar-tool --help)\n",
                  name.c_str());
     return 2;
