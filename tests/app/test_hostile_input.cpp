@@ -150,7 +150,9 @@ TEST(MirrorProcessHostile, AnOutputThatIsAnInputOrAnotherOutputIsRefused) {
     writeFile(dir + "/c.toml", "[log]\nstats_every_s = 0\n");
     writeFile(dir + "/status.toml", "[log]\nstatus = \"" + dir + "/t.csv\"\n");
     const std::string camera = "file:" + clip;
-    const std::string scenario = test::dataPath("synthetic/still.toml");
+    // A copy: were the check to fail, the fixture itself would be overwritten.
+    const std::string scenario = dir + "/still.toml";
+    std::filesystem::copy_file(test::dataPath("synthetic/still.toml"), scenario);
     struct Case {
         std::vector<std::string> args;
         std::string expect;
