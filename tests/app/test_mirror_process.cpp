@@ -16,6 +16,7 @@
 #include "core/image_io.h"
 #include "hal/camera.h"
 #include "eval_output.h"
+#include "done_line.h"
 #include "process.h"
 #include "test_data.h"
 
@@ -278,6 +279,11 @@ TEST(MirrorProcess, StopsAfterFramesAndPrintsTheEffectiveConfig) {
                      "--frames", "25", "--track-csv", dir + "/t.csv"});
     ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_NE(r.err.find("processed 25,"), std::string::npos) << r.err;
+    // The counts add up: what the camera gave was processed, dropped or left in the ring.
+    EXPECT_EQ(test::doneCount(r.err, "captured"), test::doneCount(r.err, "processed") +
+                                                      test::doneCount(r.err, "dropped") +
+                                                      test::doneCount(r.err, "unprocessed"))
+        << r.err;
 
     r = mirror({"--camera", "file:clip.y4m", "--button", "script:3", "--print-config"});
     ASSERT_EQ(r.exitCode, 0) << r.err;
@@ -296,6 +302,8 @@ TEST(MirrorProcess, SurvivesInjectedCameraFaults) {
     ASSERT_EQ(r.exitCode, 0) << r.err;
     // One damaged frame dropped; the rest of the clip arrives despite stall and unplug.
     EXPECT_NE(r.err.find("captured 198, processed 198, rendered 198"), std::string::npos) << r.err;
+    EXPECT_EQ(test::doneCount(r.err, "captured") + test::doneCount(r.err, "corrupt"), kClipFrames)
+        << r.err;
     // The stall outlasts timeout_ms at least once: the camera is restarted (again while
     // it still stalls); the unplug is reconnected once.
     const size_t at = r.err.find("corrupt 1, stalls ");
