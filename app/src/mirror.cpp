@@ -205,17 +205,18 @@ public:
         if (renderThread_.joinable()) renderThread_.join();
         camera_->stop();
         if (auto s = csv_.close(); !s) return failWith(s.error());
-        // captured = processed + dropped + unprocessed (taken from the camera but still in
-        // the ring at the stop, e.g. past --frames N); damaged frames are counted apart, as
-        // corrupt, and never captured.
+        // captured = processed + dropped + unused (taken from the camera but still in the
+        // ring at the stop, e.g. past --frames N); damaged frames are counted apart, as
+        // corrupt, and never captured. ("unused": tests/hw/guest-tests.sh finds each count by
+        // a greedy match on its name, so no name may end in another's.)
         const long captured = counters_.captured.load(), processed = counters_.processed.load(),
                    dropped = counters_.dropped.load();
         log(LogLevel::Info,
-            "done: captured %ld, processed %ld, rendered %ld, dropped %ld, "
-            "corrupt %ld, stalls %ld, reconnects %ld, camera restarts %ld, unprocessed %ld",
-            captured, processed, counters_.rendered.load(), dropped, counters_.corrupt.load(),
-            counters_.stalls.load(), counters_.reconnects.load(), counters_.cameraRestarts.load(),
-            captured - processed - dropped);
+            "done: captured %ld, processed %ld, rendered %ld, dropped %ld, unused %ld, "
+            "corrupt %ld, stalls %ld, reconnects %ld, camera restarts %ld",
+            captured, processed, counters_.rendered.load(), dropped, captured - processed - dropped,
+            counters_.corrupt.load(), counters_.stalls.load(), counters_.reconnects.load(),
+            counters_.cameraRestarts.load());
         return code;
     }
 

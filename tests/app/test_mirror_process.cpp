@@ -282,7 +282,7 @@ TEST(MirrorProcess, StopsAfterFramesAndPrintsTheEffectiveConfig) {
     // The counts add up: what the camera gave was processed, dropped or left in the ring.
     EXPECT_EQ(test::doneCount(r.err, "captured"), test::doneCount(r.err, "processed") +
                                                       test::doneCount(r.err, "dropped") +
-                                                      test::doneCount(r.err, "unprocessed"))
+                                                      test::doneCount(r.err, "unused"))
         << r.err;
 
     r = mirror({"--camera", "file:clip.y4m", "--button", "script:3", "--print-config"});
