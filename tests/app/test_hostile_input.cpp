@@ -26,12 +26,8 @@ namespace {
 constexpr int kW = 64, kH = 48;
 constexpr size_t kCsvColumns = 9 + 2 * 17;
 
-std::string readFile(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
+using test::readFile;
+using test::waitFor;
 
 void writeFile(const std::string& path, const std::string& text) {
     std::ofstream(path, std::ios::binary) << text;
@@ -71,15 +67,6 @@ long wholeCsvRows(const std::string& path) {
             return -1;
     }
     return static_cast<long>(rows.size()) - 1;
-}
-
-bool waitFor(const std::function<bool()>& done, int timeoutS) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeoutS);
-    while (std::chrono::steady_clock::now() < deadline) {
-        if (done()) return true;
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return done();
 }
 
 // Signals without a meaning for the mirror (by default each ends a process) are ignored:

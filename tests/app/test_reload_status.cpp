@@ -23,12 +23,8 @@ namespace {
 
 const std::string kClip = test::dataPath("bu_ssm9/ssm9.mpg");
 
-std::string readFile(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
+using test::readFile;
+using test::waitFor;
 
 void writeFile(const std::string& path, const std::string& text) {
     // Written beside and renamed, as an editor saving the file would leave it whole.
@@ -42,16 +38,6 @@ std::vector<std::string> linesWith(const std::string& text, const std::string& n
     for (std::string line; std::getline(in, line);)
         if (line.find(needle) != std::string::npos) out.push_back(line);
     return out;
-}
-
-// Polls until `done` holds, up to timeoutS; false on a time-out.
-bool waitFor(const std::function<bool()>& done, int timeoutS) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeoutS);
-    while (std::chrono::steady_clock::now() < deadline) {
-        if (done()) return true;
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return done();
 }
 
 // The status file parsed, or an empty object when it is missing (or, which never happens

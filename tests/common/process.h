@@ -8,7 +8,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <functional>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace am::test {
@@ -138,5 +140,15 @@ private:
     pid_t pid_ = -1;
     int exitCode_ = kRunning;
 };
+
+// Polls until `done` holds, up to timeoutS; false on a time-out.
+inline bool waitFor(const std::function<bool()>& done, int timeoutS) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeoutS);
+    while (std::chrono::steady_clock::now() < deadline) {
+        if (done()) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return done();
+}
 
 }  // namespace am::test
