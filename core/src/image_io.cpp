@@ -70,8 +70,8 @@ Result<GrayImage> loadGray(const std::string& path) {
 
 namespace {
 
-// stb's own file writer ignores write errors (a full disk left a truncated PNG and
-// success): the PNG is encoded in memory and written here, every step checked.
+// stb's own file writer ignores write errors (a full disk would leave a truncated PNG and
+// report success): the PNG is encoded in memory and written here, every step checked.
 Status writePng(const std::string& path, int width, int height, int channels, const void* pixels,
                 int stride) {
     std::string png;

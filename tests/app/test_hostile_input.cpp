@@ -111,7 +111,7 @@ TEST(MirrorProcessHostile, SignalsWithoutAMeaningAreIgnoredAndOutputsStayWhole) 
 }
 
 // Even a SIGKILL, which nothing can handle, leaves the track CSV whole: it is flushed a
-// whole row at a time (through a 4 KiB stdio buffer it ended inside a row).
+// whole row at a time (through a 4 KiB stdio buffer alone it would end inside a row).
 TEST(MirrorProcessHostile, ATrackCsvKilledMidRunHoldsWholeRows) {
     const std::string dir = test::scratchDir("hostile_sigkill");
     const std::string clip = writeClip(dir, 30);

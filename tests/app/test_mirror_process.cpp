@@ -345,8 +345,8 @@ TEST(MirrorProcess, BadInputIsOneLineAndANonZeroExit) {
         {{"--frames", "-3"}, "'-3' is not a positive integer", 2},
         {{"--config", dir + "/missing.toml"}, "cannot open: No such file or directory", 2},
         {{"--config", badConfig}, "unknown key 'camera.widht'", 2},
-        // Devices and folders as a configuration: refused at once, never read (/dev/zero
-        // grew by 2 GB in 9 s), and so is a regular file past the bound.
+        // Devices and folders as a configuration: refused at once, never read (/dev/zero has
+        // no end), and so is a regular file past the bound.
         {{"--config", "/dev/zero", "--print-config"},
          "config /dev/zero: not a regular file (a character device)", 2},
         {{"--config", "/dev/urandom", "--print-config"},

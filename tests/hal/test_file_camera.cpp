@@ -315,7 +315,7 @@ TEST(FileCamera, DevicesAndFifosAreRefusedAsClips) {
 }
 
 // Images are limited to the clips' 8192 on a side, checked in the header before a pixel is
-// decoded (a 12000x12000 PNG took 2.1 GB).
+// decoded (a larger one would take gigabytes and seconds to decode).
 TEST(FileCamera, AnImageLargerThanTheLimitIsRefusedBeforeDecoding) {
     const std::string dir = test::scratchDir("file_camera_large_image");
     RgbImage wide;
@@ -377,7 +377,7 @@ TEST(Y4mHeader, ParsesTheFieldsAndRejectsNonsense) {
     EXPECT_TRUE(parseY4mHeader("YUV4MPEG2 W8 H8 Cmono")->mono);
     for (const char* good : {"C420", "C420jpeg", "C420paldv", "C420mpeg2"})
         EXPECT_TRUE(parseY4mHeader(std::string("YUV4MPEG2 W8 H8 ") + good).ok()) << good;
-    // 10- and 12-bit samples were read as 8-bit garbage; they are named as not supported.
+    // 10- and 12-bit samples (two bytes each) are named as not supported, not read as 8-bit.
     const auto deep = parseY4mHeader("YUV4MPEG2 W8 H8 C420p10");
     ASSERT_FALSE(deep.ok());
     EXPECT_EQ(deep.error(), "colour space '420p10' is not supported (only 8-bit 4:2:0 and mono)");

@@ -154,8 +154,8 @@ TEST(ToolEval, NothingToCompareIsAnErrorNotAPerfectScore) {
     EXPECT_EQ(r.out, "");
 }
 
-// A device or a folder given as a CSV is refused at once, never read (/dev/zero grew by
-// 2 GB in 9 s).
+// A device or a folder given as a CSV is refused at once, never read (/dev/zero has no
+// end).
 TEST(ToolEval, DevicesAndFoldersAreRefusedNotRead) {
     const std::string dir = scratchDir("tool-eval-devices");
     const std::string good = write(dir, "good.csv", csv({{0, "TRACK", 0, 0, 0, 600}}));

@@ -116,14 +116,13 @@ TEST(ToolLandmarks, NoFaceAndBadFilesAreOneLineAndTheExitCodeSaysSo) {
     r = runProcess({AM_TOOL_EXE, "landmarks"});
     EXPECT_EQ(r.exitCode, 2);
 
-    // A folder given as an image says so (it said "unknown image type").
+    // A folder given as an image says so, not "unknown image type".
     r = runProcess({AM_TOOL_EXE, "landmarks", "--assets", kAssetDir, dir});
     EXPECT_EQ(r.exitCode, 1);
     EXPECT_EQ(r.err, "avatar-tool landmarks: " + dir + ": not a regular file (a directory)\n");
 }
 
-// --box is exactly four integers in range: sscanf wrapped 99999999999 at 32 bits and
-// dropped a fifth value.
+// --box is exactly four integers in range: no value wraps at 32 bits, none is dropped.
 TEST(ToolLandmarks, ABoxIsFourIntegersInRange) {
     const std::string image = dataPath("faces/2008_001009.jpg");
     for (const char* bad : {"99999999999,1,50,50", "1,2,3,4,5", "1,2,3", "1,2,3,", "-1,0,50,50",

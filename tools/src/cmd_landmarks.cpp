@@ -37,8 +37,8 @@ void drawCross(RgbImage& img, float fx, float fy, int r, uint8_t red, uint8_t gr
         }
 }
 
-// "x,y,w,h": exactly four integers within an image's size limit (sscanf wrapped values past
-// 32 bits and ignored what followed the fourth).
+// "x,y,w,h": exactly four integers within an image's size limit; a value past 32 bits or
+// anything after the fourth is an error, not wrapped or ignored.
 bool parseBox(std::string_view text, vision::Box& box) {
     int* fields[4] = {&box.x, &box.y, &box.w, &box.h};
     for (int i = 0; i < 4; ++i) {
