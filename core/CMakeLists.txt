@@ -2,7 +2,9 @@
 add_library(am_core
   src/frame.cpp
   src/image_io.cpp
+  src/input_file.cpp
   src/pose.cpp
+  src/standard_fds.cpp
 )
 target_include_directories(am_core PUBLIC include)
 target_link_libraries(am_core PUBLIC Eigen3::Eigen PRIVATE libyuv::libyuv PkgConfig::STB)

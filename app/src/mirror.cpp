@@ -16,6 +16,7 @@
 #include "app/latest_ring.h"
 #include "app/latency.h"
 #include "app/log.h"
+#include "app/run_files.h"
 #include "app/status.h"
 #include "app/track_csv.h"
 #include "core/clock.h"
@@ -152,20 +153,22 @@ public:
     }
 
     int run() {
+        // Opening reads the URIs (the devices are opened by start()): a failure here is a bad
+        // option or configuration, found before the tracker's assets are loaded.
+        auto camera = hal::openCamera(config_.camera.uri, config_.camera.device);
+        if (!camera) return failWith(camera.error(), kExitUsage);
+        camera_ = std::move(*camera);
+        auto display = hal::openDisplay(config_.display.uri, config_.display.device);
+        if (!display) return failWith(display.error(), kExitUsage);
+        display_ = std::move(*display);
+        auto button = hal::openButton(config_.button.uri, config_.button.device);
+        if (!button) return failWith(button.error(), kExitUsage);
+        button_ = std::move(*button);
+
         const std::string assets = resolveAssetsDir(config_);
         auto tracker = vision::Tracker::create(assets, trackerParams(config_));
         if (!tracker) return failWith(tracker.error());
         tracker_ = std::move(*tracker);
-
-        auto camera = hal::openCamera(config_.camera.uri, config_.camera.device);
-        if (!camera) return failWith(camera.error());
-        camera_ = std::move(*camera);
-        auto display = hal::openDisplay(config_.display.uri, config_.display.device);
-        if (!display) return failWith(display.error());
-        display_ = std::move(*display);
-        auto button = hal::openButton(config_.button.uri, config_.button.device);
-        if (!button) return failWith(button.error());
-        button_ = std::move(*button);
         if (!limits_.trackCsv.empty())
             if (auto s = csv_.open(limits_.trackCsv); !s) return failWith(s.error());
 
@@ -202,11 +205,18 @@ public:
         if (renderThread_.joinable()) renderThread_.join();
         camera_->stop();
         if (auto s = csv_.close(); !s) return failWith(s.error());
-        log(LogLevel::Info, "done: captured %ld, processed %ld, rendered %ld, dropped %ld, "
+        // captured = processed + dropped + unused (taken from the camera but still in the
+        // ring at the stop, e.g. past --frames N); damaged frames are counted apart, as
+        // corrupt, and never captured. ("unused": tests/hw/guest-tests.sh finds each count by
+        // a greedy match on its name, so no name may end in another's.)
+        const long captured = counters_.captured.load(), processed = counters_.processed.load(),
+                   dropped = counters_.dropped.load();
+        log(LogLevel::Info,
+            "done: captured %ld, processed %ld, rendered %ld, dropped %ld, unused %ld, "
             "corrupt %ld, stalls %ld, reconnects %ld, camera restarts %ld",
-            counters_.captured.load(), counters_.processed.load(), counters_.rendered.load(),
-            counters_.dropped.load(), counters_.corrupt.load(), counters_.stalls.load(),
-            counters_.reconnects.load(), counters_.cameraRestarts.load());
+            captured, processed, counters_.rendered.load(), dropped, captured - processed - dropped,
+            counters_.corrupt.load(), counters_.stalls.load(), counters_.reconnects.load(),
+            counters_.cameraRestarts.load());
         return code;
     }
 
@@ -263,9 +273,9 @@ private:
         return render::Avatar::load(dir, look, retarget, options);
     }
 
-    int failWith(const std::string& message) {
+    int failWith(const std::string& message, int code = kExitFailure) {
         log(LogLevel::Error, "%s", message.c_str());
-        return kExitFailure;
+        return code;
     }
 
     int mainLoop() {
@@ -360,6 +370,8 @@ private:
             log(LogLevel::Warn, "config %s: %s; keeping the running configuration", path,
                 why.c_str());
         };
+        if (auto s = checkRunFiles(next, reload_.path, limits_.trackCsv); !s)
+            return refuse(s.error());
         std::unique_ptr<hal::Camera> camera;
         if (cameraDevice) {
             auto c = hal::openCamera(next.camera.uri, next.camera.device);

@@ -9,6 +9,8 @@
 #include <limits>
 #include <memory>
 
+#include "core/input_file.h"
+
 namespace am {
 namespace {
 
@@ -18,9 +20,16 @@ struct StbFree {
 
 Result<std::unique_ptr<unsigned char, StbFree>> load(const std::string& path, int channels, int* w,
                                                      int* h) {
+    if (auto s = checkRegularFile(path); !s) return Error{s.error()};
     FILE* file = std::fopen(path.c_str(), "rb");
     if (!file) return fail(path + ": cannot open: " + std::strerror(errno));
     int n = 0;
+    // The size from the header first: a huge image is refused before it is decoded.
+    if (stbi_info_from_file(file, w, h, &n) && (*w > kMaxImageSide || *h > kMaxImageSide)) {
+        std::fclose(file);
+        return fail(path + ": " + std::to_string(*w) + "x" + std::to_string(*h) +
+                    " is larger than " + std::to_string(kMaxImageSide) + " on a side");
+    }
     unsigned char* pixels = stbi_load_from_file(file, w, h, &n, channels);
     std::fclose(file);
     if (!pixels) return fail(path + ": cannot decode image: " + stbi_failure_reason());
@@ -59,18 +68,37 @@ Result<GrayImage> loadGray(const std::string& path) {
     return image;
 }
 
-Status savePng(const std::string& path, const RgbImage& image) {
-    if (!stbi_write_png(path.c_str(), image.width, image.height, 3, image.pixels.data(),
-                        image.width * 3))
-        return fail(path + ": cannot write PNG: " + std::strerror(errno));
+namespace {
+
+// stb's own file writer ignores write errors (a full disk would leave a truncated PNG and
+// report success): the PNG is encoded in memory and written here, every step checked.
+Status writePng(const std::string& path, int width, int height, int channels, const void* pixels,
+                int stride) {
+    std::string png;
+    auto append = [](void* context, void* data, int size) {
+        static_cast<std::string*>(context)->append(static_cast<const char*>(data),
+                                                   static_cast<size_t>(size));
+    };
+    if (!stbi_write_png_to_func(append, &png, width, height, channels, pixels, stride))
+        return fail(path + ": cannot encode PNG");
+    FILE* file = std::fopen(path.c_str(), "wb");
+    if (!file) return fail(path + ": cannot write PNG: " + std::strerror(errno));
+    const bool written = std::fwrite(png.data(), 1, png.size(), file) == png.size();
+    const int writeErrno = errno;
+    if (std::fclose(file) != 0 || !written)
+        return fail(path + ": cannot write PNG: " + std::strerror(written ? errno : writeErrno));
     return {};
 }
 
+}  // namespace
+
+Status savePng(const std::string& path, const RgbImage& image) {
+    return writePng(path, image.width, image.height, 3, image.pixels.data(), image.width * 3);
+}
+
 Status savePng(const std::string& path, GrayView image) {
-    if (!stbi_write_png(path.c_str(), image.width(), image.height(), 1, image.data(),
-                        static_cast<int>(image.stride())))
-        return fail(path + ": cannot write PNG: " + std::strerror(errno));
-    return {};
+    return writePng(path, image.width(), image.height(), 1, image.data(),
+                    static_cast<int>(image.stride()));
 }
 
 double psnr(const RgbImage& a, const RgbImage& b) {

@@ -72,6 +72,11 @@ public:
         const int reads = timeline_.delivered() > 0 ? skip_ + 1 : 1;
         ReadStatus rs = ReadStatus::Ok;
         for (int i = 0; i < reads && rs == ReadStatus::Ok; ++i) rs = readLooping(*frame);
+        if (rs == ReadStatus::End && timeline_.delivered() == 0) {
+            // A clip of a header alone (or an empty folder's worth) is no clip.
+            error_ = "camera " + uri_ + ": " + path_ + ": no frames in the clip";
+            return CaptureStatus::Error;
+        }
         if (rs == ReadStatus::End) return CaptureStatus::EndOfStream;
         if (rs == ReadStatus::Error) return CaptureStatus::Error;
         timeline_.deliver(*frame, fps());
