@@ -537,7 +537,6 @@ private:
 
     void captureLoop() {
         int64_t lastFrameUs = monotonicUs();
-        long corruptLogged = 0;
         while (!stop_) {
             if (cameraPending_.load(std::memory_order_acquire)) {
                 applyCameraChange();
@@ -556,11 +555,13 @@ private:
                 case hal::CaptureStatus::Ok: {
                     lastFrameUs = now;
                     if (frame->corrupt) {
-                        // A damaged buffer is dropped, never tracked or shown.
-                        if (counters_.corrupt.fetch_add(1) == corruptLogged)
-                            log(LogLevel::Warn, "camera: dropped damaged frame %llu",
-                                static_cast<unsigned long long>(frame->sequence));
-                        corruptLogged = counters_.corrupt.load();
+                        // A damaged buffer is dropped, never tracked or shown. The 1st,
+                        // 2nd, 4th, 8th... is logged, so a failing camera cannot flood the
+                        // journal; the statistics line carries the running count.
+                        const long damaged = counters_.corrupt.fetch_add(1) + 1;
+                        if ((damaged & (damaged - 1)) == 0)
+                            log(LogLevel::Warn, "camera: dropped damaged frame %llu (%ld so far)",
+                                static_cast<unsigned long long>(frame->sequence), damaged);
                         continue;
                     }
                     counters_.captured.fetch_add(1, std::memory_order_relaxed);

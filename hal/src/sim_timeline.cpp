@@ -42,10 +42,11 @@ Result<SimFaults> parseSimFaults(const Uri& uri) {
     auto disconnectAt = uri.intParam("disconnect_at", -1, 0, 1L << 40);
     auto reconnectMs = uri.intParam("reconnect_ms", 1000, 0, 600000);
     auto corruptAt = uri.intParam("corrupt_at", -1, 0, 1L << 40);
+    auto corruptCount = uri.intParam("corrupt_count", 1, 1, 1L << 40);
     for (const std::string* e : {&stallAt.error(), &stallMs.error(), &disconnectAt.error(),
-                                 &reconnectMs.error(), &corruptAt.error()})
+                                 &reconnectMs.error(), &corruptAt.error(), &corruptCount.error()})
         if (!e->empty()) return fail("camera " + *e);
-    return SimFaults{*stallAt, *stallMs, *disconnectAt, *reconnectMs, *corruptAt};
+    return SimFaults{*stallAt, *stallMs, *disconnectAt, *reconnectMs, *corruptAt, *corruptCount};
 }
 
 SimTimeline::SimTimeline(std::string uri, bool consumerPace, SimFaults faults)
@@ -118,7 +119,9 @@ CaptureStatus SimTimeline::next(FramePool& pool, int timeoutMs, bool exhausted, 
 }
 
 void SimTimeline::deliver(Frame& frame, double fps) {
-    if (delivered_ == faults_.corruptAt) damage(frame);
+    if (faults_.corruptAt >= 0 && delivered_ >= faults_.corruptAt &&
+        delivered_ - faults_.corruptAt < faults_.corruptCount)
+        damage(frame);
     frame.sequence = static_cast<uint64_t>(delivered_++);
     frame.timestampUs = monotonicUs();
     if (consumerPace_) {

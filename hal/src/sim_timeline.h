@@ -2,7 +2,7 @@
 // when the next one is due (pace=realtime|consumer) and the faults a real camera has (stall,
 // disconnect and reconnect, a damaged frame), with the URI parameters that ask for them.
 // The camera only makes the pixels. Fault frame numbers count delivered frames from 0;
-// each fault happens once.
+// each fault happens once (a damage lasts corrupt_count frames).
 #pragma once
 
 #include <cstdint>
@@ -19,12 +19,12 @@ namespace am::hal {
 struct SimFaults {
     long stallAt = -1, stallMs = 0;
     long disconnectAt = -1, reconnectMs = 0;
-    long corruptAt = -1;
+    long corruptAt = -1, corruptCount = 1;
 };
 
 // pace=realtime|consumer: true for consumer; absent, `consumerByDefault`.
 Result<bool> parseSimPace(const Uri& uri, bool consumerByDefault);
-// stall_at, stall_ms, disconnect_at, reconnect_ms, corrupt_at.
+// stall_at, stall_ms, disconnect_at, reconnect_ms, corrupt_at, corrupt_count.
 Result<SimFaults> parseSimFaults(const Uri& uri);
 
 class SimTimeline {

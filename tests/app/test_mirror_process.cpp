@@ -307,6 +307,28 @@ TEST(MirrorProcess, SurvivesInjectedCameraFaults) {
     EXPECT_EQ(y4mFrames(dir + "/out/out.y4m", 640, 480), 198);
 }
 
+// A camera that keeps delivering damaged frames does not flood the log: the 1st, 2nd, 4th,
+// 8th... damaged frame is logged, with the count so far.
+TEST(MirrorProcess, DamagedFramesAreLoggedAtPowersOfTwo) {
+    const auto r =
+        mirror({"--camera", "file:" + kClip + "?pace=consumer&corrupt_at=10&corrupt_count=100",
+                "--display", "none", "--button", "none"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.err.find("captured 99, processed 99"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("corrupt 100"), std::string::npos) << r.err;
+    std::vector<std::string> logged;
+    for (const std::string& line : lines(r.err))
+        if (line.find("dropped damaged frame") != std::string::npos) logged.push_back(line);
+    // Damaged frames 10..109: the 1st is frame 10, the 2nd 11, the 4th 13, ... the 64th 73.
+    const std::vector<std::string> expected = {"frame 10 (1 so far)",  "frame 11 (2 so far)",
+                                               "frame 13 (4 so far)",  "frame 17 (8 so far)",
+                                               "frame 25 (16 so far)", "frame 41 (32 so far)",
+                                               "frame 73 (64 so far)"};
+    ASSERT_EQ(logged.size(), expected.size()) << r.err;
+    for (size_t i = 0; i < expected.size(); ++i)
+        EXPECT_NE(logged[i].find(expected[i]), std::string::npos) << logged[i];
+}
+
 TEST(MirrorProcess, BadInputIsOneLineAndANonZeroExit) {
     const std::string dir = test::scratchDir("mirror_bad");
     const std::string badConfig = writeFile(dir, "bad.toml", "[camera]\nwidht = 3\n");

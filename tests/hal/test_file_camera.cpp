@@ -220,6 +220,18 @@ TEST(FileCamera, InjectedFaultsHappenOnceAtTheirFrame) {
     EXPECT_EQ(f->luma()(0, 0), 6);
 }
 
+TEST(FileCamera, CorruptCountDamagesThatManyFramesInARow) {
+    const std::string clip = writeY4m("damaged_run.y4m", 16, 16, 10);
+    auto camera = open("file:" + clip + "?pace=consumer&corrupt_at=3&corrupt_count=4");
+    ASSERT_TRUE(camera);
+    for (int i = 0; i < 10; ++i) {
+        FrameRef f;
+        ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok) << i;
+        EXPECT_EQ(f->sequence, static_cast<uint64_t>(i));
+        EXPECT_EQ(f->corrupt, i >= 3 && i <= 6) << "frame " << i;
+    }
+}
+
 TEST(FileCamera, TruncatedY4mIsAnErrorNamingTheFrame) {
     std::string clip = writeY4m("cut.y4m", 16, 16, 3);
     std::filesystem::resize_file(clip, std::filesystem::file_size(clip) - 100);
@@ -250,6 +262,7 @@ TEST(FileCamera, BadClipsAndUrisFailAtOpenWithOneLine) {
         {"file:" + bad422, "not supported"},
         {"file:" + kClip + "?pace=warp", "pace='warp'"},
         {"file:" + kClip + "?stall_at=x", "stall_at='x' is not an integer"},
+        {"file:" + kClip + "?corrupt_at=5&corrupt_count=0", "corrupt_count=0 is out of range"},
         {"file:" + kClip + "?colour=red", "unknown parameter 'colour'"},
         {"file:", "missing path"},
         {"file:" + dir, "no .png or .jpg images"},

@@ -2,7 +2,7 @@
 // a real one has (stall, disconnect and reconnect, a damaged frame) on request.
 //
 //   file:PATH[?pace=realtime|consumer&loop=0|1&fps=N&stall_at=F&stall_ms=MS
-//              &disconnect_at=F&reconnect_ms=MS&corrupt_at=F]
+//              &disconnect_at=F&reconnect_ms=MS&corrupt_at=F&corrupt_count=N]
 //
 // pace=realtime (default) delivers at the clip's frame rate; pace=consumer delivers the
 // next frame only once every earlier one has been released, so that nothing is dropped
@@ -104,7 +104,7 @@ private:
 Result<std::unique_ptr<Camera>> openFileCamera(const Uri& uri, const CameraConfig& config) {
     if (uri.path.empty()) return fail("camera '" + uri.text + "': missing path (file:PATH)");
     if (auto s = uri.onlyParams({"pace", "loop", "fps", "stall_at", "stall_ms", "disconnect_at",
-                                 "reconnect_ms", "corrupt_at"});
+                                 "reconnect_ms", "corrupt_at", "corrupt_count"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, false);

@@ -2,7 +2,8 @@
 // following a scripted track (scenario.h), offscreen, with the exact truth written as CSV.
 //
 //   synthetic:SCENARIO.toml[?pace=consumer|realtime&loop=0|1&stall_at=F&stall_ms=MS
-//                           &disconnect_at=F&reconnect_ms=MS&corrupt_at=F&assets=DIR]
+//                           &disconnect_at=F&reconnect_ms=MS&corrupt_at=F&corrupt_count=N
+//                           &assets=DIR]
 //
 // pace=consumer (default here, unlike the file camera) renders the next frame only once
 // every earlier one has been released, so a run is repeatable; realtime paces at the
@@ -248,7 +249,7 @@ Result<std::unique_ptr<Camera>> openSyntheticCamera(const Uri& uri, const Camera
     if (uri.path.empty())
         return fail("camera '" + uri.text + "': missing path (synthetic:SCENARIO.toml)");
     if (auto s = uri.onlyParams({"pace", "loop", "stall_at", "stall_ms", "disconnect_at",
-                                 "reconnect_ms", "corrupt_at", "assets"});
+                                 "reconnect_ms", "corrupt_at", "corrupt_count", "assets"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, true);
