@@ -41,9 +41,15 @@ function(am_test_module name)
   endif()
 endfunction()
 
+# A scripted visitor for the avatar tests and their demo clip (common/avatar_demo.h): test
+# code, so it stays out of the firmware's render library.
+add_library(am_avatar_demo STATIC common/avatar_demo.cpp)
+target_include_directories(am_avatar_demo PUBLIC common)
+target_link_libraries(am_avatar_demo PUBLIC am_render)
+
 am_test_module(core am_core)
 am_test_module(vision am_vision ${AM_TEST_OPENCV})
-am_test_module(render am_render am_hal)
+am_test_module(render am_render am_hal am_avatar_demo)
 am_test_module(hal am_hal)
 am_test_module(app am_app)
 am_test_module(tools am_core am_vision)

@@ -1,4 +1,4 @@
-#include "render/avatar_demo.h"
+#include "avatar_demo.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-// A scripted visitor for demos and soak runs without a camera: a loop of kAvatarDemoLoopS
+// A scripted visitor for the avatar tests and their demo clip: a loop of kAvatarDemoLoopS
 // seconds that arrives, smiles, opens the mouth, raises the brows, blinks, turns the head
 // left and right, nods, and leaves (so the idle breathing and blinking show too).
 #pragma once

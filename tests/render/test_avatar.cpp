@@ -7,9 +7,8 @@
 #include <new>
 
 #include "alloc_counter.h"
+#include "avatar_demo.h"
 #include "render/avatar.h"
-#include "render/avatar_demo.h"
-
 
 namespace am::render {
 namespace {

@@ -5,20 +5,19 @@
 //     AM_UPDATE_GOLDEN=1 ./tests/test_render --gtest_filter='AvatarGolden.*'
 // which writes tests/render/golden/avatar_*.png in the source tree; review them and commit.
 // Every run also writes its renders to <build>/test-scratch/avatar_golden/ for inspection.
-#include <gtest/gtest.h>
-
 #include <GLES3/gl3.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
+#include "avatar_demo.h"
 #include "ci_skip.h"
 #include "core/image_io.h"
 #include "hal/display.h"
 #include "render/avatar.h"
-#include "render/avatar_demo.h"
 #include "test_data.h"
 
 namespace am::render {
