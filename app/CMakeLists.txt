@@ -1,7 +1,6 @@
 # app: the process. Configuration, stage threads and rings, state machine, command line.
 add_library(am_app
   src/config.cpp
-  src/log.cpp
   src/frame_adapter.cpp
   src/mirror.cpp
   src/json.cpp

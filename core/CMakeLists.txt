@@ -1,7 +1,9 @@
-# core: the few value types every module shares (images, frames, pose, results, image files).
+# core: the few value types every module shares (images, frames, pose, results, image files)
+# and the process log.
 add_library(am_core
   src/frame.cpp
   src/image_io.cpp
+  src/log.cpp
   src/pose.cpp
 )
 target_include_directories(am_core PUBLIC include)

@@ -1,10 +1,10 @@
-#include "app/log.h"
+#include "core/log.h"
 
 #include <atomic>
 #include <cstdio>
 #include <cstring>
 
-namespace am::app {
+namespace am {
 namespace {
 std::atomic<LogLevel> gLevel{LogLevel::Info};
 constexpr const char* kNames[] = {"error", "warn", "info", "debug"};
@@ -31,4 +31,4 @@ void log(LogLevel level, const char* format, ...) {
     std::fprintf(stderr, "avatar-mirror: %s: %s\n", kNames[static_cast<int>(level)], line);
 }
 
-}  // namespace am::app
+}  // namespace am

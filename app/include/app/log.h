@@ -1,14 +1,14 @@
-// One line per event on stderr: "avatar-mirror: LEVEL: message". journald adds the time.
+// The process log lives in core (core/log.h), where hal reaches it too; app code names it
+// as am::app::log.
 #pragma once
 
-#include <cstdarg>
+#include "core/log.h"
 
 namespace am::app {
 
-enum class LogLevel { Error = 0, Warn = 1, Info = 2, Debug = 3 };
-
-void setLogLevel(LogLevel level);
-bool parseLogLevel(const char* name, LogLevel& level);
-void log(LogLevel level, const char* format, ...) __attribute__((format(printf, 2, 3)));
+using am::log;
+using am::LogLevel;
+using am::parseLogLevel;
+using am::setLogLevel;
 
 }  // namespace am::app
