@@ -21,7 +21,6 @@ public:
     // t_us counts from the first row's capture time.
     Status write(const vision::TrackResult& result);
     Status close();
-    bool isOpen() const { return file_ != nullptr; }
 
     static std::string header();
 

@@ -97,7 +97,6 @@ private:
     uint32_t fourcc_ = 0;
     CameraInfo info_;
     std::string error_;
-    bool timestampsMonotonic_ = true;
     FramePool pool_;                         // decoded MJPEG frames
     std::unique_ptr<MjpegDecoder> decoder_;  // made when MJPEG is negotiated (if built)
 };
