@@ -11,6 +11,7 @@
 #include <ctime>
 
 #include "app/json.h"
+#include "core/handles.h"
 
 namespace am::app {
 
@@ -118,31 +119,31 @@ size_t formatStatusJson(const StatusReport& r, char* buf, size_t size) {
 }
 
 Status StatusFile::write(const char* data, size_t size) const {
-    const int fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) return fail("status " + tmp_ + ": cannot write: " + std::strerror(errno));
+    UniqueFd fd(::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+    if (!fd.isValid()) return fail("status " + tmp_ + ": cannot write: " + errnoText(errno));
     // Readable by a technician's account whatever the service's UMask.
-    ::fchmod(fd, 0644);
+    ::fchmod(fd.get(), 0644);
     size_t done = 0;
     while (done < size) {
-        const ssize_t n = ::write(fd, data + done, size - done);
+        const ssize_t n = ::write(fd.get(), data + done, size - done);
         if (n < 0 && errno == EINTR) continue;
         if (n <= 0) {
             const int err = errno;
-            ::close(fd);
+            fd.reset();
             ::unlink(tmp_.c_str());
-            return fail("status " + tmp_ + ": cannot write: " + std::strerror(err));
+            return fail("status " + tmp_ + ": cannot write: " + errnoText(err));
         }
         done += static_cast<size_t>(n);
     }
-    if (::close(fd) != 0) {
+    if (fd.close() != 0) {
         const int err = errno;
         ::unlink(tmp_.c_str());
-        return fail("status " + tmp_ + ": cannot write: " + std::strerror(err));
+        return fail("status " + tmp_ + ": cannot write: " + errnoText(err));
     }
     if (::rename(tmp_.c_str(), path_.c_str()) != 0) {
         const int err = errno;
         ::unlink(tmp_.c_str());
-        return fail("status " + path_ + ": cannot replace: " + std::strerror(err));
+        return fail("status " + path_ + ": cannot replace: " + errnoText(err));
     }
     return {};
 }

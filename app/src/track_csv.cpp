@@ -1,7 +1,7 @@
 #include "app/track_csv.h"
 
 #include <cerrno>
-#include <cstring>
+#include <cstdio>
 
 namespace am::app {
 
@@ -9,14 +9,14 @@ std::string TrackCsv::header() { return trackCsvHeader(); }
 
 Status TrackCsv::open(const std::string& path) {
     path_ = path;
-    file_ = std::fopen(path.c_str(), "w");
-    if (!file_) return fail("track csv " + path + ": cannot write: " + std::strerror(errno));
-    std::fprintf(file_, "%s\n", header().c_str());
+    file_ = UniqueFile(path.c_str(), "w");
+    if (!file_.isValid()) return fail("track csv " + path + ": cannot write: " + errnoText(errno));
+    std::fprintf(file_.get(), "%s\n", header().c_str());
     return {};
 }
 
 Status TrackCsv::write(const vision::TrackResult& r) {
-    if (!file_) return {};
+    if (!file_.isValid()) return {};
     if (firstUs_ < 0) firstUs_ = r.captureUs;
     char row[2048];
     int n = std::snprintf(row, sizeof row, "%llu,%lld,%s",
@@ -37,16 +37,14 @@ Status TrackCsv::write(const vision::TrackResult& r) {
             n += std::snprintf(row + n, sizeof row - n, ",,");
     }
     row[n++] = '\n';
-    if (std::fwrite(row, 1, static_cast<size_t>(n), file_) != static_cast<size_t>(n))
-        return fail("track csv " + path_ + ": write failed: " + std::strerror(errno));
+    if (std::fwrite(row, 1, static_cast<size_t>(n), file_.get()) != static_cast<size_t>(n))
+        return fail("track csv " + path_ + ": write failed: " + errnoText(errno));
     return {};
 }
 
 Status TrackCsv::close() {
-    if (!file_) return {};
-    const int rc = std::fclose(file_);
-    file_ = nullptr;
-    if (rc != 0) return fail("track csv " + path_ + ": write failed: " + std::strerror(errno));
+    if (file_.close() != 0)
+        return fail("track csv " + path_ + ": write failed: " + errnoText(errno));
     return {};
 }
 

@@ -9,6 +9,8 @@
 #include <limits>
 #include <memory>
 
+#include "core/handles.h"
+
 namespace am {
 namespace {
 
@@ -18,11 +20,10 @@ struct StbFree {
 
 Result<std::unique_ptr<unsigned char, StbFree>> load(const std::string& path, int channels, int* w,
                                                      int* h) {
-    FILE* file = std::fopen(path.c_str(), "rb");
-    if (!file) return fail(path + ": cannot open: " + std::strerror(errno));
+    UniqueFile file(path.c_str(), "rb");
+    if (!file.isValid()) return fail(path + ": cannot open: " + errnoText(errno));
     int n = 0;
-    unsigned char* pixels = stbi_load_from_file(file, w, h, &n, channels);
-    std::fclose(file);
+    unsigned char* pixels = stbi_load_from_file(file.get(), w, h, &n, channels);
     if (!pixels) return fail(path + ": cannot decode image: " + stbi_failure_reason());
     return std::unique_ptr<unsigned char, StbFree>(pixels);
 }
@@ -62,14 +63,14 @@ Result<GrayImage> loadGray(const std::string& path) {
 Status savePng(const std::string& path, const RgbImage& image) {
     if (!stbi_write_png(path.c_str(), image.width, image.height, 3, image.pixels.data(),
                         image.width * 3))
-        return fail(path + ": cannot write PNG: " + std::strerror(errno));
+        return fail(path + ": cannot write PNG: " + errnoText(errno));
     return {};
 }
 
 Status savePng(const std::string& path, GrayView image) {
     if (!stbi_write_png(path.c_str(), image.width(), image.height(), 1, image.data(),
                         static_cast<int>(image.stride())))
-        return fail(path + ": cannot write PNG: " + std::strerror(errno));
+        return fail(path + ": cannot write PNG: " + errnoText(errno));
     return {};
 }
 

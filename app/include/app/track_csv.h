@@ -2,9 +2,9 @@
 // formatted into a fixed buffer (no allocation per frame) and written through stdio.
 #pragma once
 
-#include <cstdio>
 #include <string>
 
+#include "core/handles.h"
 #include "core/result.h"
 #include "vision/track_result.h"
 
@@ -12,11 +12,6 @@ namespace am::app {
 
 class TrackCsv {
 public:
-    TrackCsv() = default;
-    TrackCsv(const TrackCsv&) = delete;
-    TrackCsv& operator=(const TrackCsv&) = delete;
-    ~TrackCsv() { (void)close(); }
-
     Status open(const std::string& path);
     // t_us counts from the first row's capture time.
     Status write(const vision::TrackResult& result);
@@ -25,7 +20,7 @@ public:
     static std::string header();
 
 private:
-    FILE* file_ = nullptr;
+    UniqueFile file_;
     std::string path_;
     int64_t firstUs_ = -1;
 };

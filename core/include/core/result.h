@@ -7,6 +7,7 @@
 #pragma once
 
 #include <string>
+#include <system_error>
 #include <utility>
 #include <variant>
 
@@ -60,5 +61,11 @@ private:
 using Status = Result<void>;
 
 inline Error fail(std::string message) { return Error{std::move(message)}; }
+
+// The reason for an errno value, for the end of a message: errnoText(ENOENT) is
+// "No such file or directory". Thread-safe, unlike strerror().
+inline std::string errnoText(int error) {
+    return std::generic_category().message(error);
+}
 
 }  // namespace am

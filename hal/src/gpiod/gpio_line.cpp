@@ -11,17 +11,12 @@
 #include <cerrno>
 #include <charconv>
 #include <cstring>
-#include <system_error>
 #include <vector>
 
 #include "core/clock.h"
 
 namespace am::hal {
 namespace {
-
-std::string errnoText(int error) {
-    return std::generic_category().message(error);
-}
 
 std::string openError(const std::string& path, int error) {
     std::string msg = "cannot open " + path + ": " + errnoText(error);

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <system_error>
 
 #include "backends.h"
 #include "core/clock.h"
@@ -18,29 +17,24 @@ GpiodButton::GpiodButton(std::string uriText, GpioLineRequest request, const But
       request_(std::move(request)),
       debouncer_(config.debounceMs, config.longPressMs) {}
 
-GpiodButton::~GpiodButton() {
-    if (timerFd_ >= 0) ::close(timerFd_);
-    if (epollFd_ >= 0) ::close(epollFd_);
-}
-
 Status GpiodButton::start() {
     if (line_) return {};
     auto line = GpioLine::open(request_);
     if (!line) return fail("button " + uriText_ + ": " + line.error());
     const auto sysError = [&](const char* what) {
-        return fail("button " + uriText_ + ": " + what + ": " +
-                    std::generic_category().message(errno));
+        return fail("button " + uriText_ + ": " + what + ": " + errnoText(errno));
     };
-    timerFd_ = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-    if (timerFd_ < 0) return sysError("timerfd_create");
-    epollFd_ = epoll_create1(EPOLL_CLOEXEC);
-    if (epollFd_ < 0) return sysError("epoll_create1");
+    timerFd_.reset(timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC));
+    if (!timerFd_.isValid()) return sysError("timerfd_create");
+    epollFd_.reset(epoll_create1(EPOLL_CLOEXEC));
+    if (!epollFd_.isValid()) return sysError("epoll_create1");
     epoll_event ev{};
     ev.events = EPOLLIN;
     ev.data.fd = (*line)->fd();
-    if (epoll_ctl(epollFd_, EPOLL_CTL_ADD, ev.data.fd, &ev) < 0) return sysError("epoll_ctl");
-    ev.data.fd = timerFd_;
-    if (epoll_ctl(epollFd_, EPOLL_CTL_ADD, timerFd_, &ev) < 0) return sysError("epoll_ctl");
+    if (epoll_ctl(epollFd_.get(), EPOLL_CTL_ADD, ev.data.fd, &ev) < 0) return sysError("epoll_ctl");
+    ev.data.fd = timerFd_.get();
+    if (epoll_ctl(epollFd_.get(), EPOLL_CTL_ADD, timerFd_.get(), &ev) < 0)
+        return sysError("epoll_ctl");
 
     const int level = (*line)->value();
     debouncer_.reset(level > 0, monotonicUs());
@@ -58,7 +52,7 @@ void GpiodButton::armTimer() {
         spec.it_value.tv_sec = at / 1000000;
         spec.it_value.tv_nsec = (at % 1000000) * 1000;
     }
-    timerfd_settime(timerFd_, TFD_TIMER_ABSTIME, &spec, nullptr);
+    timerfd_settime(timerFd_.get(), TFD_TIMER_ABSTIME, &spec, nullptr);
 }
 
 bool GpiodButton::poll(ButtonEvent& event, uint64_t, int64_t nowUs) {
@@ -72,7 +66,7 @@ bool GpiodButton::poll(ButtonEvent& event, uint64_t, int64_t nowUs) {
     }
     debouncer_.advance(nowUs);
     uint64_t expirations = 0;
-    if (::read(timerFd_, &expirations, sizeof expirations) > 0) armedUs_ = Debouncer::kNever;
+    if (::read(timerFd_.get(), &expirations, sizeof expirations) > 0) armedUs_ = Debouncer::kNever;
     armTimer();
     return debouncer_.next(event);
 }

@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 
+#include "core/handles.h"
 #include "debouncer.h"
 #include "gpio_line.h"
 #include "hal/button.h"
@@ -18,10 +19,9 @@ namespace am::hal {
 class GpiodButton final : public Button {
 public:
     GpiodButton(std::string uriText, GpioLineRequest request, const ButtonConfig& config);
-    ~GpiodButton() override;
 
     Status start() override;
-    int fd() const override { return epollFd_; }
+    int fd() const override { return epollFd_.get(); }
     bool poll(ButtonEvent& event, uint64_t frame, int64_t nowUs) override;
 
 private:
@@ -31,8 +31,8 @@ private:
     const GpioLineRequest request_;
     Debouncer debouncer_;
     std::unique_ptr<GpioLine> line_;
-    int epollFd_ = -1;  // owned
-    int timerFd_ = -1;  // owned
+    UniqueFd epollFd_;
+    UniqueFd timerFd_;
     int64_t armedUs_ = Debouncer::kNever;
 };
 

@@ -7,11 +7,11 @@
 
 #include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <vector>
 
 #include "backends.h"
+#include "core/handles.h"
 #include "core/image_io.h"
 #include "headless/egl_context.h"
 
@@ -29,11 +29,11 @@ public:
         std::filesystem::create_directories(dir_, ec);
         if (ec) return fail("display " + uri_ + ": cannot create " + dir_ + ": " + ec.message());
         const std::string videoPath = dir_ + "/out.y4m";
-        video_ = std::fopen(videoPath.c_str(), "wb");
-        if (!video_)
+        video_ = UniqueFile(videoPath.c_str(), "wb");
+        if (!video_.isValid())
             return fail("display " + uri_ + ": cannot write " + videoPath + ": " +
-                        std::strerror(errno));
-        std::fprintf(video_, "YUV4MPEG2 W%d H%d F%d:1 Ip A1:1 C420jpeg\n", config_.width,
+                        errnoText(errno));
+        std::fprintf(video_.get(), "YUV4MPEG2 W%d H%d F%d:1 Ip A1:1 C420jpeg\n", config_.width,
                      config_.height, config_.fps);
 
         if (auto s = egl_.create(); !s) return s;
@@ -49,10 +49,7 @@ public:
     }
 
     void stop() override {
-        if (video_) {
-            std::fclose(video_);
-            video_ = nullptr;
-        }
+        video_.close();
         if (drawFbo_) {
             glDeleteFramebuffers(1, &drawFbo_);
             glDeleteRenderbuffers(2, drawRb_);
@@ -90,10 +87,10 @@ public:
         uint8_t* u = y + static_cast<size_t>(w) * h;
         uint8_t* v = u + static_cast<size_t>(cw) * ch;
         libyuv::ABGRToI420(rgba_.data(), w * 4, y, w, u, cw, v, cw, w, -h);
-        if (std::fputs("FRAME\n", video_) < 0 ||
-            std::fwrite(yuv_.data(), 1, yuv_.size(), video_) != yuv_.size())
-            return fail("display " + uri_ + ": cannot write " + dir_ + "/out.y4m: " +
-                        std::strerror(errno));
+        if (std::fputs("FRAME\n", video_.get()) < 0 ||
+            std::fwrite(yuv_.data(), 1, yuv_.size(), video_.get()) != yuv_.size())
+            return fail("display " + uri_ + ": cannot write " + dir_ +
+                        "/out.y4m: " + errnoText(errno));
 
         if (config_.snapshotEvery > 0 && frames_ % config_.snapshotEvery == 0) {
             // libyuv's ARGB is B, G, R, A in memory and RGB24 is B, G, R: so this drops the
@@ -158,7 +155,7 @@ private:
     GLuint drawFbo_ = 0, resolveFbo_ = 0;
     GLuint drawRb_[2] = {0, 0};
     GLuint resolveRb_ = 0;
-    FILE* video_ = nullptr;
+    UniqueFile video_;
     std::vector<uint8_t> rgba_;
     std::vector<uint8_t> yuv_;
     RgbImage snapshot_;

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "backends.h"
+#include "core/handles.h"
 #include "kms_io.h"
 #include "kms_output.h"
 #include "kms_scanout.h"
@@ -243,19 +244,16 @@ Status KmsDisplay::present() {
         if (sync != EGL_NO_SYNC_KHR) destroySync_(display_, sync);
         return failure("eglSwapBuffers failed: " + eglError());
     }
-    int fence = -1;
+    UniqueFd fence;
     if (sync != EGL_NO_SYNC_KHR) {
-        fence = dupFence_(display_, sync);  // valid once the swap flushed the commands
+        fence.reset(dupFence_(display_, sync));  // valid once the swap flushed the commands
         destroySync_(display_, sync);
     }
     gbm_bo* bo = gbm_surface_lock_front_buffer(surface_);
-    if (!bo) {
-        if (fence >= 0) ::close(fence);
-        return failure("no front buffer after the swap");
-    }
+    if (!bo) return failure("no front buffer after the swap");
     auto fb = framebufferFor(bo);
-    Status shown = fb ? scanout_->show(*fb, fence) : Status(Error{fb.error()});
-    if (fence >= 0) ::close(fence);
+    Status shown = fb ? scanout_->show(*fb, fence.get()) : Status(Error{fb.error()});
+    fence.reset();
     if (!shown) {
         gbm_surface_release_buffer(surface_, bo);
         return failure(shown.error());

@@ -3,14 +3,9 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <system_error>
 
 namespace am::hal {
 namespace {
-
-std::string errnoText(int error) {
-    return std::generic_category().message(error);
-}
 
 const char* typeName(uint32_t type) {
     switch (type) {

@@ -4,14 +4,9 @@
 
 #include <cerrno>
 #include <cstdio>
-#include <system_error>
 
 namespace am::hal {
 namespace {
-std::string errnoText(int error) {
-    return std::generic_category().message(error);
-}
-
 // Mode sets (ours and the restore) do not block in the kernel: their completion comes as
 // an event, waited for with a bound like a flip's.
 constexpr uint32_t kModeSetFlags =

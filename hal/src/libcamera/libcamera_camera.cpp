@@ -42,20 +42,16 @@
 #include <memory>
 #include <mutex>
 #include <string>
-#include <system_error>
 #include <vector>
 
 #include "backends.h"
 #include "core/clock.h"
+#include "core/handles.h"
 #include "frame_layout.h"
 
 namespace am::hal {
 namespace lc = libcamera;
 namespace {
-
-std::string errnoText(int error) {
-    return std::generic_category().message(error);
-}
 
 // libcamera aborts when two CameraManagers exist at once: every camera of the process
 // shares this one, and a new one is made only after the last user has let go.
@@ -69,12 +65,10 @@ Result<std::shared_ptr<lc::CameraManager>> sharedCameraManager() {
     // LIBCAMERA_LOG_LEVELS set by the user still wins.
     setenv("LIBCAMERA_LOG_LEVELS", "*:WARN", 0);
     lc::logSetLevel("*", "WARN");
-    auto* raw = new lc::CameraManager();
-    if (const int rc = raw->start(); rc < 0) {
-        delete raw;
+    auto started = std::make_unique<lc::CameraManager>();
+    if (const int rc = started->start(); rc < 0)
         return fail("cannot start libcamera: " + errnoText(-rc));
-    }
-    std::shared_ptr<lc::CameraManager> cm(raw, [](lc::CameraManager* m) {
+    std::shared_ptr<lc::CameraManager> cm(started.release(), [](lc::CameraManager* m) {
         std::lock_guard inner(gManagerMutex);  // no new manager until this one is gone
         m->stop();
         delete m;
@@ -112,15 +106,14 @@ public:
     void recycle(Frame& frame) override;
 
 private:
-    struct Mapping {
+    struct DmaBufMap {
         int fd = -1;  // borrowed from the FrameBuffer (dma-buf)
-        uint8_t* address = nullptr;
-        size_t length = 0;
+        Mapping map;
     };
     struct Slot {
         Frame frame;
         lc::Request* request = nullptr;
-        std::array<Mapping, 3> maps{};
+        std::array<DmaBufMap, 3> maps{};  // unmapped with the slot
         int mapCount = 0;
         void sync(uint64_t flags) const {
             for (int i = 0; i < mapCount; ++i) {
@@ -128,19 +121,12 @@ private:
                 ::ioctl(maps[i].fd, DMA_BUF_IOCTL_SYNC, &s);
             }
         }
-        void unmap() {
-            for (int i = 0; i < mapCount; ++i) ::munmap(maps[i].address, maps[i].length);
-            mapCount = 0;
-        }
     };
     // One streaming session's buffers; outlives stop() while frames are held.
     struct Session {
         std::vector<std::unique_ptr<Slot>> slots;
         int outstanding = 0;
         bool live = false;
-        ~Session() {
-            for (auto& s : slots) s->unmap();
-        }
     };
 
     Error failure(const std::string& what) const {
@@ -333,9 +319,9 @@ Status LibcameraCamera::mapBuffers(lc::Stream* stream, const lc::StreamConfigura
         const int planeCount = static_cast<int>(std::min<size_t>(planes.size(), 3));
         for (int p = 0; p < planeCount; ++p) {
             const int fd = planes[p].fd.get();
-            Mapping* map = nullptr;
+            const Mapping* map = nullptr;
             for (int m = 0; m < slot->mapCount; ++m)
-                if (slot->maps[m].fd == fd) map = &slot->maps[m];
+                if (slot->maps[m].fd == fd) map = &slot->maps[m].map;
             if (!map) {
                 // The whole dma-buf: its size is what lseek to the end says.
                 const off_t end = ::lseek(fd, 0, SEEK_END);
@@ -343,25 +329,23 @@ Status LibcameraCamera::mapBuffers(lc::Stream* stream, const lc::StreamConfigura
                 for (int q = 0; q < planeCount; ++q)
                     if (planes[q].fd.get() == fd)
                         length = std::max<size_t>(length, planes[q].offset + planes[q].length);
-                void* address = ::mmap(nullptr, length, PROT_READ, MAP_SHARED, fd, 0);
-                if (address == MAP_FAILED)
+                Mapping mapped(length, PROT_READ, MAP_SHARED, fd);
+                if (!mapped.isValid())
                     return failure("cannot map camera buffers: " + errnoText(errno));
-                map = &slot->maps[slot->mapCount++];
-                *map = {fd, static_cast<uint8_t*>(address), length};
+                DmaBufMap& added = slot->maps[slot->mapCount++];
+                added.fd = fd;
+                added.map = std::move(mapped);
+                map = &added.map;
             }
-            spans[p] = {map->address + planes[p].offset, planes[p].length};
+            spans[p] = {map->data() + planes[p].offset, planes[p].length};
         }
         if (!layoutCameraFrame(slot->frame, format, static_cast<int>(sc.size.width),
                                static_cast<int>(sc.size.height), sc.stride, spans.data(),
-                               planeCount)) {
-            slot->unmap();
+                               planeCount))
             return failure("camera buffer planes do not fit a " + sc.toString() + " image");
-        }
         std::unique_ptr<lc::Request> request = camera_->createRequest(i);
-        if (!request || request->addBuffer(stream, buffer) < 0) {
-            slot->unmap();
+        if (!request || request->addBuffer(stream, buffer) < 0)
             return failure("cannot create capture requests");
-        }
         slot->request = request.get();
         requests_.push_back(std::move(request));
         session->slots.push_back(std::move(slot));

@@ -25,10 +25,10 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 
 #include "backends.h"
+#include "core/handles.h"
 #include "core/image_io.h"
 #include "hal/frame_pool.h"
 #include "headless/egl_context.h"
@@ -55,7 +55,6 @@ public:
 
     ~SyntheticCamera() override {
         stop();
-        if (truth_) std::fclose(truth_);
         // On another thread than the one that drew, the renderer's GL calls find no current
         // context and do nothing; its objects then die with the context.
         renderer_.reset();
@@ -77,11 +76,12 @@ public:
                             timeline_.poolSlots(config_.bufferCount));
             rgba_.resize(static_cast<size_t>(sc_.width) * sc_.height * 4);
         }
-        if (!config_.truthCsv.empty() && !truth_) {
-            truth_ = std::fopen(config_.truthCsv.c_str(), "w");
-            if (!truth_)
-                return fail("truth csv " + config_.truthCsv + ": cannot write: " + std::strerror(errno));
-            std::fprintf(truth_, "%s\n", trackCsvHeader().c_str());
+        if (!config_.truthCsv.empty() && !truth_.isValid()) {
+            truth_ = UniqueFile(config_.truthCsv.c_str(), "w");
+            if (!truth_.isValid())
+                return fail("truth csv " + config_.truthCsv +
+                            ": cannot write: " + errnoText(errno));
+            std::fprintf(truth_.get(), "%s\n", trackCsvHeader().c_str());
         }
         timeline_.start();
         return {};
@@ -89,7 +89,7 @@ public:
 
     void stop() override {
         timeline_.stop();
-        if (truth_) std::fflush(truth_);
+        if (truth_.isValid()) std::fflush(truth_.get());
     }
 
     CameraInfo info() const override {
@@ -113,7 +113,7 @@ public:
         FrameRef frame;
         const CaptureStatus status =
             timeline_.next(pool_, timeoutMs, !loop_ && n >= total, frame, error_);
-        if (status == CaptureStatus::EndOfStream && truth_) std::fflush(truth_);
+        if (status == CaptureStatus::EndOfStream && truth_.isValid()) std::fflush(truth_.get());
         if (status != CaptureStatus::Ok) return status;
 
         if (!gl_) {
@@ -134,7 +134,7 @@ public:
             return CaptureStatus::Error;
         }
         timeline_.deliver(*frame, sc_.fps);
-        if (truth_)
+        if (truth_.isValid())
             writeTruth(n, pose, expr,
                        static_cast<int64_t>(std::llround(static_cast<double>(n) * 1e6 / sc_.fps)));
         out = std::move(frame);
@@ -220,7 +220,7 @@ private:
             for (int i = 0; i < kFeatureCount; ++i) n += std::snprintf(row + n, sizeof row - n, ",,");
         }
         row[n++] = '\n';
-        std::fwrite(row, 1, static_cast<size_t>(n), truth_);
+        std::fwrite(row, 1, static_cast<size_t>(n), truth_.get());
     }
 
     std::string uri_;
@@ -239,7 +239,7 @@ private:
     std::unique_ptr<render::SyntheticHeadRenderer> renderer_;
     std::vector<uint8_t> rgba_;
     FramePool pool_;
-    std::FILE* truth_ = nullptr;
+    UniqueFile truth_;
     std::string error_;
 };
 

@@ -10,7 +10,6 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
-#include <system_error>
 
 #include "backends.h"
 #include "core/clock.h"
@@ -24,10 +23,6 @@ class MjpegDecoder {};  // never made: MJPEG devices are refused in start()
 
 namespace am::hal {
 namespace {
-
-std::string errnoText(int error) {
-    return std::generic_category().message(error);
-}
 
 class SystemV4l2Io final : public V4l2Io {
 public:
