@@ -1,4 +1,4 @@
-// core's handle owners (UniqueFd, Mapping, UniqueFile) and errnoText:
+// core's handle owners (UniqueFd, Mapping, UniqueFile), errnoText and the process log:
 // every handle is released exactly once, by whoever holds it last.
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "core/handles.h"
+#include "core/log.h"
 #include "core/result.h"
 #include "test_data.h"
 
@@ -128,6 +129,24 @@ TEST(ErrnoText, NamesTheReason) {
     EXPECT_EQ(errnoText(ENOENT), "No such file or directory");
     EXPECT_EQ(errnoText(EACCES), "Permission denied");
     EXPECT_EQ(errnoText(EBUSY), "Device or resource busy");
+}
+
+TEST(Log, OneLineWithTheLevelAndOnlyUpToTheSetLevel) {
+    testing::internal::CaptureStderr();
+    setLogLevel(LogLevel::Warn);
+    log(LogLevel::Warn, "camera %s: %d", "v4l2:/dev/video0", 7);
+    log(LogLevel::Info, "not shown");
+    setLogLevel(LogLevel::Info);
+    log(LogLevel::Info, "shown");
+    log(LogLevel::Debug, "not shown either");
+    EXPECT_EQ(testing::internal::GetCapturedStderr(),
+              "avatar-mirror: warn: camera v4l2:/dev/video0: 7\n"
+              "avatar-mirror: info: shown\n");
+    LogLevel level = LogLevel::Error;
+    EXPECT_TRUE(parseLogLevel("debug", level));
+    EXPECT_EQ(level, LogLevel::Debug);
+    EXPECT_FALSE(parseLogLevel("verbose", level));
+    EXPECT_EQ(level, LogLevel::Debug);
 }
 
 }  // namespace

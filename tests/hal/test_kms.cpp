@@ -472,8 +472,8 @@ TEST(KmsScanoutAtomic, RefusedModeSetFallsBackToLegacy) {
     testing::internal::CaptureStderr();
     ASSERT_TRUE(s.show(501, -1).ok());
     EXPECT_EQ(testing::internal::GetCapturedStderr(),
-              "display kms: /dev/dri/card0 refused the atomic mode set (Invalid argument); using "
-              "legacy page flips\n");
+              "avatar-mirror: warn: display kms: /dev/dri/card0 refused the atomic mode set "
+              "(Invalid argument); using legacy page flips\n");
     EXPECT_FALSE(s.atomic());
     ASSERT_EQ(o.io.setCrtcs.size(), 1u);
     ASSERT_TRUE(s.show(502, -1).ok());
@@ -529,8 +529,9 @@ TEST(KmsScanoutStuck, FlipThatNeverCompletesIsReportedOnceAndFramesAreDropped) {
     }
     const std::string err = testing::internal::GetCapturedStderr();
     EXPECT_EQ(err,
-              "display kms: no page flip completed on Virtual-1 of /dev/dri/card0 within 500 ms; "
-              "frames are dropped until one does (retrying every 1000 ms)\n");
+              "avatar-mirror: warn: display kms: no page flip completed on Virtual-1 of "
+              "/dev/dri/card0 within 500 ms; frames are dropped until one does (retrying every "
+              "1000 ms)\n");
     EXPECT_TRUE(s.stuck());
     EXPECT_EQ(s.onScreen(), 501u);
     EXPECT_EQ(s.inFlight(), 502u);  // the first frame that did not flip
@@ -557,9 +558,10 @@ TEST(KmsScanoutStuck, FlipsThatCompleteAgainResumeWithOneLine) {
     o.io.flipsNeverComplete = false;
     ASSERT_TRUE(s.show(504, -1).ok());
     const std::string err = testing::internal::GetCapturedStderr();
+    // 994 ms: the 500 ms time-out, 29 frames of 17 ms, the late flip's 1 ms.
     const std::string resumed =
-        "display kms: page flips on Virtual-1 of /dev/dri/card0 resumed after 994 ms (29 frames "
-        "not shown)\n";  // 500 ms time-out, 29 frames of 17 ms, the late flip's 1 ms
+        "avatar-mirror: warn: display kms: page flips on Virtual-1 of /dev/dri/card0 resumed after "
+        "994 ms (29 frames not shown)\n";
     ASSERT_GE(err.size(), resumed.size());
     EXPECT_EQ(err.substr(err.size() - resumed.size()), resumed);
     EXPECT_FALSE(s.stuck());
@@ -590,8 +592,9 @@ TEST(KmsScanoutStuck, FirstModeSetThatNeverCompletesIsBoundedToo) {
     testing::internal::CaptureStderr();
     ASSERT_TRUE(s.show(501, -1).ok());
     EXPECT_EQ(testing::internal::GetCapturedStderr(),
-              "display kms: no mode set completed on Virtual-1 of /dev/dri/card0 within 500 ms; "
-              "frames are dropped until one does (retrying every 1000 ms)\n");
+              "avatar-mirror: warn: display kms: no mode set completed on Virtual-1 of "
+              "/dev/dri/card0 within 500 ms; frames are dropped until one does (retrying every "
+              "1000 ms)\n");
     EXPECT_EQ(o.io.clockMs, KmsScanout::kFlipTimeoutMs);
     EXPECT_EQ(s.inFlight(), 501u);
     EXPECT_EQ(o.io.blockingCalls(), 0);
@@ -609,10 +612,10 @@ TEST(KmsScanoutStuck, CrtcBusyWithAnotherCommitDropsFramesWithOneLine) {
     o.io.commitError = 0;
     ASSERT_TRUE(s.show(504, -1).ok());
     EXPECT_EQ(testing::internal::GetCapturedStderr(),
-              "display kms: /dev/dri/card0 is busy with another commit; frames on Virtual-1 are "
-              "dropped until it is done\n"
-              "display kms: page flips on Virtual-1 of /dev/dri/card0 resumed after 1 ms (5 "
-              "frames not shown)\n");
+              "avatar-mirror: warn: display kms: /dev/dri/card0 is busy with another commit; "
+              "frames on Virtual-1 are dropped until it is done\n"
+              "avatar-mirror: warn: display kms: page flips on Virtual-1 of /dev/dri/card0 resumed "
+              "after 1 ms (5 frames not shown)\n");
     EXPECT_EQ(s.onScreen(), 504u);
 }
 
@@ -657,12 +660,12 @@ TEST(KmsScanoutStuck, SigtermWhileStuckStopsWithinOneSecond) {
     ASSERT_GE(signalMs, 0);
     EXPECT_LT(o.io.clockMs - signalMs, 1000);
     EXPECT_EQ(o.io.clockMs - signalMs, KmsScanout::kFlipTimeoutMs + KmsScanout::kRestoreWaitMs);
-    EXPECT_NE(err.find("display kms: no page flip completed on HDMI-A-1 of /dev/dri/card1 within "
-                       "500 ms"),
+    EXPECT_NE(err.find("avatar-mirror: warn: display kms: no page flip completed on HDMI-A-1 of "
+                       "/dev/dri/card1 within 500 ms"),
               std::string::npos)
         << err;
-    EXPECT_NE(err.find("display kms: not restoring the CRTC of /dev/dri/card1: a page flip on "
-                       "HDMI-A-1 has not completed for "),
+    EXPECT_NE(err.find("avatar-mirror: warn: display kms: not restoring the CRTC of "
+                       "/dev/dri/card1: a page flip on HDMI-A-1 has not completed for "),
               std::string::npos)
         << err;
     EXPECT_EQ(o.io.blockingCalls(), 0);  // no legacy SetCrtc, no blocking commit

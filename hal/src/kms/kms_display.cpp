@@ -16,6 +16,7 @@
 
 #include "backends.h"
 #include "core/handles.h"
+#include "core/log.h"
 #include "kms_io.h"
 #include "kms_output.h"
 #include "kms_scanout.h"
@@ -105,10 +106,10 @@ Status KmsDisplay::start() {
     if (!card) return failure(card.error());
     card_ = std::move(*card);
     if (!io_.isMaster(card_.fd))
-        std::fprintf(stderr,
-                     "display %s: not DRM master on %s (a desktop, Plymouth or another "
-                     "instance holds the display); mode setting will fail\n",
-                     uriText_.c_str(), card_.path.c_str());
+        log(LogLevel::Warn,
+            "display %s: not DRM master on %s (a desktop, Plymouth or another "
+            "instance holds the display); mode setting will fail",
+            uriText_.c_str(), card_.path.c_str());
 
     scanout_ = std::make_unique<KmsScanout>(io_, card_.fd, card_.path, card_.output, allowAtomic_);
     if (Status st = scanout_->init(); !st) {
@@ -132,10 +133,10 @@ Status KmsDisplay::start() {
         stop();
         return st;
     }
-    std::fprintf(stderr, "display %s: %s %s on %s, %s page flips%s\n", uriText_.c_str(),
-                 card_.output.connectorName.c_str(), modeName(card_.output.mode).c_str(),
-                 card_.path.c_str(), scanout_->atomic() ? "atomic" : "legacy",
-                 dupFence_ && scanout_->atomic() ? " with render fences" : "");
+    log(LogLevel::Info, "display %s: %s %s on %s, %s page flips%s", uriText_.c_str(),
+        card_.output.connectorName.c_str(), modeName(card_.output.mode).c_str(), card_.path.c_str(),
+        scanout_->atomic() ? "atomic" : "legacy",
+        dupFence_ && scanout_->atomic() ? " with render fences" : "");
     return {};
 }
 

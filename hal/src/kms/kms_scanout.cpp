@@ -3,7 +3,8 @@
 #include <drm_fourcc.h>
 
 #include <cerrno>
-#include <cstdio>
+
+#include "core/log.h"
 
 namespace am::hal {
 namespace {
@@ -147,10 +148,10 @@ Status KmsScanout::modeSetAtomic(uint32_t fbId, int inFenceFd) {
     const int64_t start = io_.nowMs();
     const int rc = io_.atomicCommit(fd_, req, kModeSetFlags);
     if (rc == -EINVAL || rc == -EOPNOTSUPP || rc == -ERANGE || rc == -ENOSPC) {
-        std::fprintf(stderr,
-                     "display kms: %s refused the atomic mode set (%s); using "
-                     "legacy page flips\n",
-                     card_.c_str(), errnoText(-rc).c_str());
+        log(LogLevel::Warn,
+            "display kms: %s refused the atomic mode set (%s); using "
+            "legacy page flips",
+            card_.c_str(), errnoText(-rc).c_str());
         atomic_ = false;
         return modeSetLegacy(fbId);
     }
@@ -178,20 +179,20 @@ Status KmsScanout::busy(int64_t nowMs) {
     if (!stuck()) {
         stuckSinceMs_ = nowMs;
         lastTryMs_ = nowMs;
-        std::fprintf(stderr,
-                     "display kms: %s is busy with another commit; frames on %s are dropped "
-                     "until it is done\n",
-                     card_.c_str(), output_.connectorName.c_str());
+        log(LogLevel::Warn,
+            "display kms: %s is busy with another commit; frames on %s are dropped "
+            "until it is done",
+            card_.c_str(), output_.connectorName.c_str());
     }
     ++dropped_;
     return {};
 }
 
 void KmsScanout::reportStuck(const char* what) {
-    std::fprintf(stderr,
-                 "display kms: no %s completed on %s of %s within %d ms; frames are dropped "
-                 "until one does (retrying every %d ms)\n",
-                 what, output_.connectorName.c_str(), card_.c_str(), kFlipTimeoutMs, kRetryMs);
+    log(LogLevel::Warn,
+        "display kms: no %s completed on %s of %s within %d ms; frames are dropped "
+        "until one does (retrying every %d ms)",
+        what, output_.connectorName.c_str(), card_.c_str(), kFlipTimeoutMs, kRetryMs);
 }
 
 // The flip in flight has completed within timeoutMs: it is on the screen now.
@@ -200,11 +201,11 @@ bool KmsScanout::settleInFlight(int timeoutMs) {
     onScreen_ = inFlight_;
     inFlight_ = 0;
     if (stuck()) {
-        std::fprintf(stderr,
-                     "display kms: page flips on %s of %s resumed after %lld ms (%ld frames not "
-                     "shown)\n",
-                     output_.connectorName.c_str(), card_.c_str(),
-                     static_cast<long long>(io_.nowMs() - stuckSinceMs_), dropped_);
+        log(LogLevel::Warn,
+            "display kms: page flips on %s of %s resumed after %lld ms (%ld frames not "
+            "shown)",
+            output_.connectorName.c_str(), card_.c_str(),
+            static_cast<long long>(io_.nowMs() - stuckSinceMs_), dropped_);
         stuckSinceMs_ = -1;
         dropped_ = 0;
     }
@@ -260,8 +261,8 @@ Status KmsScanout::show(uint32_t fbId, int inFenceFd) {
 void KmsScanout::restoreAtomic() {
     uint32_t blob = 0;
     if (const int rc = io_.createModeBlob(fd_, savedCrtc_.mode, &blob); rc < 0) {
-        std::fprintf(stderr, "display kms: cannot restore the CRTC of %s: %s\n", card_.c_str(),
-                     errnoText(-rc).c_str());
+        log(LogLevel::Warn, "display kms: cannot restore the CRTC of %s: %s", card_.c_str(),
+            errnoText(-rc).c_str());
         return;
     }
     KmsAtomicRequest req;
@@ -271,12 +272,11 @@ void KmsScanout::restoreAtomic() {
     fillPlane(req, savedCrtc_.fbId, savedCrtc_.x, savedCrtc_.y, savedCrtc_.mode);
     const int rc = io_.atomicCommit(fd_, req, kModeSetFlags);
     if (rc < 0)
-        std::fprintf(stderr, "display kms: cannot restore the CRTC of %s: %s\n", card_.c_str(),
-                     errnoText(-rc).c_str());
+        log(LogLevel::Warn, "display kms: cannot restore the CRTC of %s: %s", card_.c_str(),
+            errnoText(-rc).c_str());
     else if (io_.waitFlip(fd_, kFlipTimeoutMs) != 0)
-        std::fprintf(stderr,
-                     "display kms: restoring the CRTC of %s did not complete within %d ms\n",
-                     card_.c_str(), kFlipTimeoutMs);
+        log(LogLevel::Warn, "display kms: restoring the CRTC of %s did not complete within %d ms",
+            card_.c_str(), kFlipTimeoutMs);
     io_.destroyBlob(fd_, blob);
 }
 
@@ -284,10 +284,9 @@ void KmsScanout::restore() {
     if (!modeSet_) return;
     modeSet_ = false;
     if (inFlight_ && !settleInFlight(kRestoreWaitMs)) {
-        std::fprintf(
-            stderr,
+        log(LogLevel::Warn,
             "display kms: not restoring the CRTC of %s: a page flip on %s has not "
-            "completed for %lld ms\n",
+            "completed for %lld ms",
             card_.c_str(), output_.connectorName.c_str(),
             static_cast<long long>(stuck() ? io_.nowMs() - stuckSinceMs_ : kRestoreWaitMs));
         return;

@@ -10,7 +10,7 @@
 // Every wait is bounded. On the atomic path the first mode set is a non-blocking commit
 // whose completion is waited for like a flip (the legacy mode set is one blocking ioctl,
 // whose waits the kernel bounds). A flip that does not complete within kFlipTimeoutMs
-// leaves the display "stuck": one line on stderr, then each show() waits at most one
+// leaves the display "stuck": one line in the log, then each show() waits at most one
 // refresh for the late flip (so a render loop stays paced) and drops its frame; every
 // kRetryMs a new commit is tried, in case the kernel finished the flip but lost its
 // event. When flips complete again, one line says so.
@@ -66,7 +66,7 @@ public:
     bool stuck() const { return stuckSinceMs_ >= 0; }
     // The CRTC as init() found it (console or another client's framebuffer), where the
     // device still answers: after a flip that never completed it is left alone (one line
-    // on stderr) rather than blocking on the device. Bounded like show().
+    // in the log) rather than blocking on the device. Bounded like show().
     void restore();
 
     static constexpr int kFlipTimeoutMs = 500;
