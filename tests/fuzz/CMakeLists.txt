@@ -19,3 +19,12 @@ foreach(target ${AM_FUZZ_TARGETS})
   endif()
   target_link_libraries(fuzz_${target} PRIVATE ${AM_FUZZ_LIBS_${target}})
 endforeach()
+# The status target writes a scratch file under TMPDIR: none may be left after a run.
+if(NOT AM_FUZZ)
+  add_test(NAME fuzz_status_cleans_up
+           COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:fuzz_status>
+                   -DCORPUS=${CMAKE_CURRENT_SOURCE_DIR}/corpus/status
+                   -DDIR=${CMAKE_CURRENT_BINARY_DIR}/fuzz_status_tmp
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/no_leftovers.cmake)
+  set_tests_properties(fuzz_status_cleans_up PROPERTIES LABELS fuzz TIMEOUT 120)
+endif()

@@ -17,13 +17,22 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                     parsed.error().find('\n') != std::string::npos))
         std::abort();
 
-    static const std::string path = [] {
-        char name[] = "/tmp/am_fuzz_status_XXXXXX";
-        const int fd = ::mkstemp(name);
-        if (fd < 0) std::abort();
-        ::close(fd);
-        return std::string(name);
-    }();
+    // One scratch file for the whole run, removed when the program exits normally (a crash
+    // leaves it, next to the crashing input).
+    struct ScratchFile {
+        std::string path;
+        ScratchFile() {
+            const char* dir = std::getenv("TMPDIR");
+            std::string name = std::string(dir && *dir ? dir : "/tmp") + "/am_fuzz_status_XXXXXX";
+            const int fd = ::mkstemp(name.data());
+            if (fd < 0) std::abort();
+            ::close(fd);
+            path = name;
+        }
+        ~ScratchFile() { ::unlink(path.c_str()); }
+    };
+    static const ScratchFile scratch;
+    const std::string& path = scratch.path;
     std::FILE* f = std::fopen(path.c_str(), "wb");
     if (!f || std::fwrite(text.data(), 1, text.size(), f) != text.size() || std::fclose(f) != 0)
         std::abort();
