@@ -1,8 +1,10 @@
-# core: the few value types every module shares (images, frames, pose, results, image files).
+# core: the few value types every module shares (images, frames, pose, results, image files)
+# and the process log.
 add_library(am_core
   src/frame.cpp
   src/image_io.cpp
   src/input_file.cpp
+  src/log.cpp
   src/pose.cpp
   src/standard_fds.cpp
 )

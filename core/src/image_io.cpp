@@ -9,6 +9,7 @@
 #include <limits>
 #include <memory>
 
+#include "core/handles.h"
 #include "core/input_file.h"
 
 namespace am {
@@ -21,17 +22,14 @@ struct StbFree {
 Result<std::unique_ptr<unsigned char, StbFree>> load(const std::string& path, int channels, int* w,
                                                      int* h) {
     if (auto s = checkRegularFile(path); !s) return Error{s.error()};
-    FILE* file = std::fopen(path.c_str(), "rb");
-    if (!file) return fail(path + ": cannot open: " + std::strerror(errno));
+    UniqueFile file(path.c_str(), "rb");
+    if (!file.isValid()) return fail(path + ": cannot open: " + errnoText(errno));
     int n = 0;
     // The size from the header first: a huge image is refused before it is decoded.
-    if (stbi_info_from_file(file, w, h, &n) && (*w > kMaxImageSide || *h > kMaxImageSide)) {
-        std::fclose(file);
+    if (stbi_info_from_file(file.get(), w, h, &n) && (*w > kMaxImageSide || *h > kMaxImageSide))
         return fail(path + ": " + std::to_string(*w) + "x" + std::to_string(*h) +
                     " is larger than " + std::to_string(kMaxImageSide) + " on a side");
-    }
-    unsigned char* pixels = stbi_load_from_file(file, w, h, &n, channels);
-    std::fclose(file);
+    unsigned char* pixels = stbi_load_from_file(file.get(), w, h, &n, channels);
     if (!pixels) return fail(path + ": cannot decode image: " + stbi_failure_reason());
     return std::unique_ptr<unsigned char, StbFree>(pixels);
 }
@@ -82,11 +80,11 @@ Status writePng(const std::string& path, int width, int height, int channels, co
     if (!stbi_write_png_to_func(append, &png, width, height, channels, pixels, stride))
         return fail(path + ": cannot encode PNG");
     FILE* file = std::fopen(path.c_str(), "wb");
-    if (!file) return fail(path + ": cannot write PNG: " + std::strerror(errno));
+    if (!file) return fail(path + ": cannot write PNG: " + errnoText(errno));
     const bool written = std::fwrite(png.data(), 1, png.size(), file) == png.size();
     const int writeErrno = errno;
     if (std::fclose(file) != 0 || !written)
-        return fail(path + ": cannot write PNG: " + std::strerror(written ? errno : writeErrno));
+        return fail(path + ": cannot write PNG: " + errnoText(written ? errno : writeErrno));
     return {};
 }
 

@@ -2,7 +2,7 @@
 // a real one has (stall, disconnect and reconnect, a damaged frame) on request.
 //
 //   file:PATH[?pace=realtime|consumer&loop=0|1&fps=N&skip=N&stall_at=F&stall_ms=MS
-//              &disconnect_at=F&reconnect_ms=MS&corrupt_at=F]
+//              &disconnect_at=F&reconnect_ms=MS&corrupt_at=F&corrupt_count=N]
 //
 // skip=N delivers every (N+1)-th frame of the clip at 1/(N+1) of its frame rate, as the
 // camera of a board too busy to take every frame (or an exposure too long for the rate)
@@ -125,7 +125,7 @@ private:
 Result<std::unique_ptr<Camera>> openFileCamera(const Uri& uri, const CameraConfig& config) {
     if (uri.path.empty()) return fail("camera '" + uri.text + "': missing path (file:PATH)");
     if (auto s = uri.onlyParams({"pace", "loop", "fps", "skip", "stall_at", "stall_ms",
-                                 "disconnect_at", "reconnect_ms", "corrupt_at"});
+                                 "disconnect_at", "reconnect_ms", "corrupt_at", "corrupt_count"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, false);

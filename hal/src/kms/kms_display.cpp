@@ -15,6 +15,8 @@
 #include <string>
 
 #include "backends.h"
+#include "core/handles.h"
+#include "core/log.h"
 #include "kms_io.h"
 #include "kms_output.h"
 #include "kms_scanout.h"
@@ -104,10 +106,10 @@ Status KmsDisplay::start() {
     if (!card) return failure(card.error());
     card_ = std::move(*card);
     if (!io_.isMaster(card_.fd))
-        std::fprintf(stderr,
-                     "display %s: not DRM master on %s (a desktop, Plymouth or another "
-                     "instance holds the display); mode setting will fail\n",
-                     uriText_.c_str(), card_.path.c_str());
+        log(LogLevel::Warn,
+            "display %s: not DRM master on %s (a desktop, Plymouth or another "
+            "instance holds the display); mode setting will fail",
+            uriText_.c_str(), card_.path.c_str());
 
     scanout_ = std::make_unique<KmsScanout>(io_, card_.fd, card_.path, card_.output, allowAtomic_);
     if (Status st = scanout_->init(); !st) {
@@ -131,10 +133,10 @@ Status KmsDisplay::start() {
         stop();
         return st;
     }
-    std::fprintf(stderr, "display %s: %s %s on %s, %s page flips%s\n", uriText_.c_str(),
-                 card_.output.connectorName.c_str(), modeName(card_.output.mode).c_str(),
-                 card_.path.c_str(), scanout_->atomic() ? "atomic" : "legacy",
-                 dupFence_ && scanout_->atomic() ? " with render fences" : "");
+    log(LogLevel::Info, "display %s: %s %s on %s, %s page flips%s", uriText_.c_str(),
+        card_.output.connectorName.c_str(), modeName(card_.output.mode).c_str(), card_.path.c_str(),
+        scanout_->atomic() ? "atomic" : "legacy",
+        dupFence_ && scanout_->atomic() ? " with render fences" : "");
     return {};
 }
 
@@ -243,19 +245,16 @@ Status KmsDisplay::present() {
         if (sync != EGL_NO_SYNC_KHR) destroySync_(display_, sync);
         return failure("eglSwapBuffers failed: " + eglError());
     }
-    int fence = -1;
+    UniqueFd fence;
     if (sync != EGL_NO_SYNC_KHR) {
-        fence = dupFence_(display_, sync);  // valid once the swap flushed the commands
+        fence.reset(dupFence_(display_, sync));  // valid once the swap flushed the commands
         destroySync_(display_, sync);
     }
     gbm_bo* bo = gbm_surface_lock_front_buffer(surface_);
-    if (!bo) {
-        if (fence >= 0) ::close(fence);
-        return failure("no front buffer after the swap");
-    }
+    if (!bo) return failure("no front buffer after the swap");
     auto fb = framebufferFor(bo);
-    Status shown = fb ? scanout_->show(*fb, fence) : Status(Error{fb.error()});
-    if (fence >= 0) ::close(fence);
+    Status shown = fb ? scanout_->show(*fb, fence.get()) : Status(Error{fb.error()});
+    fence.reset();
     if (!shown) {
         gbm_surface_release_buffer(surface_, bo);
         return failure(shown.error());

@@ -2,7 +2,8 @@
 // following a scripted track (scenario.h), offscreen, with the exact truth written as CSV.
 //
 //   synthetic:SCENARIO.toml[?pace=consumer|realtime&loop=0|1&stall_at=F&stall_ms=MS
-//                           &disconnect_at=F&reconnect_ms=MS&corrupt_at=F&assets=DIR]
+//                           &disconnect_at=F&reconnect_ms=MS&corrupt_at=F&corrupt_count=N
+//                           &assets=DIR]
 //
 // pace=consumer (default here, unlike the file camera) renders the next frame only once
 // every earlier one has been released, so a run is repeatable; realtime paces at the
@@ -24,10 +25,10 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 
 #include "backends.h"
+#include "core/handles.h"
 #include "core/image_io.h"
 #include "hal/frame_pool.h"
 #include "headless/egl_context.h"
@@ -54,7 +55,6 @@ public:
 
     ~SyntheticCamera() override {
         stop();
-        if (truth_) std::fclose(truth_);
         // On another thread than the one that drew, the renderer's GL calls find no current
         // context and do nothing; its objects then die with the context.
         renderer_.reset();
@@ -76,11 +76,12 @@ public:
                             timeline_.poolSlots(config_.bufferCount));
             rgba_.resize(static_cast<size_t>(sc_.width) * sc_.height * 4);
         }
-        if (!config_.truthCsv.empty() && !truth_) {
-            truth_ = std::fopen(config_.truthCsv.c_str(), "w");
-            if (!truth_)
-                return fail("truth csv " + config_.truthCsv + ": cannot write: " + std::strerror(errno));
-            std::fprintf(truth_, "%s\n", trackCsvHeader().c_str());
+        if (!config_.truthCsv.empty() && !truth_.isValid()) {
+            truth_ = UniqueFile(config_.truthCsv.c_str(), "w");
+            if (!truth_.isValid())
+                return fail("truth csv " + config_.truthCsv +
+                            ": cannot write: " + errnoText(errno));
+            std::fprintf(truth_.get(), "%s\n", trackCsvHeader().c_str());
         }
         timeline_.start();
         return {};
@@ -88,7 +89,7 @@ public:
 
     void stop() override {
         timeline_.stop();
-        if (truth_) std::fflush(truth_);
+        if (truth_.isValid()) std::fflush(truth_.get());
     }
 
     CameraInfo info() const override {
@@ -112,7 +113,7 @@ public:
         FrameRef frame;
         const CaptureStatus status =
             timeline_.next(pool_, timeoutMs, !loop_ && n >= total, frame, error_);
-        if (status == CaptureStatus::EndOfStream && truth_) std::fflush(truth_);
+        if (status == CaptureStatus::EndOfStream && truth_.isValid()) std::fflush(truth_.get());
         if (status != CaptureStatus::Ok) return status;
 
         if (!gl_) {
@@ -133,7 +134,7 @@ public:
             return CaptureStatus::Error;
         }
         timeline_.deliver(*frame, sc_.fps);
-        if (truth_)
+        if (truth_.isValid())
             writeTruth(n, pose, expr,
                        static_cast<int64_t>(std::llround(static_cast<double>(n) * 1e6 / sc_.fps)));
         out = std::move(frame);
@@ -220,8 +221,8 @@ private:
         }
         row[n++] = '\n';
         // Flushed row by row, so that the file holds whole rows whenever the process ends.
-        std::fwrite(row, 1, static_cast<size_t>(n), truth_);
-        std::fflush(truth_);
+        std::fwrite(row, 1, static_cast<size_t>(n), truth_.get());
+        std::fflush(truth_.get());
     }
 
     std::string uri_;
@@ -240,7 +241,7 @@ private:
     std::unique_ptr<render::SyntheticHeadRenderer> renderer_;
     std::vector<uint8_t> rgba_;
     FramePool pool_;
-    std::FILE* truth_ = nullptr;
+    UniqueFile truth_;
     std::string error_;
 };
 
@@ -250,7 +251,7 @@ Result<std::unique_ptr<Camera>> openSyntheticCamera(const Uri& uri, const Camera
     if (uri.path.empty())
         return fail("camera '" + uri.text + "': missing path (synthetic:SCENARIO.toml)");
     if (auto s = uri.onlyParams({"pace", "loop", "stall_at", "stall_ms", "disconnect_at",
-                                 "reconnect_ms", "corrupt_at", "assets"});
+                                 "reconnect_ms", "corrupt_at", "corrupt_count", "assets"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, true);
