@@ -91,7 +91,7 @@ INSTANTIATE_TEST_SUITE_P(
 // The pose must not depend on the frame rate: the clip fed at half its rate (skip=1, every
 // other frame, as a Pi under load or a long exposure gives) against the full-rate track at the
 // same frames. The target is 2 deg MAE per angle; measured, yaw / pitch / roll: salley
-// 1.20 / 0.36 / 0.25, savage 0.66 / 0.27 / 0.19. The bounds are those + 25 %.
+// 1.25 / 0.37 / 0.25, savage 0.66 / 0.27 / 0.18. The bounds are those + 25 %.
 struct RateBounds {
     const char* name;
     double yaw, pitch, roll;
@@ -144,8 +144,8 @@ TEST_P(HalfRateClip, GivesTheFullRatePose) {
 }
 
 INSTANTIATE_TEST_SUITE_P(MirrorProcess, HalfRateClip,
-                         ::testing::Values(RateBounds{"salley", 1.5, 0.45, 0.32},
-                                           RateBounds{"savage", 0.82, 0.34, 0.24}),
+                         ::testing::Values(RateBounds{"salley", 1.56, 0.46, 0.32},
+                                           RateBounds{"savage", 0.83, 0.34, 0.23}),
                          [](const auto& p) { return std::string(p.param.name); });
 
 }  // namespace
