@@ -9,10 +9,14 @@ namespace am {
 
 std::string_view toString(PixelFormat format) {
     switch (format) {
-        case PixelFormat::I420: return "I420";
-        case PixelFormat::NV12: return "NV12";
-        case PixelFormat::YUYV: return "YUYV";
-        case PixelFormat::RGB24: return "RGB24";
+        case PixelFormat::I420:
+            return "I420";
+        case PixelFormat::NV12:
+            return "NV12";
+        case PixelFormat::YUYV:
+            return "YUYV";
+        case PixelFormat::RGB24:
+            return "RGB24";
     }
     return "?";
 }
@@ -26,10 +30,14 @@ size_t frameBytes(PixelFormat format, int width, int height) {
     const size_t w = static_cast<size_t>(width), h = static_cast<size_t>(height);
     const size_t cw = (w + 1) / 2, ch = (h + 1) / 2;
     switch (format) {
-        case PixelFormat::I420: return w * h + 2 * cw * ch;
-        case PixelFormat::NV12: return w * h + 2 * cw * ch;
-        case PixelFormat::YUYV: return 2 * cw * 2 * h;
-        case PixelFormat::RGB24: return 3 * w * h;
+        case PixelFormat::I420:
+            return w * h + 2 * cw * ch;
+        case PixelFormat::NV12:
+            return w * h + 2 * cw * ch;
+        case PixelFormat::YUYV:
+            return 2 * cw * 2 * h;
+        case PixelFormat::RGB24:
+            return 3 * w * h;
     }
     return 0;
 }
@@ -100,8 +108,8 @@ void frameToRgb(const Frame& frame, RgbImage& out) {
     switch (frame.format) {
         case PixelFormat::I420:
             libyuv::I420ToRAW(frame.planes[0].data, s(0), frame.planes[1].data, s(1),
-                              frame.planes[2].data, s(2), out.pixels.data(), dstStride,
-                              frame.width, frame.height);
+                              frame.planes[2].data, s(2), out.pixels.data(), dstStride, frame.width,
+                              frame.height);
             break;
         case PixelFormat::NV12:
             libyuv::NV12ToRAW(frame.planes[0].data, s(0), frame.planes[1].data, s(1),
@@ -115,8 +123,8 @@ void frameToRgb(const Frame& frame, RgbImage& out) {
             for (int y = 0; y < frame.height; ++y) {
                 libyuv::YUY2ToARGB(frame.planes[0].data + y * frame.planes[0].stride, s(0),
                                    argb.data(), frame.width * 4, frame.width, 1);
-                libyuv::ARGBToRAW(argb.data(), frame.width * 4, out.row(y), dstStride,
-                                  frame.width, 1);
+                libyuv::ARGBToRAW(argb.data(), frame.width * 4, out.row(y), dstStride, frame.width,
+                                  1);
             }
             break;
         }

@@ -10,7 +10,9 @@ std::atomic<LogLevel> gLevel{LogLevel::Info};
 constexpr const char* kNames[] = {"error", "warn", "info", "debug"};
 }  // namespace
 
-void setLogLevel(LogLevel level) { gLevel = level; }
+void setLogLevel(LogLevel level) {
+    gLevel = level;
+}
 
 bool parseLogLevel(const char* name, LogLevel& level) {
     for (int i = 0; i < 4; ++i)

@@ -100,7 +100,8 @@ Status writeAssetFile(const std::string& path, uint32_t kind, uint32_t version,
     if (!f) return fail(path + ": cannot create: " + std::strerror(errno));
     if (std::fwrite(bytes.data(), 1, bytes.size(), f.get()) != bytes.size())
         return fail(path + ": write failed: " + std::strerror(errno));
-    if (std::fclose(f.release()) != 0) return fail(path + ": write failed: " + std::strerror(errno));
+    if (std::fclose(f.release()) != 0)
+        return fail(path + ": write failed: " + std::strerror(errno));
     return {};
 }
 
@@ -113,8 +114,7 @@ Result<std::vector<uint8_t>> readAssetFile(const std::string& path, uint32_t kin
     size_t n = 0;
     while ((n = std::fread(chunk.data(), 1, chunk.size(), f.get())) > 0) {
         bytes.insert(bytes.end(), chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(n));
-        if (bytes.size() > kMaxAssetPayload + 64)
-            return fail(path + ": too large to be an asset");
+        if (bytes.size() > kMaxAssetPayload + 64) return fail(path + ": too large to be an asset");
     }
     if (std::ferror(f.get())) return fail(path + ": read failed: " + std::strerror(errno));
     return unpackAsset(bytes, kind, version, path);

@@ -110,7 +110,8 @@ float preparePatch(std::span<float> patch, int size, uint16_t flags) {
         const float c = 0.5f * static_cast<float>(size - 1);
         for (size_t i = 0; i < n; ++i) {
             if (!insideAt(static_cast<int>(i))) continue;
-            const double dx = static_cast<double>(i % size) - c, dy = static_cast<double>(i / size) - c;
+            const double dx = static_cast<double>(i % size) - c,
+                         dy = static_cast<double>(i / size) - c;
             const double d = patch[i] - mean0;
             sx += dx * d;
             sy += dy * d;
@@ -120,7 +121,8 @@ float preparePatch(std::span<float> patch, int size, uint16_t flags) {
         const float bx = sxx > 0 ? static_cast<float>(sx / sxx) : 0.0f;
         const float by = syy > 0 ? static_cast<float>(sy / syy) : 0.0f;
         for (size_t i = 0; i < n; ++i)
-            patch[i] -= bx * (static_cast<float>(i % size) - c) + by * (static_cast<float>(i / size) - c);
+            patch[i] -=
+                bx * (static_cast<float>(i % size) - c) + by * (static_cast<float>(i / size) - c);
     }
     if (flags & kPatchEqualise) {
         // Equalise on 256 grey levels: each pixel becomes its cumulative share.
@@ -131,10 +133,12 @@ float preparePatch(std::span<float> patch, int size, uint16_t flags) {
         float cdf[256];
         int acc = 0;
         for (int v = 0; v < 256; ++v) {
-            cdf[v] = (static_cast<float>(acc) + 0.5f * static_cast<float>(hist[v])) / static_cast<float>(count);
+            cdf[v] = (static_cast<float>(acc) + 0.5f * static_cast<float>(hist[v])) /
+                     static_cast<float>(count);
             acc += hist[v];
         }
-        for (size_t i = 0; i < n; ++i) patch[i] = cdf[std::clamp(static_cast<int>(patch[i]), 0, 255)];
+        for (size_t i = 0; i < n; ++i)
+            patch[i] = cdf[std::clamp(static_cast<int>(patch[i]), 0, 255)];
     }
     s = 0;
     s2 = 0;
@@ -152,7 +156,8 @@ float preparePatch(std::span<float> patch, int size, uint16_t flags) {
     // Unit energy per pixel over the whole patch (so DFFS stays a share of n).
     const float scale = static_cast<float>(std::sqrt(static_cast<double>(n) / count) / sd);
     for (size_t i = 0; i < n; ++i)
-        patch[i] = insideAt(static_cast<int>(i)) ? (patch[i] - static_cast<float>(mean)) * scale : 0.0f;
+        patch[i] =
+            insideAt(static_cast<int>(i)) ? (patch[i] - static_cast<float>(mean)) * scale : 0.0f;
     return sd0;
 }
 
@@ -202,7 +207,8 @@ Result<Eigenfaces> Eigenfaces::train(const std::vector<std::vector<float>>& face
     if (size < 8 || size > 128) return fail("eigenfaces: patch size must be 8..128");
     if (m < 3) return fail("eigenfaces: need at least 3 training faces, got " + std::to_string(m));
     for (const auto& f : faces)
-        if (static_cast<int>(f.size()) != n) return fail("eigenfaces: a training face has the wrong size");
+        if (static_cast<int>(f.size()) != n)
+            return fail("eigenfaces: a training face has the wrong size");
     k = std::clamp(k, 1, m - 1);
     templates = std::clamp(templates, 1, m);
 
@@ -224,7 +230,8 @@ Result<Eigenfaces> Eigenfaces::train(const std::vector<std::vector<float>>& face
     e.basis_.resize(static_cast<size_t>(k) * n);
     e.eigenvalues_.resize(k);
     const bool gram = m <= n;
-    const Eigen::MatrixXd G = gram ? Eigen::MatrixXd(A.transpose() * A) : Eigen::MatrixXd(A * A.transpose());
+    const Eigen::MatrixXd G =
+        gram ? Eigen::MatrixXd(A.transpose() * A) : Eigen::MatrixXd(A * A.transpose());
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(G);
     if (solver.info() != Eigen::Success) return fail("eigenfaces: eigen decomposition failed");
     const Eigen::VectorXd& lambda = solver.eigenvalues();  // ascending
@@ -236,7 +243,8 @@ Result<Eigenfaces> Eigenfaces::train(const std::vector<std::vector<float>>& face
         Eigen::VectorXd u = gram ? Eigen::VectorXd(A * solver.eigenvectors().col(col))
                                  : Eigen::VectorXd(solver.eigenvectors().col(col));
         u.normalize();
-        for (int i = 0; i < n; ++i) e.basis_[static_cast<size_t>(c) * n + i] = static_cast<float>(u[i]);
+        for (int i = 0; i < n; ++i)
+            e.basis_[static_cast<size_t>(c) * n + i] = static_cast<float>(u[i]);
         e.eigenvalues_[c] = static_cast<float>(l / (m - 1));
     }
     // Quantise now, so the trained object is exactly what a reload gives.
@@ -262,7 +270,8 @@ Result<Eigenfaces> Eigenfaces::train(const std::vector<std::vector<float>>& face
             for (int t = 0; t < templates; ++t) {
                 float d = 0;
                 for (int i = 0; i < k; ++i) {
-                    const float q = W[static_cast<size_t>(j) * k + i] - C[static_cast<size_t>(t) * k + i];
+                    const float q =
+                        W[static_cast<size_t>(j) * k + i] - C[static_cast<size_t>(t) * k + i];
                     d += q * q;
                 }
                 if (d < best) {
@@ -318,7 +327,8 @@ std::vector<uint8_t> Eigenfaces::toBytes() const {
     return w.bytes();
 }
 
-Result<Eigenfaces> Eigenfaces::fromBytes(std::span<const uint8_t> payload, const std::string& name) {
+Result<Eigenfaces> Eigenfaces::fromBytes(std::span<const uint8_t> payload,
+                                         const std::string& name) {
     ByteReader r(payload);
     Eigenfaces e;
     e.size_ = r.u16();
@@ -331,9 +341,10 @@ Result<Eigenfaces> Eigenfaces::fromBytes(std::span<const uint8_t> payload, const
     e.inner_.h = r.f32();
     if (!r.ok()) return fail(name + ": eigenface header truncated");
     if (e.size_ < 8 || e.size_ > 128 || e.count_ < 1 || e.count_ > e.size_ * e.size_ ||
-        (e.flags_ & ~(kPatchEllipse | kPatchEqualise | kPatchPlane)) != 0 || !(e.inner_.w > 0.05f) ||
-        !(e.inner_.h > 0.05f) || !(e.inner_.w <= 2.0f) || !(e.inner_.h <= 2.0f) ||
-        !(std::fabs(e.inner_.x) <= 1.0f) || !(std::fabs(e.inner_.y) <= 1.0f))
+        (e.flags_ & ~(kPatchEllipse | kPatchEqualise | kPatchPlane)) != 0 ||
+        !(e.inner_.w > 0.05f) || !(e.inner_.h > 0.05f) || !(e.inner_.w <= 2.0f) ||
+        !(e.inner_.h <= 2.0f) || !(std::fabs(e.inner_.x) <= 1.0f) ||
+        !(std::fabs(e.inner_.y) <= 1.0f))
         return fail(name + ": eigenface header is implausible (size " + std::to_string(e.size_) +
                     ", count " + std::to_string(e.count_) + ")");
     const int n = e.pixels();

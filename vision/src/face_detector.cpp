@@ -48,8 +48,10 @@ Status setDetectorParam(DetectorParams& p, std::string_view key, std::string_vie
     };
     for (const Field& f : fields) {
         if (f.name != key) continue;
-        if (f.i) *f.i = static_cast<int>(std::lround(v));
-        else *f.f = static_cast<float>(v);
+        if (f.i)
+            *f.i = static_cast<int>(std::lround(v));
+        else
+            *f.f = static_cast<float>(v);
         return {};
     }
     return fail("detector parameter '" + std::string(key) + "': unknown");
@@ -187,7 +189,8 @@ void FaceDetector::findBlobs() {
     // Keep plausible blobs, largest first.
     auto bad = [&](const Blob& b) {
         if (b.area < std::max(1, params_.minBlobArea)) return true;
-        const float bw = static_cast<float>(b.maxX - b.minX + 1), bh = static_cast<float>(b.maxY - b.minY + 1);
+        const float bw = static_cast<float>(b.maxX - b.minX + 1),
+                    bh = static_cast<float>(b.maxY - b.minY + 1);
         const float aspect = bh / bw;
         return aspect > params_.maxBlobAspect || aspect < 1.0f / params_.maxBlobAspect;
     };
@@ -277,14 +280,16 @@ bool FaceDetector::achromatic(const YuvView& frame) const {
 
 void FaceDetector::searchBlob(const BoxF& b, float minW, int maxWindows, bool wholeFrame) {
     candidates_.clear();
-    const float imgW = static_cast<float>(integral_.width()), imgH = static_cast<float>(integral_.height());
+    const float imgW = static_cast<float>(integral_.width()),
+                imgH = static_cast<float>(integral_.height());
     const float wRef = std::min(b.w, b.h / params_.faceAspect);
     const float wMax = wholeFrame ? wRef * 0.9f : wRef * params_.maxFaceFraction;
     const float wMin = std::max(minW, wholeFrame ? 0.0f : wRef * params_.minFaceFraction);
     if (wMax < minW) return;
     const float maxDrop = wholeFrame ? 1e9f : params_.maxDrop;
     // Count windows first, so big blobs get coarser steps instead of unbounded work.
-    auto windowsAt = [&](float w, float stepScale, int& nx, int& ny, float& x0, float& y0, float& step) {
+    auto windowsAt = [&](float w, float stepScale, int& nx, int& ny, float& x0, float& y0,
+                         float& step) {
         const float h = w * params_.faceAspect;
         step = std::max(1.0f, params_.positionStep * w * stepScale);
         x0 = b.x - 0.15f * w;
@@ -312,7 +317,8 @@ void FaceDetector::searchBlob(const BoxF& b, float minW, int maxWindows, bool wh
         total += nx * ny;
     }
     const float stepScale =
-        total > maxWindows ? std::sqrt(static_cast<float>(total) / static_cast<float>(maxWindows)) : 1.0f;
+        total > maxWindows ? std::sqrt(static_cast<float>(total) / static_cast<float>(maxWindows))
+                           : 1.0f;
     for (float w = wMax; w >= wMin; w /= params_.scaleStep) {
         int nx, ny;
         float x0, y0, step;
@@ -344,8 +350,10 @@ void FaceDetector::verifyGrey(GrayView luma, LandmarkDetector& verifier) {
     const float ls = static_cast<float>(lumaScale_);
     size_t n = 0;
     for (const Candidate& c : kept_) {
-        const Box box{static_cast<int>(std::lround(c.box.x * ls)), static_cast<int>(std::lround(c.box.y * ls)),
-                      static_cast<int>(std::lround(c.box.w * ls)), static_cast<int>(std::lround(c.box.h * ls))};
+        const Box box{static_cast<int>(std::lround(c.box.x * ls)),
+                      static_cast<int>(std::lround(c.box.y * ls)),
+                      static_cast<int>(std::lround(c.box.w * ls)),
+                      static_cast<int>(std::lround(c.box.h * ls))};
         if (!verifier.fit(luma, box, shape_)) continue;
         if (eyeContrast(luma, shape_) < params_.grayMinEyeContrast) continue;
         if (!(verifier.fixedPointDrift(luma, shape_, refit_) <= params_.grayMaxDrift)) continue;
@@ -355,7 +363,8 @@ void FaceDetector::verifyGrey(GrayView luma, LandmarkDetector& verifier) {
     kept_.resize(n);
 }
 
-int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier) {
+int FaceDetector::detect(const YuvView& frame, std::span<Detection> out,
+                         LandmarkDetector* verifier) {
     windowsScored_ = 0;
     blobBoxes_.clear();
     kept_.clear();
@@ -372,7 +381,8 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, Landmar
     const float ls = static_cast<float>(lumaScale_);
     const float minW = static_cast<float>(params_.minFaceWidth) / ls;
     if (grey) {
-        searchBlob(BoxF{0, 0, static_cast<float>(integral_.width()), static_cast<float>(integral_.height())},
+        searchBlob(BoxF{0, 0, static_cast<float>(integral_.width()),
+                        static_cast<float>(integral_.height())},
                    minW, std::max(1, params_.grayMaxWindows), true);
         verifyGrey(frame.y, *verifier);
     }
@@ -393,14 +403,16 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, Landmar
     const int n = static_cast<int>(std::min(kept_.size(), out.size()));
     for (int i = 0; i < n; ++i) {
         const BoxF& b = kept_[i].box;
-        out[i].box = Box{static_cast<int>(std::lround(b.x * ls)), static_cast<int>(std::lround(b.y * ls)),
-                         static_cast<int>(std::lround(b.w * ls)), static_cast<int>(std::lround(b.h * ls))};
+        out[i].box =
+            Box{static_cast<int>(std::lround(b.x * ls)), static_cast<int>(std::lround(b.y * ls)),
+                static_cast<int>(std::lround(b.w * ls)), static_cast<int>(std::lround(b.h * ls))};
         out[i].score = kept_[i].score;
     }
     return n;
 }
 
-std::optional<Detection> FaceDetector::detectBest(const YuvView& frame, LandmarkDetector* verifier) {
+std::optional<Detection> FaceDetector::detectBest(const YuvView& frame,
+                                                  LandmarkDetector* verifier) {
     Detection d;
     if (detect(frame, std::span<Detection>(&d, 1), verifier) == 0) return std::nullopt;
     return d;

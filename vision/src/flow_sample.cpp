@@ -21,7 +21,8 @@ BilinearTap bilinearTapFixed(int64_t fx, int64_t fy) {
     const int ax = static_cast<int>(fx & (kSubpixelOne - 1));
     const int ay = static_cast<int>(fy & (kSubpixelOne - 1));
     const int bx = kSubpixelOne - ax, by = kSubpixelOne - ay;
-    int w[4] = {(bx * by + 128) >> 8, (ax * by + 128) >> 8, (bx * ay + 128) >> 8, (ax * ay + 128) >> 8};
+    int w[4] = {(bx * by + 128) >> 8, (ax * by + 128) >> 8, (bx * ay + 128) >> 8,
+                (ax * ay + 128) >> 8};
     const int rest = kSubpixelOne - (w[0] + w[1] + w[2] + w[3]);
     int* largest = std::max_element(w, w + 4);
     *largest += rest;
@@ -35,26 +36,30 @@ BilinearTap bilinearTapFixed(int64_t fx, int64_t fy) {
 namespace {
 
 // One output row: 16-bit arithmetic is exact (weights sum to 256, pixels <= 255).
-inline void sampleRow(const uint8_t* __restrict a, const uint8_t* __restrict b, uint16_t w00, uint16_t w01,
-                      uint16_t w10, uint16_t w11, int16_t* __restrict out, int n) {
+inline void sampleRow(const uint8_t* __restrict a, const uint8_t* __restrict b, uint16_t w00,
+                      uint16_t w01, uint16_t w10, uint16_t w11, int16_t* __restrict out, int n) {
     for (int x = 0; x < n; ++x) {
-        const uint16_t s = static_cast<uint16_t>(w00 * a[x] + w01 * a[x + 1] + w10 * b[x] + w11 * b[x + 1] + 4);
+        const uint16_t s =
+            static_cast<uint16_t>(w00 * a[x] + w01 * a[x + 1] + w10 * b[x] + w11 * b[x + 1] + 4);
         out[x] = static_cast<int16_t>(s >> 3);
     }
 }
 
-inline int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+inline int clampi(int v, int lo, int hi) {
+    return v < lo ? lo : (v > hi ? hi : v);
+}
 
 }  // namespace
 
-void sampleGrid(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& tap, int w, int h, int16_t* out,
-                std::ptrdiff_t outStride) {
+void sampleGrid(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& tap, int w, int h,
+                int16_t* out, std::ptrdiff_t outStride) {
     for (int y = 0; y < h; ++y)
-        sampleRow(src + y * stride, src + (y + 1) * stride, tap.w00, tap.w01, tap.w10, tap.w11, out + y * outStride,
-                  w);
+        sampleRow(src + y * stride, src + (y + 1) * stride, tap.w00, tap.w01, tap.w10, tap.w11,
+                  out + y * outStride, w);
 }
 
-void copyClamped(GrayView image, int x, int y, int w, int h, uint8_t* out, std::ptrdiff_t outStride) {
+void copyClamped(GrayView image, int x, int y, int w, int h, uint8_t* out,
+                 std::ptrdiff_t outStride) {
     const int cols = image.width(), rows = image.height();
     // Columns [0, left) replicate column 0, [right, w) replicate the last one.
     const int left = std::clamp(-x, 0, w), right = std::clamp(cols - x, left, w);
@@ -93,7 +98,8 @@ inline int interp(const ImageView<const T>& img, const Corners& c, const Bilinea
 
 }  // namespace
 
-int sampleIntensity(GrayView image, std::span<const Vec2f> pts, std::span<int16_t> outI, std::span<uint8_t> valid) {
+int sampleIntensity(GrayView image, std::span<const Vec2f> pts, std::span<int16_t> outI,
+                    std::span<uint8_t> valid) {
     if (image.empty() || outI.size() < pts.size() || valid.size() < pts.size()) return 0;
     int count = 0;
     for (size_t i = 0; i < pts.size(); ++i) {
@@ -107,12 +113,12 @@ int sampleIntensity(GrayView image, std::span<const Vec2f> pts, std::span<int16_
 }
 
 int sampleIntensityGradients(GrayView image, GradView gx, GradView gy, std::span<const Vec2f> pts,
-                             std::span<int16_t> outI, std::span<int16_t> outGx, std::span<int16_t> outGy,
-                             std::span<uint8_t> valid) {
+                             std::span<int16_t> outI, std::span<int16_t> outGx,
+                             std::span<int16_t> outGy, std::span<uint8_t> valid) {
     const size_t n = pts.size();
     if (image.empty() || gx.width() != image.width() || gx.height() != image.height() ||
-        gy.width() != image.width() || gy.height() != image.height() || outI.size() < n || outGx.size() < n ||
-        outGy.size() < n || valid.size() < n)
+        gy.width() != image.width() || gy.height() != image.height() || outI.size() < n ||
+        outGx.size() < n || outGy.size() < n || valid.size() < n)
         return 0;
     int count = 0;
     for (size_t i = 0; i < n; ++i) {
@@ -127,7 +133,8 @@ int sampleIntensityGradients(GrayView image, GradView gx, GradView gy, std::span
     return count;
 }
 
-bool samplePatch(GrayView image, double x0, double y0, int w, int h, int16_t* out, std::ptrdiff_t outStride) {
+bool samplePatch(GrayView image, double x0, double y0, int w, int h, int16_t* out,
+                 std::ptrdiff_t outStride) {
     if (image.empty() || w <= 0 || h <= 0) return false;
     const BilinearTap t = bilinearTap(x0, y0);
     const int cols = image.width(), rows = image.height();

@@ -356,7 +356,8 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
                 result.meanResidualGrey = core > 0 ? absSum / core / kI32 : 1e9;
                 result.correlation = correlation;
             }
-            if (mu.head<3>().norm() < stepTolRad * stride && mu.tail<3>().norm() < stepTolMm * stride)
+            if (mu.head<3>().norm() < stepTolRad * stride &&
+                mu.tail<3>().norm() < stepTolMm * stride)
                 break;
         }
     }

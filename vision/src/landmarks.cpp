@@ -126,7 +126,9 @@ float landmarkNme(const Shape68& estimate, const Shape68& truth, std::span<const
     return n ? static_cast<float>(sum / n) / iod : 0.0f;
 }
 
-bool LandmarkDetector::loaded() const { return !stages_.empty() && !mean_.empty(); }
+bool LandmarkDetector::loaded() const {
+    return !stages_.empty() && !mean_.empty();
+}
 
 void LandmarkDetector::allocateScratch() {
     const int c = cropSize();
@@ -187,7 +189,8 @@ bool LandmarkDetector::prepareCrop(GrayView grey, const Frame& frame) {
     // pixel i covers image pixels x0 + k i .. x0 + k i + k - 1: its centre is at
     // x0 + k i + (k - 1) / 2.
     const float inv = 1.0f / static_cast<float>(k);
-    const float offX = x0 + 0.5f * static_cast<float>(k - 1), offY = y0 + 0.5f * static_cast<float>(k - 1);
+    const float offX = x0 + 0.5f * static_cast<float>(k - 1),
+                offY = y0 + 0.5f * static_cast<float>(k - 1);
     const Eigen::Vector2f dx = frame.a.col(0) * inv;
     for (int j = 0; j < c; ++j) {
         const Eigen::Vector2f p0 = frame.a * Eigen::Vector2f(0.0f, static_cast<float>(j)) + frame.t;
@@ -255,14 +258,18 @@ void LandmarkDetector::describe(std::span<const float> shape, float cell, std::s
     // integers, so table index = position + 0.5), bilinear, clamped to the crop.
     auto lookup = [&](float x, float y, float* v) {
         const float tx = std::clamp(x + 0.5f, 0.0f, lim), ty = std::clamp(y + 0.5f, 0.0f, lim);
-        const int ix = std::min(static_cast<int>(tx), c - 1), iy = std::min(static_cast<int>(ty), c - 1);
+        const int ix = std::min(static_cast<int>(tx), c - 1),
+                  iy = std::min(static_cast<int>(ty), c - 1);
         const float fx = tx - static_cast<float>(ix), fy = ty - static_cast<float>(iy);
-        const float* p00 = integral_.data() + static_cast<size_t>(iy) * stride + static_cast<size_t>(ix) * nb;
+        const float* p00 =
+            integral_.data() + static_cast<size_t>(iy) * stride + static_cast<size_t>(ix) * nb;
         const float* p01 = p00 + nb;
         const float* p10 = p00 + stride;
         const float* p11 = p10 + nb;
-        const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy, w11 = fx * fy;
-        for (int b = 0; b < nb; ++b) v[b] = w00 * p00[b] + w01 * p01[b] + w10 * p10[b] + w11 * p11[b];
+        const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy,
+                    w11 = fx * fy;
+        for (int b = 0; b < nb; ++b)
+            v[b] = w00 * p00[b] + w01 * p01[b] + w10 * p10[b] + w11 * p11[b];
     };
     const float half = 0.5f * cell * static_cast<float>(nc);
     const float scale = static_cast<float>(canonical_), off = static_cast<float>(margin_);
@@ -272,8 +279,8 @@ void LandmarkDetector::describe(std::span<const float> shape, float cell, std::s
         const float qx = off + scale * shape[2 * n], qy = off + scale * shape[2 * n + 1];
         for (int b = 0; b <= nc; ++b)
             for (int a = 0; a <= nc; ++a)
-                lookup(qx - half + cell * static_cast<float>(a), qy - half + cell * static_cast<float>(b),
-                       corner[b * (nc + 1) + a]);
+                lookup(qx - half + cell * static_cast<float>(a),
+                       qy - half + cell * static_cast<float>(b), corner[b * (nc + 1) + a]);
         float* h = out.data() + static_cast<size_t>(n) * block;
         float norm2 = 0;
         for (int b = 0; b < nc; ++b)
@@ -321,8 +328,9 @@ Shape68 LandmarkDetector::meanShapeIn(const Box& face) const {
     Shape68 out{};
     if (mean_.size() != kCoords) return out;
     for (int n = 0; n < kPoints; ++n)
-        out[n] = {static_cast<float>(face.x) - 0.5f + mean_[2 * n] * static_cast<float>(face.w),
-                  static_cast<float>(face.y) - 0.5f + mean_[2 * n + 1] * static_cast<float>(face.h)};
+        out[n] = {
+            static_cast<float>(face.x) - 0.5f + mean_[2 * n] * static_cast<float>(face.w),
+            static_cast<float>(face.y) - 0.5f + mean_[2 * n + 1] * static_cast<float>(face.h)};
     return out;
 }
 
@@ -337,9 +345,10 @@ Status LandmarkDetector::fit(GrayView grey, const Box& face, Shape68& out) {
     const long ix = std::max(0, std::min(face.x + face.w, grey.width()) - std::max(face.x, 0));
     const long iy = std::max(0, std::min(face.y + face.h, grey.height()) - std::max(face.y, 0));
     if (2 * ix * iy < static_cast<long>(face.w) * face.h)
-        return fail("landmarks: face box " + std::to_string(face.x) + "," + std::to_string(face.y) + " " +
-                    std::to_string(face.w) + "x" + std::to_string(face.h) + " is mostly outside the " +
-                    std::to_string(grey.width()) + "x" + std::to_string(grey.height()) + " image");
+        return fail("landmarks: face box " + std::to_string(face.x) + "," + std::to_string(face.y) +
+                    " " + std::to_string(face.w) + "x" + std::to_string(face.h) +
+                    " is mostly outside the " + std::to_string(grey.width()) + "x" +
+                    std::to_string(grey.height()) + " image");
     float x0 = static_cast<float>(face.x) - 0.5f, y0 = static_cast<float>(face.y) - 0.5f;
     float w = static_cast<float>(face.w), h = static_cast<float>(face.h);
     for (int pass = 0; pass < passes_; ++pass) {
@@ -354,7 +363,8 @@ Status LandmarkDetector::fit(GrayView grey, const Box& face, Shape68& out) {
             h = by - ay;
         }
         Frame frame;
-        const float sx = w / static_cast<float>(canonical_), sy = h / static_cast<float>(canonical_);
+        const float sx = w / static_cast<float>(canonical_),
+                    sy = h / static_cast<float>(canonical_);
         frame.a = Eigen::Vector2f(sx, sy).asDiagonal();
         frame.t = {x0 - static_cast<float>(margin_) * sx, y0 - static_cast<float>(margin_) * sy};
         if (!prepareCrop(grey, frame)) return fail("landmarks: face box is outside the image");
@@ -363,7 +373,8 @@ Status LandmarkDetector::fit(GrayView grey, const Box& face, Shape68& out) {
             describe(shape_, stage.cell, descriptor_);
             applyStage(stage, descriptor_, shape_);
         }
-        for (int n = 0; n < kPoints; ++n) out[n] = {x0 + shape_[2 * n] * w, y0 + shape_[2 * n + 1] * h};
+        for (int n = 0; n < kPoints; ++n)
+            out[n] = {x0 + shape_[2 * n] * w, y0 + shape_[2 * n + 1] * h};
     }
     return {};
 }
@@ -426,14 +437,16 @@ std::vector<uint8_t> LandmarkDetector::toBytes() const {
         std::vector<float> scale(s.modes, 0.0f);
         for (int i = 0; i < d; ++i)
             for (int j = 0; j < s.modes; ++j)
-                scale[j] = std::max(scale[j], std::fabs(s.weights[static_cast<size_t>(i) * s.modes + j]));
+                scale[j] =
+                    std::max(scale[j], std::fabs(s.weights[static_cast<size_t>(i) * s.modes + j]));
         for (float& v : scale) {
             v = v > 0 ? v / qmax : 1.0f;
             w.f32(v);
         }
         for (int i = 0; i < d; ++i)
             for (int j = 0; j < s.modes; ++j) {
-                const long q = std::lround(s.weights[static_cast<size_t>(i) * s.modes + j] / scale[j]);
+                const long q =
+                    std::lround(s.weights[static_cast<size_t>(i) * s.modes + j] / scale[j]);
                 if (weightBits_ == 8)
                     w.u8(static_cast<uint8_t>(static_cast<int8_t>(std::clamp(q, -127L, 127L))));
                 else
@@ -455,12 +468,14 @@ Result<LandmarkDetector> LandmarkDetector::fromBytes(std::span<const uint8_t> pa
     m.weightBits_ = r.u16();
     m.passes_ = r.u16();
     if (!r.ok()) return fail(name + ": landmark model header truncated");
-    if (m.canonical_ < 24 || m.canonical_ > 160 || m.margin_ < 4 || m.margin_ > 64 || m.cells_ < 1 ||
-        m.cells_ > kMaxCells || m.bins_ < 4 || m.bins_ > kMaxBins || stages < 1 || stages > 10 ||
-        (m.weightBits_ != 8 && m.weightBits_ != 16) || m.passes_ < 1 || m.passes_ > 3)
-        return fail(name + ": landmark model header is implausible (crop " + std::to_string(m.canonical_) +
-                    ", cells " + std::to_string(m.cells_) + ", bins " + std::to_string(m.bins_) +
-                    ", stages " + std::to_string(stages) + ")");
+    if (m.canonical_ < 24 || m.canonical_ > 160 || m.margin_ < 4 || m.margin_ > 64 ||
+        m.cells_ < 1 || m.cells_ > kMaxCells || m.bins_ < 4 || m.bins_ > kMaxBins || stages < 1 ||
+        stages > 10 || (m.weightBits_ != 8 && m.weightBits_ != 16) || m.passes_ < 1 ||
+        m.passes_ > 3)
+        return fail(name + ": landmark model header is implausible (crop " +
+                    std::to_string(m.canonical_) + ", cells " + std::to_string(m.cells_) +
+                    ", bins " + std::to_string(m.bins_) + ", stages " + std::to_string(stages) +
+                    ")");
     m.mean_.resize(kCoords);
     for (float& v : m.mean_) v = r.f32();
     const int d = m.descriptorSize();
@@ -485,7 +500,8 @@ Result<LandmarkDetector> LandmarkDetector::fromBytes(std::span<const uint8_t> pa
         for (float& v : scale) {
             v = r.f32();
             if (!std::isfinite(v) || v <= 0 || v > 1e3f)
-                return fail(name + ": landmark stage " + std::to_string(s) + " has a bad weight scale");
+                return fail(name + ": landmark stage " + std::to_string(s) +
+                            " has a bad weight scale");
         }
         st.weights.resize(static_cast<size_t>(d) * st.modes);
         for (int i = 0; i < d; ++i)
@@ -496,7 +512,8 @@ Result<LandmarkDetector> LandmarkDetector::fromBytes(std::span<const uint8_t> pa
             }
         for (float v : st.basis)
             if (!std::isfinite(v) || std::fabs(v) > 1.001f)
-                return fail(name + ": landmark stage " + std::to_string(s) + " has a bad shape basis");
+                return fail(name + ": landmark stage " + std::to_string(s) +
+                            " has a bad shape basis");
         for (float v : st.bias)
             if (!std::isfinite(v) || std::fabs(v) > 10.0f)
                 return fail(name + ": landmark stage " + std::to_string(s) + " has a bad bias");
@@ -504,7 +521,8 @@ Result<LandmarkDetector> LandmarkDetector::fromBytes(std::span<const uint8_t> pa
     }
     if (!r.ok()) return fail(name + ": landmark model truncated");
     if (r.remaining() != 0)
-        return fail(name + ": landmark model has " + std::to_string(r.remaining()) + " unexpected trailing bytes");
+        return fail(name + ": landmark model has " + std::to_string(r.remaining()) +
+                    " unexpected trailing bytes");
     for (float v : m.mean_)
         if (!std::isfinite(v) || v < -span || v > 1 + span)
             return fail(name + ": landmark mean shape is implausible");
@@ -528,7 +546,7 @@ Status LandmarkDetector::save(const std::string& path) const {
 namespace {
 
 struct TrainFace {
-    int image;                   // index into the loaded images
+    int image;                          // index into the loaded images
     std::array<float, kCoords> points;  // image pixels
 };
 
@@ -537,12 +555,14 @@ struct TrainFace {
 Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images,
                                         const LandmarkTrainParams& p) {
     if (p.stages < 1 || p.stages > 10) return fail("train-landmarks: stages must be 1..10");
-    if (p.perturbations < 1 || p.perturbations > 1000) return fail("train-landmarks: perturbations must be 1..1000");
+    if (p.perturbations < 1 || p.perturbations > 1000)
+        return fail("train-landmarks: perturbations must be 1..1000");
     if (p.modes < 1 || p.modes > kCoords) return fail("train-landmarks: modes must be 1..136");
     if (!(p.ridge > 0)) return fail("train-landmarks: ridge must be > 0");
     if (p.canonical < 24 || p.canonical > 160 || p.margin < 4 || p.margin > 64 || p.cells < 1 ||
-        p.cells > kMaxCells || p.bins < 4 || p.bins > kMaxBins || !(p.cellFirst >= 1 && p.cellFirst <= 32) ||
-        !(p.cellLast >= 1 && p.cellLast <= 32) || (p.weightBits != 8 && p.weightBits != 16) || p.passes < 1 || p.passes > 3)
+        p.cells > kMaxCells || p.bins < 4 || p.bins > kMaxBins ||
+        !(p.cellFirst >= 1 && p.cellFirst <= 32) || !(p.cellLast >= 1 && p.cellLast <= 32) ||
+        (p.weightBits != 8 && p.weightBits != 16) || p.passes < 1 || p.passes > 3)
         return fail("train-landmarks: descriptor parameters out of range");
     if (!(p.shift >= 0 && p.shift <= 0.5f) || !(p.scale >= 0 && p.scale <= 0.5f) ||
         !(p.aspect >= 0 && p.aspect <= 0.3f) || !(p.rotateDeg >= 0 && p.rotateDeg <= 45))
@@ -569,8 +589,9 @@ Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images
             faces.push_back(t);
         }
     }
-    if (faces.size() < 2) return fail("train-landmarks: need at least 2 faces with 68 points, got " +
-                                      std::to_string(faces.size()));
+    if (faces.size() < 2)
+        return fail("train-landmarks: need at least 2 faces with 68 points, got " +
+                    std::to_string(faces.size()));
 
     LandmarkDetector m;
     m.canonical_ = p.canonical;
@@ -639,7 +660,8 @@ Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images
                 fr.t = cc - fr.a * Eigen::Vector2f(M + 0.5f * S, M + 0.5f * S);
                 if (!m.prepareCrop(greys[f.image].view(), fr))
                     return fail("train-landmarks: a face box lies outside its image");
-                std::copy(m.crop_.begin(), m.crop_.end(), crops.begin() + static_cast<std::ptrdiff_t>(si) * c * c);
+                std::copy(m.crop_.begin(), m.crop_.end(),
+                          crops.begin() + static_cast<std::ptrdiff_t>(si) * c * c);
                 const Eigen::Matrix2f ainv = fr.a.inverse();
                 for (int n = 0; n < kPoints; ++n) {
                     const Eigen::Vector2f q =
@@ -664,7 +686,8 @@ Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images
         double e = 0;
         for (int i = 0; i < samples; ++i)
             for (int n = 0; n < kPoints; ++n)
-                e += std::hypot(truth(i, 2 * n) - current(i, 2 * n), truth(i, 2 * n + 1) - current(i, 2 * n + 1));
+                e += std::hypot(truth(i, 2 * n) - current(i, 2 * n),
+                                truth(i, 2 * n + 1) - current(i, 2 * n + 1));
         return e / (static_cast<double>(samples) * kPoints);
     };
     if (p.verbose)
@@ -690,7 +713,8 @@ Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images
         if (pca.info() != Eigen::Success) return fail("train-landmarks: PCA of the targets failed");
         st.modes = p.modes;
         Eigen::MatrixXd B(st.modes, kCoords);
-        for (int j = 0; j < st.modes; ++j) B.row(j) = pca.eigenvectors().col(kCoords - 1 - j).transpose();
+        for (int j = 0; j < st.modes; ++j)
+            B.row(j) = pca.eigenvectors().col(kCoords - 1 - j).transpose();
         const Eigen::MatrixXd Ym = Y * B.transpose();  // samples x modes
         // Ridge regression on centred descriptors; the bias absorbs the means.
         const Eigen::RowVectorXd mx = X.cast<double>().colwise().mean();
@@ -704,25 +728,29 @@ Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images
             Eigen::MatrixXd K = (Xc * Xc.transpose()).cast<double>();
             K.diagonal().array() += lambda;
             const Eigen::LLT<Eigen::MatrixXd> llt(K);
-            if (llt.info() != Eigen::Success) return fail("train-landmarks: ridge system is singular");
+            if (llt.info() != Eigen::Success)
+                return fail("train-landmarks: ridge system is singular");
             const Eigen::MatrixXf A = llt.solve(Yc).cast<float>();
             Wd = (Xc.transpose() * A).cast<double>();
         } else {
             Eigen::MatrixXd K = (Xc.transpose() * Xc).cast<double>();
             K.diagonal().array() += lambda;
             const Eigen::LLT<Eigen::MatrixXd> llt(K);
-            if (llt.info() != Eigen::Success) return fail("train-landmarks: ridge system is singular");
+            if (llt.info() != Eigen::Success)
+                return fail("train-landmarks: ridge system is singular");
             Wd = llt.solve((Xc.transpose() * Yc.cast<float>()).cast<double>());
         }
         const Eigen::RowVectorXd bias = my - mx * Wd;
         st.weights.resize(static_cast<size_t>(d) * st.modes);
         for (int i = 0; i < d; ++i)
-            for (int j = 0; j < st.modes; ++j) st.weights[static_cast<size_t>(i) * st.modes + j] = static_cast<float>(Wd(i, j));
+            for (int j = 0; j < st.modes; ++j)
+                st.weights[static_cast<size_t>(i) * st.modes + j] = static_cast<float>(Wd(i, j));
         st.bias.resize(st.modes);
         for (int j = 0; j < st.modes; ++j) st.bias[j] = static_cast<float>(bias[j]);
         st.basis.resize(static_cast<size_t>(st.modes) * kCoords);
         for (int j = 0; j < st.modes; ++j)
-            for (int k = 0; k < kCoords; ++k) st.basis[static_cast<size_t>(j) * kCoords + k] = static_cast<float>(B(j, k));
+            for (int k = 0; k < kCoords; ++k)
+                st.basis[static_cast<size_t>(j) * kCoords + k] = static_cast<float>(B(j, k));
         m.stages_.push_back(std::move(st));
         // Quantise as the file stores it, then move the training shapes with that stage.
         auto reloaded = LandmarkDetector::fromBytes(m.toBytes(), "train-landmarks");
@@ -731,10 +759,13 @@ Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images
         m.allocateScratch();
         for (int i = 0; i < samples; ++i) {
             for (int k = 0; k < kCoords; ++k) row[k] = current(i, k);
-            m.applyStage(m.stages_.back(), std::span<const float>(X.data() + static_cast<size_t>(i) * d, d), row);
+            m.applyStage(m.stages_.back(),
+                         std::span<const float>(X.data() + static_cast<size_t>(i) * d, d), row);
             for (int k = 0; k < kCoords; ++k) current(i, k) = row[k];
         }
-        if (p.verbose) std::printf("train-landmarks: stage %d (cell %.1f px): error %.4f box\n", s, m.stages_.back().cell, meanError());
+        if (p.verbose)
+            std::printf("train-landmarks: stage %d (cell %.1f px): error %.4f box\n", s,
+                        m.stages_.back().cell, meanError());
     }
     return m;
 }

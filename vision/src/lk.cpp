@@ -26,10 +26,14 @@ namespace {
 
 using i128 = __int128;
 
-inline int roundUp8(int n) { return (n + 7) & ~7; }
+inline int roundUp8(int n) {
+    return (n + 7) & ~7;
+}
 
 // (a * k) >> 16 in 16-bit lanes (pmulhw; on aarch64 smull + shrn).
-inline int16_t mulhi(int16_t a, int16_t k) { return static_cast<int16_t>((static_cast<int32_t>(a) * k) >> 16); }
+inline int16_t mulhi(int16_t a, int16_t k) {
+    return static_cast<int16_t>((static_cast<int32_t>(a) * k) >> 16);
+}
 
 // 8 lanes of 16 bits in GCC's generic vector extension (no intrinsics).
 // GCC's x86-64 loop vectoriser leaves the last 8 of 24, 40 or 56 uint8 lanes scalar; its
@@ -61,14 +65,15 @@ struct Weights8 {
 
 // I32 at 8 consecutive grid points (16-bit arithmetic is exact: weights sum to 256).
 inline I16x8 bilinear8(const uint8_t* a, const uint8_t* b, const Weights8& w) {
-    const U16x8 s = load8(a) * w.w00 + load8(a + 1) * w.w01 + load8(b) * w.w10 + load8(b + 1) * w.w11 + 4;
+    const U16x8 s =
+        load8(a) * w.w00 + load8(a + 1) * w.w01 + load8(b) * w.w10 + load8(b + 1) * w.w11 + 4;
     return reinterpret_cast<I16x8>(s >> 3);
 }
 
 // Bilinear samples of a TS-wide grid (TS a multiple of 8), as sampleGrid() in flow_sample.cpp.
 template <int TS>
-void sampleGridT(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& t, int h, int16_t* out,
-                 std::ptrdiff_t outStride) {
+void sampleGridT(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& t, int h,
+                 int16_t* out, std::ptrdiff_t outStride) {
     if constexpr (TS % 16 == 0 || !kEightLaneBlocks) {  // GCC's own loop is best here
         const uint16_t w00 = t.w00, w01 = t.w01, w10 = t.w10, w11 = t.w11;
         for (int y = 0; y < h; ++y) {
@@ -76,8 +81,8 @@ void sampleGridT(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& t
             const uint8_t* __restrict b = a + stride;
             int16_t* __restrict o = out + y * outStride;
             for (int x = 0; x < TS; ++x) {
-                const uint16_t v =
-                    static_cast<uint16_t>(w00 * a[x] + w01 * a[x + 1] + w10 * b[x] + w11 * b[x + 1] + 4);
+                const uint16_t v = static_cast<uint16_t>(w00 * a[x] + w01 * a[x + 1] + w10 * b[x] +
+                                                         w11 * b[x + 1] + 4);
                 o[x] = static_cast<int16_t>(v >> 3);
             }
         }
@@ -100,8 +105,8 @@ void sampleGridT(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& t
 // outer differences (|A| <= 16320) and B = the centre one, g = floor(3A / 32) + floor(10B / 32),
 // all in 16-bit lanes (pmulhw / sqdmulh). The padding columns [w, WP) are then zeroed.
 template <int WP>
-void prepareTemplateT(const int16_t* __restrict tmpl, int tw, int w, int h, int16_t* __restrict ival,
-                      int16_t* __restrict gx, int16_t* __restrict gy) {
+void prepareTemplateT(const int16_t* __restrict tmpl, int tw, int w, int h,
+                      int16_t* __restrict ival, int16_t* __restrict gx, int16_t* __restrict gy) {
     for (int y = 0; y < h; ++y) {
         const int16_t* __restrict r0 = tmpl + y * tw;
         const int16_t* __restrict r1 = r0 + tw;
@@ -150,8 +155,9 @@ Hessian accumulateHessianT(const int16_t* __restrict gx, const int16_t* __restri
 // WP is a compile-time multiple of 8: the differences are formed 8 lanes at a time, then the
 // widening multiply-accumulate runs over int16 (pmaddwd / smlal) with no tail.
 template <int WP>
-void accumulateMismatchT(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& t, const int16_t* ival,
-                         const int16_t* gx, const int16_t* gy, int h, int64_t& b1, int64_t& b2) {
+void accumulateMismatchT(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& t,
+                         const int16_t* ival, const int16_t* gx, const int16_t* gy, int h,
+                         int64_t& b1, int64_t& b2) {
     int64_t sum1 = 0, sum2 = 0;
     if constexpr (WP % 16 == 0 || !kEightLaneBlocks) {  // GCC's own loop is best here
         const uint16_t w00 = t.w00, w01 = t.w01, w10 = t.w10, w11 = t.w11;
@@ -163,8 +169,8 @@ void accumulateMismatchT(const uint8_t* src, std::ptrdiff_t stride, const Biline
             const int16_t* __restrict ay = gy + y * WP;
             int32_t s1 = 0, s2 = 0;
             for (int x = 0; x < WP; ++x) {
-                const uint16_t v =
-                    static_cast<uint16_t>(w00 * a[x] + w01 * a[x + 1] + w10 * b[x] + w11 * b[x + 1] + 4);
+                const uint16_t v = static_cast<uint16_t>(w00 * a[x] + w01 * a[x + 1] + w10 * b[x] +
+                                                         w11 * b[x + 1] + 4);
                 const int16_t d = static_cast<int16_t>((v >> 3) - iv[x]);
                 s1 += d * ax[x];
                 s2 += d * ay[x];
@@ -203,8 +209,8 @@ void accumulateMismatchT(const uint8_t* src, std::ptrdiff_t stride, const Biline
 }
 
 using HessianFn = Hessian (*)(const int16_t*, const int16_t*, int);
-using MismatchFn = void (*)(const uint8_t*, std::ptrdiff_t, const BilinearTap&, const int16_t*, const int16_t*,
-                            const int16_t*, int, int64_t&, int64_t&);
+using MismatchFn = void (*)(const uint8_t*, std::ptrdiff_t, const BilinearTap&, const int16_t*,
+                            const int16_t*, const int16_t*, int, int64_t&, int64_t&);
 
 template <int... K>
 constexpr std::array<HessianFn, sizeof...(K)> hessianTable(std::integer_sequence<int, K...>) {
@@ -214,7 +220,8 @@ template <int... K>
 constexpr std::array<MismatchFn, sizeof...(K)> mismatchTable(std::integer_sequence<int, K...>) {
     return {&accumulateMismatchT<8 * (K + 1)>...};
 }
-using SampleFn = void (*)(const uint8_t*, std::ptrdiff_t, const BilinearTap&, int, int16_t*, std::ptrdiff_t);
+using SampleFn = void (*)(const uint8_t*, std::ptrdiff_t, const BilinearTap&, int, int16_t*,
+                          std::ptrdiff_t);
 using PrepareFn = void (*)(const int16_t*, int, int, int, int16_t*, int16_t*, int16_t*);
 template <int... K>
 constexpr std::array<SampleFn, sizeof...(K)> sampleTable(std::integer_sequence<int, K...>) {
@@ -231,7 +238,8 @@ constexpr auto kHessian = hessianTable(std::make_integer_sequence<int, 8>{});
 constexpr auto kMismatch = mismatchTable(std::make_integer_sequence<int, 8>{});
 
 // Sum of |J - I| over the real window columns.
-int64_t absoluteResidual(const int16_t* __restrict jval, const int16_t* __restrict ival, int w, int wp, int h) {
+int64_t absoluteResidual(const int16_t* __restrict jval, const int16_t* __restrict ival, int w,
+                         int wp, int h) {
     int64_t total = 0;
     for (int y = 0; y < h; ++y) {
         int32_t s = 0;
@@ -245,23 +253,31 @@ int64_t absoluteResidual(const int16_t* __restrict jval, const int16_t* __restri
 
 // Step length test without floating-point contraction: |d|^2 <= eps^2 in 1/65536 pixel units.
 inline bool shortStep(double dx, double dy, int64_t eps2) {
-    if (!(std::abs(dx) < 16384.0 && std::abs(dy) < 16384.0)) return false;  // also NaN; keeps the casts defined
+    if (!(std::abs(dx) < 16384.0 && std::abs(dy) < 16384.0))
+        return false;  // also NaN; keeps the casts defined
     const int64_t qx = static_cast<int64_t>(dx * 65536.0), qy = static_cast<int64_t>(dy * 65536.0);
     return qx * qx + qy * qy <= eps2;
 }
 
 // Coordinates beyond this are off any image (and keep the fixed-point conversions defined).
-inline bool sane(double x, double y) { return std::abs(x) < 1e6 && std::abs(y) < 1e6; }
+inline bool sane(double x, double y) {
+    return std::abs(x) < 1e6 && std::abs(y) < 1e6;
+}
 
 }  // namespace
 
 const char* toString(LkStatus status) {
     switch (status) {
-    case LkStatus::Ok: return "ok";
-    case LkStatus::OutOfImage: return "out-of-image";
-    case LkStatus::Untextured: return "untextured";
-    case LkStatus::FailedBackward: return "failed-backward";
-    case LkStatus::LargeResidual: return "large-residual";
+        case LkStatus::Ok:
+            return "ok";
+        case LkStatus::OutOfImage:
+            return "out-of-image";
+        case LkStatus::Untextured:
+            return "untextured";
+        case LkStatus::FailedBackward:
+            return "failed-backward";
+        case LkStatus::LargeResidual:
+            return "large-residual";
     }
     return "?";
 }
@@ -295,8 +311,8 @@ Status LkTracker::setParams(const LkParams& p) {
     return {};
 }
 
-LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int topLevel, Vec2f p, Vec2f& q,
-                               bool guess, float* residual) {
+LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int topLevel, Vec2f p,
+                               Vec2f& q, bool guess, float* residual) {
     const int w = params_.windowSize, h = params_.windowSize, wp = wp_, tw = tw_, ts = ts_;
     const double half = (w - 1) * 0.5;
     const double eps = params_.epsilon;
@@ -368,7 +384,9 @@ LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int top
         const i128 det = static_cast<i128>(g.a11) * g.a22 - static_cast<i128>(g.a12) * g.a12;
         const i128 diff = g.a11 - g.a22;
         const i128 disc = diff * diff + 4 * static_cast<i128>(g.a12) * g.a12;
-        const double minEig = (static_cast<double>(g.a11 + g.a22) - std::sqrt(static_cast<double>(disc))) * minEigScale;
+        const double minEig =
+            (static_cast<double>(g.a11 + g.a22) - std::sqrt(static_cast<double>(disc))) *
+            minEigScale;
         if (det <= 0 || minEig < params_.minEigen) {
             if (level == 0) return finish(LkStatus::Untextured);
             continue;
@@ -386,14 +404,20 @@ LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int top
             }
             int64_t b1, b2;
             if (t.x >= 0 && t.y >= 0 && t.x + wp < cols && t.y + h < rows) {
-                mismatch(nxt.row(t.y) + t.x, nxt.stride(), t, ival_.data(), gx_.data(), gy_.data(), h, b1, b2);
+                mismatch(nxt.row(t.y) + t.x, nxt.stride(), t, ival_.data(), gx_.data(), gy_.data(),
+                         h, b1, b2);
             } else {
                 copyClamped(nxt, t.x, t.y, wp + 1, h + 1, patch_.data(), patchStride);
-                mismatch(patch_.data(), patchStride, t, ival_.data(), gx_.data(), gy_.data(), h, b1, b2);
+                mismatch(patch_.data(), patchStride, t, ival_.data(), gx_.data(), gy_.data(), h, b1,
+                         b2);
             }
             // Exact integer numerators, one rounding each: identical on every target.
-            const double dx = static_cast<double>(static_cast<i128>(g.a12) * b2 - static_cast<i128>(g.a22) * b1) * invDet;
-            const double dy = static_cast<double>(static_cast<i128>(g.a12) * b1 - static_cast<i128>(g.a11) * b2) * invDet;
+            const double dx =
+                static_cast<double>(static_cast<i128>(g.a12) * b2 - static_cast<i128>(g.a22) * b1) *
+                invDet;
+            const double dy =
+                static_cast<double>(static_cast<i128>(g.a12) * b1 - static_cast<i128>(g.a11) * b2) *
+                invDet;
             ox += dx;
             oy += dy;
             if (shortStep(dx, dy, eps2)) break;
@@ -413,7 +437,8 @@ LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int top
     if (params_.affine) (void)refineAffine(next.level(0), qx, qy);
     q = Vec2f(static_cast<float>(qx), static_cast<float>(qy));
     const GrayView base = next.level(0);
-    if (!(qx >= 0 && qy >= 0 && qx <= base.width() - 1 && qy <= base.height() - 1)) return LkStatus::OutOfImage;
+    if (!(qx >= 0 && qy >= 0 && qx <= base.width() - 1 && qy <= base.height() - 1))
+        return LkStatus::OutOfImage;
 
     if (residual || params_.maxResidual > 0.f) {
         const BilinearTap t = bilinearTap(qx - half, qy - half);
@@ -423,8 +448,9 @@ LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int top
             copyClamped(base, t.x, t.y, wp + 1, h + 1, patch_.data(), patchStride);
             sampleGrid(patch_.data(), patchStride, t, wp, h, jval_.data(), wp);
         }
-        const float r = static_cast<float>(static_cast<double>(absoluteResidual(jval_.data(), ival_.data(), w, wp, h)) /
-                                           (32.0 * w * h));
+        const float r = static_cast<float>(
+            static_cast<double>(absoluteResidual(jval_.data(), ival_.data(), w, wp, h)) /
+            (32.0 * w * h));
         if (residual) *residual = r;
         if (params_.maxResidual > 0.f && r > params_.maxResidual) return LkStatus::LargeResidual;
     }
@@ -432,18 +458,20 @@ LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int top
 }
 
 Status LkTracker::track(const Pyramid& prev, const Pyramid& next, std::span<const Vec2f> prevPts,
-                        std::span<Vec2f> nextPts, std::span<LkStatus> status, std::span<float> residual,
-                        bool useInitialGuess) {
+                        std::span<Vec2f> nextPts, std::span<LkStatus> status,
+                        std::span<float> residual, bool useInitialGuess) {
     const size_t n = prevPts.size();
     if (prev.empty() || next.empty()) return fail("lk: empty pyramid");
-    if (prev.level(0).width() != next.level(0).width() || prev.level(0).height() != next.level(0).height())
+    if (prev.level(0).width() != next.level(0).width() ||
+        prev.level(0).height() != next.level(0).height())
         return fail("lk: the two pyramids differ in size");
     if (nextPts.size() != n || status.size() != n || (!residual.empty() && residual.size() != n))
         return fail("lk: point, status and residual spans differ in size");
     const int top = std::min({params_.maxLevel, prev.levels() - 1, next.levels() - 1});
     for (size_t i = 0; i < n; ++i) {
         float r = 0;
-        status[i] = trackPoint(prev, next, top, prevPts[i], nextPts[i], useInitialGuess, residual.empty() ? nullptr : &r);
+        status[i] = trackPoint(prev, next, top, prevPts[i], nextPts[i], useInitialGuess,
+                               residual.empty() ? nullptr : &r);
         if (!residual.empty()) residual[i] = r;
     }
     if (params_.forwardBackward) {
@@ -457,8 +485,9 @@ Status LkTracker::track(const Pyramid& prev, const Pyramid& next, std::span<cons
         for (size_t i = 0; i < n; ++i) {
             if (status[i] != LkStatus::Ok) continue;
             const LkStatus s = trackPoint(next, prev, top, nextPts[i], back_[i], false, nullptr);
-            if (s != LkStatus::Ok || !shortStep(static_cast<double>(back_[i].x()) - prevPts[i].x(),
-                                                static_cast<double>(back_[i].y()) - prevPts[i].y(), thrQ * thrQ))
+            if (s != LkStatus::Ok ||
+                !shortStep(static_cast<double>(back_[i].x()) - prevPts[i].x(),
+                           static_cast<double>(back_[i].y()) - prevPts[i].y(), thrQ * thrQ))
                 status[i] = LkStatus::FailedBackward;
         }
     }

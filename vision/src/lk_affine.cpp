@@ -67,11 +67,14 @@ __attribute__((optimize("fp-contract=off"))) bool compose(Affine& w, const Vec6&
     return true;
 }
 
-inline int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+inline int clampi(int v, int lo, int hi) {
+    return v < lo ? lo : (v > hi ? hi : v);
+}
 
 }  // namespace
 
-__attribute__((optimize("fp-contract=off"))) bool LkTracker::refineAffine(GrayView next, double& cx, double& cy) {
+__attribute__((optimize("fp-contract=off"))) bool LkTracker::refineAffine(GrayView next, double& cx,
+                                                                          double& cy) {
     const int w = params_.windowSize, h = params_.windowSize, wp = wp_;
     const int cols = next.width(), rows = next.height();
     // Steepest descent images and H (exact integers).
@@ -80,7 +83,8 @@ __attribute__((optimize("fp-contract=off"))) bool LkTracker::refineAffine(GrayVi
         const int V = 2 * y - (h - 1);
         for (int x = 0; x < w; ++x) {
             const int U = 2 * x - (w - 1);
-            const int64_t gxv = gx_[static_cast<size_t>(y * wp + x)], gyv = gy_[static_cast<size_t>(y * wp + x)];
+            const int64_t gxv = gx_[static_cast<size_t>(y * wp + x)],
+                          gyv = gy_[static_cast<size_t>(y * wp + x)];
             const int64_t sd[6] = {gxv * U, gyv * U, gxv * V, gyv * V, 2 * gxv, 2 * gyv};
             for (int i = 0; i < 6; ++i)
                 for (int j = i; j < 6; ++j) hi[i][j] += sd[i] * sd[j];
@@ -97,9 +101,12 @@ __attribute__((optimize("fp-contract=off"))) bool LkTracker::refineAffine(GrayVi
     const double eps = params_.epsilon;
     for (int it = 0; it < params_.maxIterations; ++it) {
         // The warp in fixed point: A in 1/65536, c in 1/131072 pixel (U, V are doubled).
-        const int64_t q11 = std::llround(warp.a11 * 65536.0), q12 = std::llround(warp.a12 * 65536.0);
-        const int64_t q21 = std::llround(warp.a21 * 65536.0), q22 = std::llround(warp.a22 * 65536.0);
-        const int64_t qcx = std::llround(warp.cx * 131072.0), qcy = std::llround(warp.cy * 131072.0);
+        const int64_t q11 = std::llround(warp.a11 * 65536.0),
+                      q12 = std::llround(warp.a12 * 65536.0);
+        const int64_t q21 = std::llround(warp.a21 * 65536.0),
+                      q22 = std::llround(warp.a22 * 65536.0);
+        const int64_t qcx = std::llround(warp.cx * 131072.0),
+                      qcy = std::llround(warp.cy * 131072.0);
         int64_t b[6] = {};
         for (int y = 0; y < h; ++y) {
             const int V = 2 * y - (h - 1);
@@ -112,9 +119,11 @@ __attribute__((optimize("fp-contract=off"))) bool LkTracker::refineAffine(GrayVi
                 const int y0 = clampi(t.y, 0, rows - 1), y1 = clampi(t.y + 1, 0, rows - 1);
                 const uint8_t* r0 = next.row(y0);
                 const uint8_t* r1 = next.row(y1);
-                const int j = (t.w00 * r0[x0] + t.w01 * r0[x1] + t.w10 * r1[x0] + t.w11 * r1[x1] + 4) >> 3;
+                const int j =
+                    (t.w00 * r0[x0] + t.w01 * r0[x1] + t.w10 * r1[x0] + t.w11 * r1[x1] + 4) >> 3;
                 const int64_t e = j - ival_[static_cast<size_t>(y * wp + x)];
-                const int64_t gxv = gx_[static_cast<size_t>(y * wp + x)], gyv = gy_[static_cast<size_t>(y * wp + x)];
+                const int64_t gxv = gx_[static_cast<size_t>(y * wp + x)],
+                              gyv = gy_[static_cast<size_t>(y * wp + x)];
                 b[0] += gxv * U * e;
                 b[1] += gyv * U * e;
                 b[2] += gxv * V * e;
@@ -124,16 +133,19 @@ __attribute__((optimize("fp-contract=off"))) bool LkTracker::refineAffine(GrayVi
             }
         }
         Vec6 rhs, dp;
-        for (int i = 0; i < 6; ++i) rhs[i] = 2.0 * static_cast<double>(b[i]);  // dp = 2 H_int^-1 b_int
+        for (int i = 0; i < 6; ++i)
+            rhs[i] = 2.0 * static_cast<double>(b[i]);  // dp = 2 H_int^-1 b_int
         if (!solve6(H, rhs, dp) || !compose(warp, dp)) return false;
         // Implausible warps (more than 30 % deformation or a jump of half a window): keep the
         // translation result.
-        if (!(std::abs(warp.a11 - 1) < 0.3 && std::abs(warp.a22 - 1) < 0.3 && std::abs(warp.a12) < 0.3 &&
-              std::abs(warp.a21) < 0.3 && std::abs(warp.cx - cx) < half && std::abs(warp.cy - cy) < half))
+        if (!(std::abs(warp.a11 - 1) < 0.3 && std::abs(warp.a22 - 1) < 0.3 &&
+              std::abs(warp.a12) < 0.3 && std::abs(warp.a21) < 0.3 &&
+              std::abs(warp.cx - cx) < half && std::abs(warp.cy - cy) < half))
             return false;
         // Converged when no window corner moves by more than epsilon.
-        const double move = std::abs(dp[4]) + std::abs(dp[5]) +
-                            half * (std::abs(dp[0]) + std::abs(dp[1]) + std::abs(dp[2]) + std::abs(dp[3]));
+        const double move =
+            std::abs(dp[4]) + std::abs(dp[5]) +
+            half * (std::abs(dp[0]) + std::abs(dp[1]) + std::abs(dp[2]) + std::abs(dp[3]));
         if (move <= eps) break;
     }
     cx = warp.cx;

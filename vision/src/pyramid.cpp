@@ -29,7 +29,8 @@ void verticalBinomial(const uint8_t* __restrict r0, const uint8_t* __restrict r1
 void horizontalBinomialDecimate(const uint16_t* __restrict v, uint8_t* __restrict out, int n) {
     for (int x = 0; x < n; ++x) {
         const uint16_t* p = v + 2 * x;
-        const uint16_t s = static_cast<uint16_t>(p[-2] + p[2] + 4 * (p[-1] + p[1]) + 6 * p[0] + 128);
+        const uint16_t s =
+            static_cast<uint16_t>(p[-2] + p[2] + 4 * (p[-1] + p[1]) + 6 * p[0] + 128);
         out[x] = static_cast<uint8_t>(s >> 8);
     }
 }
@@ -44,8 +45,9 @@ void pyrDown(GrayView src, GrayImage& dst, Image<uint16_t>& scratch) {
     uint16_t* v = scratch.row(0) + 2;  // v[-2 .. w+1] valid
     for (int y = 0; y < dh; ++y) {
         const int sy = 2 * y;
-        verticalBinomial(src.row(reflect101(sy - 2, h)), src.row(reflect101(sy - 1, h)), src.row(sy),
-                         src.row(reflect101(sy + 1, h)), src.row(reflect101(sy + 2, h)), v, w);
+        verticalBinomial(src.row(reflect101(sy - 2, h)), src.row(reflect101(sy - 1, h)),
+                         src.row(sy), src.row(reflect101(sy + 1, h)),
+                         src.row(reflect101(sy + 2, h)), v, w);
         v[-1] = v[reflect101(-1, w)];
         v[-2] = v[reflect101(-2, w)];
         v[w] = v[reflect101(w, w)];
@@ -57,8 +59,9 @@ void pyrDown(GrayView src, GrayImage& dst, Image<uint16_t>& scratch) {
 namespace {
 
 // s = 3 r0 + 10 r1 + 3 r2 (<= 4080), d = r2 - r0 (+-255).
-void scharrVertical(const uint8_t* __restrict r0, const uint8_t* __restrict r1, const uint8_t* __restrict r2,
-                    int16_t* __restrict s, int16_t* __restrict d, int n) {
+void scharrVertical(const uint8_t* __restrict r0, const uint8_t* __restrict r1,
+                    const uint8_t* __restrict r2, int16_t* __restrict s, int16_t* __restrict d,
+                    int n) {
     for (int x = 0; x < n; ++x) {
         s[x] = static_cast<int16_t>(3 * (r0[x] + r2[x]) + 10 * r1[x]);
         d[x] = static_cast<int16_t>(r2[x] - r0[x]);
@@ -66,8 +69,8 @@ void scharrVertical(const uint8_t* __restrict r0, const uint8_t* __restrict r1, 
 }
 
 // gx = s[x+1] - s[x-1], gy = 3 (d[x-1] + d[x+1]) + 10 d[x] (both within +-4080).
-void scharrHorizontal(const int16_t* __restrict s, const int16_t* __restrict d, int16_t* __restrict gx,
-                      int16_t* __restrict gy, int n) {
+void scharrHorizontal(const int16_t* __restrict s, const int16_t* __restrict d,
+                      int16_t* __restrict gx, int16_t* __restrict gy, int n) {
     for (int x = 0; x < n; ++x) {
         gx[x] = static_cast<int16_t>(s[x + 1] - s[x - 1]);
         gy[x] = static_cast<int16_t>(3 * (d[x - 1] + d[x + 1]) + 10 * d[x]);
@@ -108,7 +111,8 @@ Status Pyramid::build(GrayView image, const PyramidParams& params) {
     int n = 1;
     while (n <= params.maxLevel) {
         const GrayImage& prev = images_[static_cast<size_t>(n - 1)];
-        if ((prev.width() + 1) / 2 < kMinLevelSize || (prev.height() + 1) / 2 < kMinLevelSize) break;
+        if ((prev.width() + 1) / 2 < kMinLevelSize || (prev.height() + 1) / 2 < kMinLevelSize)
+            break;
         pyrDown(prev.view(), images_[static_cast<size_t>(n)], rows_);
         ++n;
     }

@@ -29,8 +29,8 @@ HueTint hueTintFromDiffs(float rg, float rb, float gb) {
     if (h >= 360.0f) h -= 360.0f;
     ht.hue = h;
     // TSL tint: r' = (2R - G - B) / 3S, g' = (2G - R - B) / 3S; S cancels in r'/g'.
-    const float rp = rg + rb;        // 2R - G - B
-    const float gp = gb - rg;        // 2G - R - B
+    const float rp = rg + rb;  // 2R - G - B
+    const float gp = gb - rg;  // 2G - R - B
     const float twoPi = 2.0f * std::numbers::pi_v<float>;
     if (gp > 0)
         ht.tint = std::atan(rp / gp) / twoPi + 0.25f;
@@ -42,11 +42,15 @@ HueTint hueTintFromDiffs(float rg, float rb, float gb) {
     return ht;
 }
 
-uint8_t clampU8(float v) { return static_cast<uint8_t>(std::clamp(v + 0.5f, 0.0f, 255.0f)); }
+uint8_t clampU8(float v) {
+    return static_cast<uint8_t>(std::clamp(v + 0.5f, 0.0f, 255.0f));
+}
 
 }  // namespace
 
-HueTint hueTintFromRgb(float r, float g, float b) { return hueTintFromDiffs(r - g, r - b, g - b); }
+HueTint hueTintFromRgb(float r, float g, float b) {
+    return hueTintFromDiffs(r - g, r - b, g - b);
+}
 
 HueTint hueTintFromYuv(uint8_t u, uint8_t v) {
     const Diffs d = diffsFromUv(static_cast<float>(u) - 128.0f, static_cast<float>(v) - 128.0f);
@@ -68,7 +72,8 @@ void rgbToYuv420(const RgbImage& rgb, Yuv420Image& out) {
         const uint8_t* s = rgb.row(y);
         uint8_t* d = out.y.row(y);
         for (int x = 0; x < w; ++x)
-            d[x] = clampU8(16.0f + 0.257f * s[3 * x] + 0.504f * s[3 * x + 1] + 0.098f * s[3 * x + 2]);
+            d[x] =
+                clampU8(16.0f + 0.257f * s[3 * x] + 0.504f * s[3 * x + 1] + 0.098f * s[3 * x + 2]);
     }
     for (int cy = 0; cy < ch; ++cy) {
         for (int cx = 0; cx < cw; ++cx) {
@@ -112,8 +117,8 @@ int SkinModel::tintBin(float tint) {
 
 Result<SkinModel> SkinModel::fromTable(std::span<const uint8_t> table, const SkinGate& gate) {
     if (table.size() != static_cast<size_t>(kHueBins * kTintBins))
-        return fail("skin table: expected " + std::to_string(kHueBins * kTintBins) +
-                    " bins, got " + std::to_string(table.size()));
+        return fail("skin table: expected " + std::to_string(kHueBins * kTintBins) + " bins, got " +
+                    std::to_string(table.size()));
     if (gate.minChroma > gate.maxChroma || gate.minLuma > gate.maxLuma)
         return fail("skin table: gate ranges are empty");
     SkinModel m;
@@ -130,7 +135,8 @@ void SkinModel::setMinSaturation(float s) {
     for (int u = 0; u < 256; ++u)
         for (int v = 0; v < 256; ++v) {
             const float c = chromaMagnitude(static_cast<uint8_t>(u), static_cast<uint8_t>(v));
-            const float top = std::min(static_cast<float>(gate_.maxLuma), 16.0f + c / minSaturation_);
+            const float top =
+                std::min(static_cast<float>(gate_.maxLuma), 16.0f + c / minSaturation_);
             maxLuma_[(u << 8) | v] = static_cast<uint8_t>(std::clamp(top, 0.0f, 255.0f));
         }
 }
@@ -250,8 +256,8 @@ void SkinTrainer::addImage(const YuvView& frame, GrayView chromaMask) {
         for (int cx = 0; cx < cw; ++cx) {
             const int ly = std::min(2 * cy, frame.y.height() - 1);
             const int lx = std::min(2 * cx, frame.y.width() - 1);
-            const bool skin = !chromaMask.empty() && chromaMask.contains(cx, cy) &&
-                              chromaMask(cx, cy) != 0;
+            const bool skin =
+                !chromaMask.empty() && chromaMask.contains(cx, cy) && chromaMask(cx, cy) != 0;
             addPixel(frame.y(lx, ly), frame.u(cx, cy), frame.v(cx, cy), skin);
         }
 }
@@ -266,7 +272,8 @@ uint8_t percentile(std::span<const uint64_t> hist, double pct) {
     uint64_t acc = 0;
     for (size_t i = 0; i < hist.size(); ++i) {
         acc += hist[i];
-        if (static_cast<double>(acc) >= target) return static_cast<uint8_t>(std::min<size_t>(i, 255));
+        if (static_cast<double>(acc) >= target)
+            return static_cast<uint8_t>(std::min<size_t>(i, 255));
     }
     return static_cast<uint8_t>(hist.size() - 1);
 }
@@ -305,16 +312,18 @@ Result<SkinModel> SkinTrainer::build(const Options& options) const {
     std::vector<uint64_t> chromaHist(256, 0);
     for (int i = 0; i < 65536; ++i) {
         if (uvSkin_[i] == 0) continue;
-        const int c = static_cast<int>(chromaMagnitude(static_cast<uint8_t>(i >> 8),
-                                                       static_cast<uint8_t>(i & 0xFF)));
+        const int c = static_cast<int>(
+            chromaMagnitude(static_cast<uint8_t>(i >> 8), static_cast<uint8_t>(i & 0xFF)));
         chromaHist[std::min(c, 255)] += uvSkin_[i];
     }
     const SkinGate defaults;
     SkinGate gate;
-    gate.minChroma = std::max(defaults.minChroma, percentile(chromaHist, options.gateLowPercentile));
+    gate.minChroma =
+        std::max(defaults.minChroma, percentile(chromaHist, options.gateLowPercentile));
     // Histogram bins floor the magnitude: the upper bound is the bin's top.
-    gate.maxChroma = static_cast<uint8_t>(std::clamp(
-        static_cast<int>(percentile(chromaHist, options.gateHighPercentile)) + 1, static_cast<int>(gate.minChroma), 255));
+    gate.maxChroma = static_cast<uint8_t>(
+        std::clamp(static_cast<int>(percentile(chromaHist, options.gateHighPercentile)) + 1,
+                   static_cast<int>(gate.minChroma), 255));
     gate.minLuma = std::max(defaults.minLuma, percentile(skinLuma_, options.gateLowPercentile));
     gate.maxLuma = defaults.maxLuma;
 

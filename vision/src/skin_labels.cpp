@@ -1,11 +1,11 @@
 #include "vision/skin_labels.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <cctype>
 #include <sstream>
 
 namespace am::vision {
@@ -125,8 +125,9 @@ Result<std::vector<LabelledImage>> loadDlibXml(const std::string& xmlPath) {
         img.path = (dir / attr(imageAttrs, "file")).string();
         for (size_t b = 0; nextElement(body, b, "box", head, parts);) {
             LabelledFace face;
-            face.labelledBox = Box{std::atoi(attr(head, "left").c_str()), std::atoi(attr(head, "top").c_str()),
-                                   std::atoi(attr(head, "width").c_str()), std::atoi(attr(head, "height").c_str())};
+            face.labelledBox = Box{
+                std::atoi(attr(head, "left").c_str()), std::atoi(attr(head, "top").c_str()),
+                std::atoi(attr(head, "width").c_str()), std::atoi(attr(head, "height").c_str())};
             std::vector<Pt> pts(68, Pt{0, 0});
             int found = 0;
             for (size_t p = 0; nextElement(parts, p, "part", partAttrs, unused);) {
@@ -188,19 +189,25 @@ void rasteriseSkin(const LabelledFace& face, float scale, GrayImage& mask) {
     if (face.points.size() != 68) return;
     auto range = [&](int a, int b) {
         std::vector<Pt> out;
-        for (int i = a; i <= b; ++i) out.push_back({face.points[i][0] / scale, face.points[i][1] / scale});
+        for (int i = a; i <= b; ++i)
+            out.push_back({face.points[i][0] / scale, face.points[i][1] / scale});
         return out;
     };
     // Hull: jaw 0..16, then the brows back from 26 to 17.
     std::vector<Pt> hull = range(0, 16);
-    for (int i = 26; i >= 17; --i) hull.push_back({face.points[i][0] / scale, face.points[i][1] / scale});
+    for (int i = 26; i >= 17; --i)
+        hull.push_back({face.points[i][0] / scale, face.points[i][1] / scale});
     hull = scaled(hull, 0.85f);
     const std::vector<Pt> rEye = scaled(range(36, 41), 1.8f), lEye = scaled(range(42, 47), 1.8f);
     const std::vector<Pt> mouth = scaled(range(48, 59), 1.25f);
     // Brows as bands: each brow line and the same line moved down to the eyes' top.
     std::vector<Pt> rBrow = range(17, 21), lBrow = range(22, 26);
-    for (int i = 21; i >= 17; --i) rBrow.push_back({face.points[i][0] / scale, face.points[i][1] / scale + 0.08f * face.landmarkBox().h / scale});
-    for (int i = 26; i >= 22; --i) lBrow.push_back({face.points[i][0] / scale, face.points[i][1] / scale + 0.08f * face.landmarkBox().h / scale});
+    for (int i = 21; i >= 17; --i)
+        rBrow.push_back({face.points[i][0] / scale,
+                         face.points[i][1] / scale + 0.08f * face.landmarkBox().h / scale});
+    for (int i = 26; i >= 22; --i)
+        lBrow.push_back({face.points[i][0] / scale,
+                         face.points[i][1] / scale + 0.08f * face.landmarkBox().h / scale});
     rBrow = scaled(rBrow, 1.3f);
     lBrow = scaled(lBrow, 1.3f);
     float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;

@@ -10,19 +10,31 @@
 namespace am {
 
 enum class Feature : int {
-    REyeOuter, REyeInner, REyeTop, REyeBottom,
-    LEyeOuter, LEyeInner, LEyeTop, LEyeBottom,
-    RBrowOuter, RBrowInner, LBrowOuter, LBrowInner,
-    MouthRight, MouthLeft, LipTop, LipBottom,
+    REyeOuter,
+    REyeInner,
+    REyeTop,
+    REyeBottom,
+    LEyeOuter,
+    LEyeInner,
+    LEyeTop,
+    LEyeBottom,
+    RBrowOuter,
+    RBrowInner,
+    LBrowOuter,
+    LBrowInner,
+    MouthRight,
+    MouthLeft,
+    LipTop,
+    LipBottom,
     NoseTip,
 };
 
 inline constexpr int kFeatureCount = 17;
 
 inline constexpr std::array<std::string_view, kFeatureCount> kFeatureNames = {
-    "r_eye_outer", "r_eye_inner", "r_eye_top",   "r_eye_bottom", "l_eye_outer", "l_eye_inner",
+    "r_eye_outer", "r_eye_inner",  "r_eye_top",    "r_eye_bottom", "l_eye_outer",  "l_eye_inner",
     "l_eye_top",   "l_eye_bottom", "r_brow_outer", "r_brow_inner", "l_brow_outer", "l_brow_inner",
-    "mouth_right", "mouth_left",  "lip_top",     "lip_bottom",   "nose_tip",
+    "mouth_right", "mouth_left",   "lip_top",      "lip_bottom",   "nose_tip",
 };
 
 // Each feature in the iBUG 68-point scheme (0-based): the mean of these one or two points.
@@ -31,11 +43,28 @@ struct Ibug68Source {
     int b;  // equal to a when the feature is a single point
 };
 inline constexpr std::array<Ibug68Source, kFeatureCount> kFeatureFromIbug68 = {{
-    {36, 36}, {39, 39}, {37, 38}, {40, 41}, {45, 45}, {42, 42}, {43, 44}, {46, 47},
-    {17, 17}, {21, 21}, {26, 26}, {22, 22}, {48, 48}, {54, 54}, {51, 51}, {57, 57}, {30, 30},
+    {36, 36},
+    {39, 39},
+    {37, 38},
+    {40, 41},
+    {45, 45},
+    {42, 42},
+    {43, 44},
+    {46, 47},
+    {17, 17},
+    {21, 21},
+    {26, 26},
+    {22, 22},
+    {48, 48},
+    {54, 54},
+    {51, 51},
+    {57, 57},
+    {30, 30},
 }};
 
-inline std::string_view featureName(Feature f) { return kFeatureNames[static_cast<int>(f)]; }
+inline std::string_view featureName(Feature f) {
+    return kFeatureNames[static_cast<int>(f)];
+}
 
 inline std::optional<Feature> featureFromName(std::string_view name) {
     for (int i = 0; i < kFeatureCount; ++i)

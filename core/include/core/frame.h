@@ -19,11 +19,11 @@
 namespace am {
 
 enum class PixelFormat : uint8_t {
-    I420,  // planar Y, U, V; chroma halved in both directions
-    NV12,  // planar Y, interleaved UV; chroma halved in both directions
-    YUYV,  // packed Y0 U Y1 V; chroma halved horizontally
-    RGB24, // packed R G B in memory order (libcamera BGR888, V4L2 RGB24): sensors without
-           // an ISP, such as vimc; converted to 4:2:0 once, by the tracker's adapter
+    I420,   // planar Y, U, V; chroma halved in both directions
+    NV12,   // planar Y, interleaved UV; chroma halved in both directions
+    YUYV,   // packed Y0 U Y1 V; chroma halved horizontally
+    RGB24,  // packed R G B in memory order (libcamera BGR888, V4L2 RGB24): sensors without
+            // an ISP, such as vimc; converted to 4:2:0 once, by the tracker's adapter
 };
 
 std::string_view toString(PixelFormat format);
@@ -53,9 +53,9 @@ public:
     int height = 0;
     std::array<Plane, 3> planes{};
     int planeCount = 0;
-    uint64_t sequence = 0;       // as the camera counts, gaps mean dropped frames
-    int64_t timestampUs = 0;     // capture time, CLOCK_MONOTONIC
-    bool corrupt = false;        // the device flagged this buffer as damaged
+    uint64_t sequence = 0;    // as the camera counts, gaps mean dropped frames
+    int64_t timestampUs = 0;  // capture time, CLOCK_MONOTONIC
+    bool corrupt = false;     // the device flagged this buffer as damaged
 
     Frame() = default;
     Frame(const Frame&) = delete;

@@ -72,11 +72,31 @@ private:
 class ByteReader {
 public:
     explicit ByteReader(std::span<const uint8_t> bytes) : bytes_(bytes) {}
-    uint8_t u8() { uint8_t v = 0; get(&v, 1); return v; }
-    uint16_t u16() { uint16_t v = 0; get(&v, 2); return v; }
-    uint32_t u32() { uint32_t v = 0; get(&v, 4); return v; }
-    int16_t i16() { int16_t v = 0; get(&v, 2); return v; }
-    float f32() { float v = 0; get(&v, 4); return v; }
+    uint8_t u8() {
+        uint8_t v = 0;
+        get(&v, 1);
+        return v;
+    }
+    uint16_t u16() {
+        uint16_t v = 0;
+        get(&v, 2);
+        return v;
+    }
+    uint32_t u32() {
+        uint32_t v = 0;
+        get(&v, 4);
+        return v;
+    }
+    int16_t i16() {
+        int16_t v = 0;
+        get(&v, 2);
+        return v;
+    }
+    float f32() {
+        float v = 0;
+        get(&v, 4);
+        return v;
+    }
     bool raw(std::span<uint8_t> out) { return get(out.data(), out.size()); }
     bool ok() const { return ok_; }
     size_t remaining() const { return bytes_.size() - pos_; }

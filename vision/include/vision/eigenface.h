@@ -52,16 +52,16 @@ float normalisePatch(std::span<float> patch);
 // How a sampled patch is normalised before projection; stored in the asset, so training and
 // detection always agree.
 enum PatchFlags : uint16_t {
-    kPatchEllipse = 1,    // only the ellipse inscribed in the box counts (corners hold background)
-    kPatchEqualise = 2,   // histogram-equalise the (ellipse) pixels before mean / contrast
-    kPatchPlane = 4,      // subtract the least-squares plane a + b x + c y (a lighting gradient)
+    kPatchEllipse = 1,   // only the ellipse inscribed in the box counts (corners hold background)
+    kPatchEqualise = 2,  // histogram-equalise the (ellipse) pixels before mean / contrast
+    kPatchPlane = 4,     // subtract the least-squares plane a + b x + c y (a lighting gradient)
 };
 // Applies `flags` then normalisePatch (on the ellipse pixels; the others become 0). Returns
 // the grey-level standard deviation of the patch before normalising (0: flat).
 float preparePatch(std::span<float> patch, int size, uint16_t flags);
 
 struct EigenScore {
-    float dffs = 1;          // residual energy share, 0 (in face space) .. 1
+    float dffs = 1;             // residual energy share, 0 (in face space) .. 1
     float templateDist = 1e9f;  // to the nearest template, / sqrt(size*size)
     float mahalanobis = 1e9f;   // distance in face space, (1/k) sum w_i^2 / lambda_i (~1 for faces)
 };
@@ -73,7 +73,7 @@ public:
 
     Eigenfaces() = default;
 
-        // k eigenfaces (clamped to faces - 1), `templates` k-means centres of the weights.
+    // k eigenfaces (clamped to faces - 1), `templates` k-means centres of the weights.
     // faces: patches prepared with preparePatch(..., flags).
     static Result<Eigenfaces> train(const std::vector<std::vector<float>>& faces, int size, int k,
                                     int templates, uint16_t flags, const BoxF& inner);

@@ -116,11 +116,13 @@ public:
 
     static Result<FaceDetector> load(const std::string& skinPath, const std::string& eigenPath,
                                      const DetectorParams& params);
-    static Result<FaceDetector> create(SkinModel skin, Eigenfaces eigen, const DetectorParams& params);
+    static Result<FaceDetector> create(SkinModel skin, Eigenfaces eigen,
+                                       const DetectorParams& params);
 
     // Writes up to out.size() faces, best first; returns how many. `verifier` (optional)
     // checks the windows of a colourless frame (DetectorParams::grayFallback).
-    int detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier = nullptr);
+    int detect(const YuvView& frame, std::span<Detection> out,
+               LandmarkDetector* verifier = nullptr);
     std::optional<Detection> detectBest(const YuvView& frame, LandmarkDetector* verifier = nullptr);
 
     // Scores one box of a frame (for tests and tools): the same resampling and distances

@@ -10,11 +10,10 @@
 // Pixel centres are at integer coordinates; pixel (x, y) covers [x - 0.5, x + 0.5).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <span>
-
-#include <Eigen/Core>
 
 #include "core/image.h"
 #include "vision/pyramid.h"
@@ -28,7 +27,7 @@ inline constexpr int kSubpixelOne = 1 << kSubpixelBits;  // 256
 inline constexpr int kIntensityBits = 5;                 // I32 = 32 * grey
 
 struct BilinearTap {
-    int x = 0, y = 0;  // top-left pixel of the 2x2 neighbourhood
+    int x = 0, y = 0;                               // top-left pixel of the 2x2 neighbourhood
     uint16_t w00 = 256, w01 = 0, w10 = 0, w11 = 0;  // (x,y) (x+1,y) (x,y+1) (x+1,y+1)
 };
 
@@ -47,22 +46,24 @@ int sampleIntensity(GrayView image, std::span<const Vec2f> pts, std::span<int16_
 // As sampleIntensity, plus the bilinearly interpolated gradients (int16 Scharr scale) from
 // a pyramid level's gradX / gradY (same size as image).
 int sampleIntensityGradients(GrayView image, GradView gx, GradView gy, std::span<const Vec2f> pts,
-                             std::span<int16_t> outI, std::span<int16_t> outGx, std::span<int16_t> outGy,
-                             std::span<uint8_t> valid);
+                             std::span<int16_t> outI, std::span<int16_t> outGx,
+                             std::span<int16_t> outGy, std::span<uint8_t> valid);
 
 // Unchecked kernel: samples the w x h grid whose top-left tap is `tap`, reading from `src`,
 // which points at pixel (tap.x, tap.y) and must have (w + 1) x (h + 1) readable pixels.
 // out[y * outStride + x] = I32. 16-bit lanes; GCC vectorises it.
-void sampleGrid(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& tap, int w, int h, int16_t* out,
-                std::ptrdiff_t outStride);
+void sampleGrid(const uint8_t* src, std::ptrdiff_t stride, const BilinearTap& tap, int w, int h,
+                int16_t* out, std::ptrdiff_t outStride);
 
 // Copies the w x h block with top-left (x, y) of `image` into `out`, replicating the border
 // for the part outside the image (for windows that overlap the image edge).
-void copyClamped(GrayView image, int x, int y, int w, int h, uint8_t* out, std::ptrdiff_t outStride);
+void copyClamped(GrayView image, int x, int y, int w, int h, uint8_t* out,
+                 std::ptrdiff_t outStride);
 
 // Samples the regular w x h grid with top-left at sub-pixel (x0, y0), one pixel apart:
 // out[y * outStride + x] = I32 at (x0 + x, y0 + y). The border is replicated outside the
 // image. Returns false (and samples nothing) if the grid lies wholly outside the image.
-bool samplePatch(GrayView image, double x0, double y0, int w, int h, int16_t* out, std::ptrdiff_t outStride);
+bool samplePatch(GrayView image, double x0, double y0, int w, int h, int16_t* out,
+                 std::ptrdiff_t outStride);
 
 }  // namespace am::vision

@@ -58,7 +58,7 @@ struct HeadPoseParams {
     // thousandth of a pixel at the face's edge.
     double stepTolDeg = 0.006;  //                                         [0, 1]
     double stepTolMm = 0.02;    //                                         [0, 10]
-    double huberSigmas = 1.5;      // Huber threshold in robust sigmas        [0.5, 5]
+    double huberSigmas = 1.5;   // Huber threshold in robust sigmas        [0.5, 5]
     // Points seen more obliquely than this are dropped; the others are weighted by the root
     // of the cosine. The cylinder's oblique parts are not oblique on a face: turned 45 deg,
     // its eye, nose and cheek on the far side are where the cylinder is seen at 60..85 deg,

@@ -18,13 +18,12 @@
 // works in scratch buffers owned by the detector.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/features.h"
 #include "core/image.h"
@@ -43,12 +42,12 @@ std::array<Eigen::Vector2f, kFeatureCount> featurePoints(const Shape68& shape);
 // The iBUG point that point i becomes in the horizontally mirrored face (the subject's right
 // eye corner 36 becomes the left one, 45, and so on). An involution.
 inline constexpr std::array<int, 68> kIbug68Mirror = {
-    16, 15, 14, 13, 12, 11, 10, 9,  8,  7,  6,  5,  4,  3,  2,  1,  0,   // jaw
-    26, 25, 24, 23, 22, 21, 20, 19, 18, 17,                              // brows
-    27, 28, 29, 30, 35, 34, 33, 32, 31,                                  // nose
-    45, 44, 43, 42, 47, 46, 39, 38, 37, 36, 41, 40,                      // eyes
-    54, 53, 52, 51, 50, 49, 48, 59, 58, 57, 56, 55,                      // outer lips
-    64, 63, 62, 61, 60, 67, 66, 65,                                      // inner lips
+    16, 15, 14, 13, 12, 11, 10, 9,  8,  7,  6,  5,  4, 3, 2, 1, 0,  // jaw
+    26, 25, 24, 23, 22, 21, 20, 19, 18, 17,                         // brows
+    27, 28, 29, 30, 35, 34, 33, 32, 31,                             // nose
+    45, 44, 43, 42, 47, 46, 39, 38, 37, 36, 41, 40,                 // eyes
+    54, 53, 52, 51, 50, 49, 48, 59, 58, 57, 56, 55,                 // outer lips
+    64, 63, 62, 61, 60, 67, 66, 65,                                 // inner lips
 };
 
 // Normalised mean point error: the mean distance between two shapes' points in `points`
@@ -74,30 +73,30 @@ double eyeContrast(GrayView grey, const Shape68& shape);
 // 1 +- scale (and the aspect by 1 +- aspect) and rotated by up to +-rotateDeg, as a face
 // detector's box would be. Deterministic for a given seed.
 struct LandmarkTrainParams {
-    int stages = 5;            // cascade stages, 1..10
-    int perturbations = 40;    // samples per face copy, 1..1000
+    int stages = 5;          // cascade stages, 1..10
+    int perturbations = 40;  // samples per face copy, 1..1000
     bool mirror = true;
-    float shift = 0.15f;       // 0..0.5
-    float scale = 0.15f;       // 0..0.5
-    float aspect = 0.05f;      // 0..0.3
-    float rotateDeg = 20.0f;   // 0..45
-    int modes = 24;            // shape-update directions each stage regresses, 1..136
-    float ridge = 0.05f;       // ridge weight per sample (lambda = ridge * samples), > 0
+    float shift = 0.15f;      // 0..0.5
+    float scale = 0.15f;      // 0..0.5
+    float aspect = 0.05f;     // 0..0.3
+    float rotateDeg = 20.0f;  // 0..45
+    int modes = 24;           // shape-update directions each stage regresses, 1..136
+    float ridge = 0.05f;      // ridge weight per sample (lambda = ridge * samples), > 0
     // Descriptor: crop of (canonical + 2 margin)^2 px, the box being canonical^2; around
     // each point cells x cells histograms of `bins` signed gradient orientations, each cell
     // cellFirst px wide at the first stage shrinking linearly to cellLast at the last.
-    int canonical = 64;        // 24..160
-    int margin = 16;           // 4..64
-    int cells = 3;             // 1..4
-    int bins = 8;              // 4..16
-    float cellFirst = 14.0f;   // canonical px, 1..32
+    int canonical = 64;       // 24..160
+    int margin = 16;          // 4..64
+    int cells = 3;            // 1..4
+    int bins = 8;             // 4..16
+    float cellFirst = 14.0f;  // canonical px, 1..32
     float cellLast = 4.0f;
     // fit() runs the cascade this many times, each pass from the bounding box of the previous
     // pass's points (1..3).
     int passes = 2;
-    int weightBits = 8;        // stored weight width, 8 or 16 (one float scale per mode)
+    int weightBits = 8;  // stored weight width, 8 or 16 (one float scale per mode)
     uint32_t seed = 1;
-    bool verbose = false;      // print the training error per stage on stdout
+    bool verbose = false;  // print the training error per stage on stdout
 };
 
 class LandmarkDetector;
@@ -114,7 +113,8 @@ public:
     // Reads a trained model (avatar-tool train-landmarks; assets/landmarks.bin). A missing,
     // truncated or mismatched file fails with one line naming it and the reason.
     static Result<LandmarkDetector> load(const std::string& path);
-    static Result<LandmarkDetector> fromBytes(std::span<const uint8_t> payload, const std::string& name);
+    static Result<LandmarkDetector> fromBytes(std::span<const uint8_t> payload,
+                                              const std::string& name);
     std::vector<uint8_t> toBytes() const;
     Status save(const std::string& path) const;
 
@@ -170,13 +170,13 @@ private:
     std::vector<float> mean_;  // 136, box units
     std::vector<Stage> stages_;
     // Scratch (sized at load; fit() never resizes).
-    std::vector<uint8_t> shrunk_;     // area-averaged region of the image
-    std::vector<uint8_t> crop_;       // cropSize()^2
-    std::vector<float> integral_;     // (cropSize() + 1)^2 x bins_, channel-interleaved
-    std::vector<float> descriptor_;   // descriptorSize()
-    std::vector<float> modes_;        // largest stage's modes
-    std::vector<float> shape_;        // 136
-    std::vector<float> rawNorm_;      // 68
+    std::vector<uint8_t> shrunk_;    // area-averaged region of the image
+    std::vector<uint8_t> crop_;      // cropSize()^2
+    std::vector<float> integral_;    // (cropSize() + 1)^2 x bins_, channel-interleaved
+    std::vector<float> descriptor_;  // descriptorSize()
+    std::vector<float> modes_;       // largest stage's modes
+    std::vector<float> shape_;       // 136
+    std::vector<float> rawNorm_;     // 68
 };
 
 }  // namespace am::vision

@@ -90,12 +90,13 @@ public:
     // status: per point. residual (optional, may be empty): mean absolute difference of the
     // window between the frames at the result, in grey levels (as OpenCV's err).
     // All spans have prevPts.size() elements. Fails only on bad arguments.
-    Status track(const Pyramid& prev, const Pyramid& next, std::span<const Vec2f> prevPts, std::span<Vec2f> nextPts,
-                 std::span<LkStatus> status, std::span<float> residual = {}, bool useInitialGuess = false);
+    Status track(const Pyramid& prev, const Pyramid& next, std::span<const Vec2f> prevPts,
+                 std::span<Vec2f> nextPts, std::span<LkStatus> status,
+                 std::span<float> residual = {}, bool useInitialGuess = false);
 
 private:
-    LkStatus trackPoint(const Pyramid& prev, const Pyramid& next, int topLevel, Vec2f p, Vec2f& q, bool guess,
-                        float* residual);
+    LkStatus trackPoint(const Pyramid& prev, const Pyramid& next, int topLevel, Vec2f p, Vec2f& q,
+                        bool guess, float* residual);
 
     // Affine refinement at level 0 around the converged window centre (cx, cy), in
     // lk_affine.cpp; uses the level-0 template in ival_ / gx_ / gy_. False (centre unchanged)
@@ -106,13 +107,13 @@ private:
     int wp_ = 0;  // window width rounded up to 8 (vector lanes); padding columns have zero gradient
     int ts_ = 0;  // sampled template width (window + 2 for the gradient stencil, rounded up to 8)
     int tw_ = 0;  // template row stride (wp_ + 8)
-    std::vector<int16_t> tmpl_;  // (h + 2) x tw_: template samples incl. a 1-pixel ring
-    std::vector<int16_t> ival_;  // h x wp_: template intensities
-    std::vector<int16_t> gx_;    // h x wp_
-    std::vector<int16_t> gy_;    // h x wp_
-    std::vector<int16_t> jval_;  // h x wp_: scratch for the residual
-    std::vector<uint8_t> patch_; // border patch (window + 3 pixels square, padded)
-    std::vector<Vec2f> back_;    // forward-backward scratch
+    std::vector<int16_t> tmpl_;   // (h + 2) x tw_: template samples incl. a 1-pixel ring
+    std::vector<int16_t> ival_;   // h x wp_: template intensities
+    std::vector<int16_t> gx_;     // h x wp_
+    std::vector<int16_t> gy_;     // h x wp_
+    std::vector<int16_t> jval_;   // h x wp_: scratch for the residual
+    std::vector<uint8_t> patch_;  // border patch (window + 3 pixels square, padded)
+    std::vector<Vec2f> back_;     // forward-backward scratch
     std::vector<LkStatus> backStatus_;
 };
 

@@ -51,8 +51,12 @@ public:
     bool hasGradients() const { return hasGradients_; }
     GrayView level(int k) const { return images_[static_cast<size_t>(k)].view(); }
     // Scharr gradients of level k (empty views without PyramidParams::gradients).
-    GradView gradX(int k) const { return hasGradients_ ? gx_[static_cast<size_t>(k)].view() : GradView{}; }
-    GradView gradY(int k) const { return hasGradients_ ? gy_[static_cast<size_t>(k)].view() : GradView{}; }
+    GradView gradX(int k) const {
+        return hasGradients_ ? gx_[static_cast<size_t>(k)].view() : GradView{};
+    }
+    GradView gradY(int k) const {
+        return hasGradients_ ? gy_[static_cast<size_t>(k)].view() : GradView{};
+    }
 
 private:
     std::array<GrayImage, kMaxPyramidLevels> images_;

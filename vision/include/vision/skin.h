@@ -54,9 +54,9 @@ void grayToYuv420(GrayView gray, Yuv420Image& out);
 
 // Pixels outside these ranges get probability 0, whatever the table says.
 struct SkinGate {
-    uint8_t minChroma = 6;    // |(u,v) - (128,128)| in 8-bit units
+    uint8_t minChroma = 6;  // |(u,v) - (128,128)| in 8-bit units
     uint8_t maxChroma = 80;
-    uint8_t minLuma = 30;     // Y, limited range
+    uint8_t minLuma = 30;  // Y, limited range
     uint8_t maxLuma = 250;
 };
 
@@ -107,8 +107,8 @@ public:
 private:
     void buildLut();
 
-    std::vector<uint8_t> table_;  // kHueBins * kTintBins
-    std::vector<uint8_t> uvLut_;  // 65536, index (u << 8) | v, gate on chroma included
+    std::vector<uint8_t> table_;    // kHueBins * kTintBins
+    std::vector<uint8_t> uvLut_;    // 65536, index (u << 8) | v, gate on chroma included
     std::vector<uint8_t> maxLuma_;  // 65536, index (u << 8) | v: luma gate and saturation gate
     SkinGate gate_;
     float minSaturation_ = 0;
@@ -125,9 +125,9 @@ public:
     void addPixel(uint8_t y, uint8_t u, uint8_t v, bool skin);
 
     struct Options {
-        double smoothSigmaBins = 1.0;  // Gaussian blur of both histograms, in bins
-        double minAllCount = 20.0;     // bins seen fewer times (after blur) get P = 0
-        double gateLowPercentile = 1.0;    // skin chroma / luma percentiles for the gate
+        double smoothSigmaBins = 1.0;    // Gaussian blur of both histograms, in bins
+        double minAllCount = 20.0;       // bins seen fewer times (after blur) get P = 0
+        double gateLowPercentile = 1.0;  // skin chroma / luma percentiles for the gate
         double gateHighPercentile = 99.5;
     };
     Result<SkinModel> build(const Options& options) const;

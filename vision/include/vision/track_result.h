@@ -22,7 +22,7 @@ struct Box {
 };
 
 struct FeaturePoint {
-    float x = 0, y = 0;    // image pixels
+    float x = 0, y = 0;  // image pixels
     // Expression displacement in the head frame, in mm of a face whose outer eye corners are
     // 90 mm apart (feature_tracker.h), no z part.
     Vec3 dv = Vec3::Zero();
