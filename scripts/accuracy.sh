@@ -78,3 +78,45 @@ for clip in salley savage bu; do
     > "$out/$clip.full-even.csv"
   row "$clip half vs full rate" "$out/$clip.half.csv" "$out/$clip.full-even.csv" 2.0 0.97 2.0
 done
+
+# Detection and landmarks on the labelled photos (tests/data/faces: 7 images, 20 faces, 7 of
+# them at least 60 px wide), from the vision suite's own measurements. Which figure is which:
+# the leave-one-image-out rows never saw the image they are scored on (the skin table, or the
+# landmark cascade, trained on the other six); the shipped-asset rows are scored on the
+# photos the skin table and the cascade were trained on, so they are development figures.
+# Targets (unseen-faces issue): recall >= 0.95 on faces >= 60 px at IoU >= 0.5 with no more
+# false detections than OpenCV's cascade on the same images, >= 0.90 on grey copies.
+vision="$build/tests/test_vision"
+if [ -x "$vision" ]; then
+  "$vision" --gtest_filter='FaceDetect.LeaveOneImageOutSkinTable:FaceDetect.ShippedAssetsOnAnnotatedPhotos:FaceDetect.GreyCopiesOfThePhotos:FaceDetect.ComparedWithTheOpenCvCascade:Landmarks.LeaveOneImageOutFromPerturbedAndDetectorBoxes' \
+    > "$out/vision.txt" 2>&1 || echo "accuracy: a vision measurement failed its bound (see below)" >&2
+  echo
+  printf '%-44s %9s %9s %8s  %s\n' detector "recall" ">=60 px" "false" "met (>=60 px recall >= target, false <= OpenCV's)"
+  haar_false=$(awk '/^\[OpenCV Haar cascade\] recall/ { for (i = 1; i <= NF; ++i) if ($i == "detections") print $(i + 1) }' "$out/vision.txt")
+  awk -v hf="${haar_false:-0}" '
+    /^\[[^]]*\] recall [0-9]+\/[0-9]+ = / {
+      name = substr($0, 2, index($0, "]") - 2)
+      match($0, /recall [0-9]+\/[0-9]+/); all = substr($0, RSTART + 7, RLENGTH - 7)
+      match($0, />= 60 px: [0-9]+\/[0-9]+ = [0-9.]+/); s = substr($0, RSTART, RLENGTH); split(s, a, " ")
+      big = a[4]; r60 = a[6]
+      match($0, /false detections [0-9]+/); f = substr($0, RSTART + 17, RLENGTH - 17)
+      target = (name ~ /grey/) ? 0.90 : 0.95
+      if (name == "ours") next  # the shipped row again, beside the peer
+      if (name ~ /Haar/) ok = "(the peer)"
+      else ok = (r60 + 0 >= target && (name ~ /grey/ || f + 0 <= hf + 0)) ? "yes" : "NO"
+      printf "%-44s %9s %9s %8s  %s\n", name, all, big, f, ok
+    }' "$out/vision.txt"
+  echo
+  printf '%-48s %6s %6s %9s  %s\n' landmarks "fits" "NME" "features" "(NME: mean point error over the eye distance, all 68 and the 17 feature points)"
+  awk '/^leave-one-image-out, perturbed landmark boxes|^\(mean shape in the same boxes\)/ {
+      name = $0; sub(/ +[0-9]+ fits.*/, "", name)
+      match($0, /[0-9]+ fits/); n = substr($0, RSTART, RLENGTH - 5)
+      match($0, /all [0-9.]+/); all = substr($0, RSTART + 4, RLENGTH - 4)
+      match($0, /features [0-9.]+/); feat = substr($0, RSTART + 9, RLENGTH - 9)
+      printf "%-48s %6s %6s %9s\n", name, n, all, feat
+    }
+    /^fits with NME < 0.12:/ { print "from the detector'"'"'s boxes (leave one image out): " $0 }
+    /^detector found/ { print "from the detector'"'"'s boxes: " $0 }' "$out/vision.txt"
+else
+  echo "accuracy: $vision is missing: the detection and landmark rows are left out" >&2
+fi
