@@ -229,7 +229,9 @@ TEST(MirrorProcess, TracksTheFeaturePointsOfTheSyntheticExpressions) {
 // The real visitor of the BU clip (no pose truth): tracked through the whole clip, the pose
 // finite and smooth, and the yaw turning the way he turns. Looked up on the frames: he
 // turns his nose toward the image's left (positive yaw, METHOD.md section 0) over frames
-// 25-75 and toward its right (negative yaw) over frames 110-175.
+// 25-75 and toward its right (negative yaw) over frames 110-175. How far: the landmark pose
+// of each frame reads about +25 deg at the first turn (dlib-68 + PnP +22) and -10..-15 at
+// the second, so each turn must pass 10 deg and the direction is what is checked.
 TEST(MirrorProcess, FollowsTheRealVisitorOnTheBuClip) {
     const std::string dir = test::scratchDir("mirror_bu_track");
     const auto r = mirror({"--camera", "file:" + kClip + "?pace=consumer", "--display", "none",
@@ -269,8 +271,8 @@ TEST(MirrorProcess, FollowsTheRealVisitorOnTheBuClip) {
     EXPECT_GE(tracked, 190);
     EXPECT_EQ(lost, 0) << "the face is in view throughout";
     EXPECT_EQ(jumps, 0) << "the pose changes smoothly (the clip is 30 fps)";
-    EXPECT_GT(maxLeft, 15.0);
-    EXPECT_LT(maxRight, -15.0);
+    EXPECT_GT(maxLeft, 10.0);
+    EXPECT_LT(maxRight, -10.0);
 }
 
 TEST(MirrorProcess, StopsAfterFramesAndPrintsTheEffectiveConfig) {

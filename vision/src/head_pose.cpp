@@ -161,6 +161,7 @@ Status HeadPoseTracker::init(const Pyramid& frame, const Pose& face,
     keyframe_.pose = pose_;
     sampleTemplate(frame, keyframe_);
     initialised_ = true;
+    useKeyframe_ = true;
     return {};
 }
 
@@ -377,7 +378,8 @@ PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {
     PoseUpdate update = registerTemplate(frame, current_, pose);
 
     // Drift control: against the start's key frame when the head is back near its pose.
-    const bool key = rotationAngleDeg(pose.R, keyframe_.pose.R) < params_.keyframeNearDeg;
+    const bool key =
+        useKeyframe_ && rotationAngleDeg(pose.R, keyframe_.pose.R) < params_.keyframeNearDeg;
     if (key) {
         Pose refined = pose;
         const PoseUpdate byKey = registerTemplate(frame, keyframe_, refined);

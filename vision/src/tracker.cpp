@@ -122,6 +122,7 @@ void Tracker::search(const YuvView& frame) {
     landmarksValid_ = fitted;
     lastLandmarkUs_ = frame.timestampUs;
     wildDisagreements_ = 0;
+    disagreements_ = 0;
     initT_ = head_.pose().T;
     result_.face = box;
     result_.state = TrackState::Track;
@@ -255,6 +256,14 @@ bool Tracker::checkLandmarks(GrayView grey, int64_t timestampUs) {
         Pose::fromEuler({byLandmarks.yaw, byModel.pitch, byLandmarks.roll}, Vec3::Zero()).R;
     const Vec3 w = logSO3(target * head.R.transpose());
     const double angleDeg = w.norm() * 180 / M_PI;
+    // The start's key frame holds the model near the start pose; when the landmarks keep
+    // disagreeing, that hold is what keeps the model from following them.
+    const int side = byLandmarks.yaw > byModel.yaw ? 1 : -1;
+    disagreements_ = angleDeg > params_.keyframeReleaseDeg
+                         ? (side == disagreeSide_ ? disagreements_ + 1 : 1)
+                         : 0;
+    disagreeSide_ = side;
+    head_.useKeyframe(disagreements_ < params_.keyframeReleaseChecks);
     if (angleDeg <= params_.reregisterDeadbandDeg) return true;
     const double stepDeg =
         std::min(params_.reregisterGain * angleDeg, params_.reregisterMaxStepDeg);

@@ -128,6 +128,8 @@ public:
     // head's with T divided by this.
     double faceScale() const { return faceScale_; }
 
+    // Whether track() registers against the start's key frame when near it (default on).
+    void useKeyframe(bool use) { useKeyframe_ = use; }
     bool initialised() const { return initialised_; }
     // Forgets the face (until the next init()).
     void reset() { initialised_ = false; }
@@ -179,6 +181,7 @@ private:
     HeadPoseParams params_;
     Pose pose_;
     bool initialised_ = false;
+    bool useKeyframe_ = true;
     float yMinMm_ = 0, yMaxMm_ = 0;  // the face's extent along the cylinder axis
     double faceScale_ = 1;
 

@@ -61,6 +61,12 @@ struct TrackerParams {
     double reregisterGain = 0.15;        //                              [0, 1]
     double reregisterMaxStepDeg = 3;     //                              [0, 45]
     double lostDisagreeDeg = 30;         //                              [5, 180]
+    // Where the landmarks see the face near frontal and disagree with the model by more than
+    // keyframeReleaseDeg that many checks running (about a third of a second), the model
+    // stops registering against the start's key frame until a check agrees again: the key
+    // frame's pose may be the wrong one, and it would pull the model back from the landmarks.
+    double keyframeReleaseDeg = 3;  //                                  [0, 45]
+    int keyframeReleaseChecks = 4;  //                                  [1, 100]
     DetectorParams detector;
     HeadPoseParams headPose;  // focalPx and radiusMm are taken from the two above
     FeatureTrackerParams features;
@@ -114,6 +120,8 @@ private:
     uint64_t framesInSearch_ = 0;
     int64_t lastLandmarkUs_ = 0;
     int wildDisagreements_ = 0;
+    int disagreements_ = 0;  // landmark checks running beyond keyframeReleaseDeg, one way
+    int disagreeSide_ = 0;   // the way: the landmarks' yaw above (1) or below (-1) the model's
     bool landmarksValid_ = false;
     Mat3 landmarkOffset_ = Mat3::Identity();  // the landmarks' pose times this is the model's frame
                                               // // shape_ holds the last landmark check's fit
