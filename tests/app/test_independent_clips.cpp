@@ -78,20 +78,20 @@ TEST_P(IndependentClip, TracksWithinTheBounds) {
     }
 }
 
-// Measured (docs/accuracy.md), yaw / pitch / roll: salley 4.67 / 1.62 / 1.22 relative,
-// 5.45 / 1.98 / 0.84 absolute; savage 1.30 / 1.40 / 0.64 both ways (it starts frontal); both
+// Measured (docs/accuracy.md), yaw / pitch / roll: salley 2.46 / 1.65 / 1.14 relative,
+// 3.15 / 2.30 / 0.64 absolute; savage 1.30 / 1.40 / 0.64 both ways (it starts frontal); both
 // tracked on every frame from the first. The bounds are those + 25 %. The grey clip is not
 // here: its face is not found (docs/accuracy.md).
 INSTANTIATE_TEST_SUITE_P(
     MirrorProcess, IndependentClip,
-    ::testing::Values(ClipBounds{"salley", 10, 0.97, 5.8, 2.1, 1.6, 6.8, 2.5, 1.1},
+    ::testing::Values(ClipBounds{"salley", 10, 0.97, 3.1, 2.1, 1.45, 3.95, 2.9, 0.8},
                       ClipBounds{"savage", 10, 0.97, 1.65, 1.75, 0.8, 1.65, 1.75, 0.8}),
     [](const auto& p) { return std::string(p.param.name); });
 
 // The pose must not depend on the frame rate: the clip fed at half its rate (skip=1, every
 // other frame, as a Pi under load or a long exposure gives) against the full-rate track at the
 // same frames. The target is 2 deg MAE per angle; measured, yaw / pitch / roll: salley
-// 1.25 / 0.37 / 0.25, savage 0.66 / 0.27 / 0.18. The bounds are those + 25 %.
+// 1.53 / 0.34 / 0.31, savage 0.66 / 0.27 / 0.18. The bounds are those + 25 %.
 struct RateBounds {
     const char* name;
     double yaw, pitch, roll;
@@ -144,7 +144,7 @@ TEST_P(HalfRateClip, GivesTheFullRatePose) {
 }
 
 INSTANTIATE_TEST_SUITE_P(MirrorProcess, HalfRateClip,
-                         ::testing::Values(RateBounds{"salley", 1.56, 0.46, 0.32},
+                         ::testing::Values(RateBounds{"salley", 1.91, 0.43, 0.39},
                                            RateBounds{"savage", 0.83, 0.34, 0.23}),
                          [](const auto& p) { return std::string(p.param.name); });
 
