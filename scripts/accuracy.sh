@@ -96,6 +96,13 @@ if [ -x "$build/tests/test_integration" ]; then
       for (i = 1; i <= NF; ++i) if ($i == "yaw" || $i == "pitch" || $i == "roll") { v = $(i + 1) + 0; if (v > m) m = v }
       print "  target 5 deg MAE per angle: " (m <= 5 ? "yes" : "NO") }'
 fi
+# Skin from dark to pale: the share of each labelled face's skin the skin table takes for skin,
+# by skin tone (ITA), with the detector's gate and threshold.
+if [ -x "$build/tests/test_integration" ]; then
+  echo
+  "$build/tests/test_integration" --gtest_filter='SkinTones.DarkToPaleFacesAreSkin' 2>&1 |
+    awk '/^face .*ITA/ { on = 1 } on && !/^\[/ { print } /^worst share/ { on = 0 }'
+fi
 vision="$build/tests/test_vision"
 if [ -x "$vision" ]; then
   "$vision" --gtest_filter='FaceDetect.LeaveOneImageOutSkinTable:FaceDetect.ShippedAssetsOnAnnotatedPhotos:FaceDetect.GreyCopiesOfThePhotos:FaceDetect.ComparedWithTheOpenCvCascade:Landmarks.LeaveOneImageOutFromPerturbedAndDetectorBoxes' \
