@@ -4,7 +4,49 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "param_table.h"
+
 namespace am::vision {
+
+namespace {
+
+using DP = DetectorParams;
+// The ranges of DetectorParams (face_detector.h); also the names setDetectorParam() knows.
+constexpr ParamRange<DP> kDetectorRanges[] = {
+    {"maskMaxWidth", &DP::maskMaxWidth, 40, 640},
+    {"skinMinSaturation", &DP::skinMinSaturation, 0, 1},
+    {"skinThreshold", &DP::skinThreshold, 1, 255},
+    {"morphRadius", &DP::morphRadius, 0, 3},
+    {"minBlobArea", &DP::minBlobArea, 1, 10000},
+    {"maxBlobAspect", &DP::maxBlobAspect, 1, 10},
+    {"maxBlobs", &DP::maxBlobs, 1, 64},
+    {"minFaceWidth", &DP::minFaceWidth, 16, 1000},
+    {"faceAspect", &DP::faceAspect, 0.8, 1.4},
+    {"minFaceFraction", &DP::minFaceFraction, 0.2, 1},
+    {"maxFaceFraction", &DP::maxFaceFraction, 1, 2},
+    {"maxDrop", &DP::maxDrop, 0, 4},
+    {"scaleStep", &DP::scaleStep, 1.05, 1.5},
+    {"positionStep", &DP::positionStep, 0.05, 0.5},
+    {"maxWindowsPerBlob", &DP::maxWindowsPerBlob, 10, 5000},
+    {"lumaMaxWidth", &DP::lumaMaxWidth, 160, 4096},
+    {"eigenCount", &DP::eigenCount, 1, 70},
+    {"maxDffs", &DP::maxDffs, 0, 1},
+    {"maxTemplateDistance", &DP::maxTemplateDistance, 0, 2},
+    {"minContrast", &DP::minContrast, 0, 64},
+    {"grayFallback", &DP::grayFallback, 0, 1},
+    {"grayMaxWindows", &DP::grayMaxWindows, 100, 20000},
+    {"grayMaxVerified", &DP::grayMaxVerified, 1, 1000},
+    {"grayMaxDrift", &DP::grayMaxDrift, 0, 1},
+    {"grayMinEyeContrast", &DP::grayMinEyeContrast, -1, 1},
+    {"maxFacesPerBlob", &DP::maxFacesPerBlob, 1, 8},
+    {"nmsIou", &DP::nmsIou, 0, 1},
+};
+
+}  // namespace
+
+Status validate(const DetectorParams& params) {
+    return checkRanges<DetectorParams>("face detector", params, kDetectorRanges);
+}
 
 Status setDetectorParam(DetectorParams& p, std::string_view key, std::string_view value) {
     const std::string text(value);
@@ -12,46 +54,9 @@ Status setDetectorParam(DetectorParams& p, std::string_view key, std::string_vie
     const double v = std::strtod(text.c_str(), &end);
     if (text.empty() || end == nullptr || *end != '\0')
         return fail("detector parameter " + std::string(key) + ": '" + text + "' is not a number");
-    struct Field {
-        std::string_view name;
-        int* i;
-        float* f;
-    };
-    const Field fields[] = {
-        {"maskMaxWidth", &p.maskMaxWidth, nullptr},
-        {"skinThreshold", &p.skinThreshold, nullptr},
-        {"skinMinSaturation", nullptr, &p.skinMinSaturation},
-        {"morphRadius", &p.morphRadius, nullptr},
-        {"minBlobArea", &p.minBlobArea, nullptr},
-        {"maxBlobAspect", nullptr, &p.maxBlobAspect},
-        {"maxBlobs", &p.maxBlobs, nullptr},
-        {"minFaceWidth", &p.minFaceWidth, nullptr},
-        {"faceAspect", nullptr, &p.faceAspect},
-        {"scaleStep", nullptr, &p.scaleStep},
-        {"positionStep", nullptr, &p.positionStep},
-        {"maxWindowsPerBlob", &p.maxWindowsPerBlob, nullptr},
-        {"lumaMaxWidth", &p.lumaMaxWidth, nullptr},
-        {"eigenCount", &p.eigenCount, nullptr},
-        {"maxDffs", nullptr, &p.maxDffs},
-        {"maxTemplateDistance", nullptr, &p.maxTemplateDistance},
-        {"minContrast", nullptr, &p.minContrast},
-        {"nmsIou", nullptr, &p.nmsIou},
-        {"maxFacesPerBlob", &p.maxFacesPerBlob, nullptr},
-        {"minFaceFraction", nullptr, &p.minFaceFraction},
-        {"grayFallback", &p.grayFallback, nullptr},
-        {"grayMaxWindows", &p.grayMaxWindows, nullptr},
-        {"grayMaxVerified", &p.grayMaxVerified, nullptr},
-        {"grayMaxDrift", nullptr, &p.grayMaxDrift},
-        {"grayMinEyeContrast", nullptr, &p.grayMinEyeContrast},
-        {"maxDrop", nullptr, &p.maxDrop},
-        {"maxFaceFraction", nullptr, &p.maxFaceFraction},
-    };
-    for (const Field& f : fields) {
-        if (f.name != key) continue;
-        if (f.i)
-            *f.i = static_cast<int>(std::lround(v));
-        else
-            *f.f = static_cast<float>(v);
+    for (const ParamRange<DP>& r : kDetectorRanges) {
+        if (r.name != key) continue;
+        r.set(p, v);
         return {};
     }
     return fail("detector parameter '" + std::string(key) + "': unknown");
@@ -70,10 +75,7 @@ Result<FaceDetector> FaceDetector::create(SkinModel skin, Eigenfaces eigen,
                                           const DetectorParams& params) {
     if (skin.empty()) return fail("face detector: no skin table");
     if (eigen.count() < 1) return fail("face detector: no eigenfaces");
-    if (params.maskMaxWidth < 8 || params.lumaMaxWidth < 32 || params.maxBlobs < 1 ||
-        params.maxWindowsPerBlob < 1 || params.scaleStep <= 1.0f || params.positionStep <= 0 ||
-        params.faceAspect <= 0 || params.minFaceWidth < 8)
-        return fail("face detector: a detector parameter is out of range");
+    if (Status st = validate(params); !st) return fail(st.error());
     FaceDetector d;
     d.params_ = params;
     d.params_.eigenCount = std::clamp(params.eigenCount, 1, eigen.count());

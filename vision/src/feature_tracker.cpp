@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "param_table.h"
+
 namespace am::vision {
 namespace {
 
@@ -104,7 +106,31 @@ double angleBetweenDeg(const Mat3& a, const Mat3& b) {
     return std::acos(c) / kDeg;
 }
 
+// The ranges of OneEuroParams and FeatureTrackerParams (feature_tracker.h).
+constexpr ParamRange<OneEuroParams> kOneEuroRanges[] = {
+    {"minCutoffHz", &OneEuroParams::minCutoffHz, 0.01, 30},
+    {"beta", &OneEuroParams::beta, 0, 10},
+    {"dCutoffHz", &OneEuroParams::dCutoffHz, 0.01, 30},
+};
+using FP = FeatureTrackerParams;
+constexpr ParamRange<FP> kFeatureRanges[] = {
+    {"windowShare", &FP::windowShare, 0.05, 1},        {"anchorNearDeg", &FP::anchorNearDeg, 0, 45},
+    {"anchorAgreePx", &FP::anchorAgreePx, 0.1, 20},    {"maxDvScale", &FP::maxDvScale, 0.2, 5},
+    {"maxViewAngleDeg", &FP::maxViewAngleDeg, 30, 90},
+};
+
 }  // namespace
+
+Status validate(const OneEuroParams& params) {
+    return checkRanges<OneEuroParams>("one euro filter", params, kOneEuroRanges);
+}
+
+Status validate(const FeatureTrackerParams& params) {
+    if (Status st = checkRanges<FP>("features", params, kFeatureRanges); !st) return st;
+    if (Status st = validate(params.lk); !st) return fail("features: " + st.error());
+    if (Status st = validate(params.smoothing); !st) return fail("features: " + st.error());
+    return {};
+}
 
 Vec3 OneEuroFilter3::filter(const Vec3& x, double dtS, const OneEuroParams& p) {
     if (!primed_ || !(dtS > 0)) {
@@ -126,6 +152,7 @@ FeatureTracker::FeatureTracker(const FeatureTrackerParams& params)
 Status FeatureTracker::init(const Pyramid& frame, const HeadPoseTracker& head,
                             const std::array<Eigen::Vector2f, kFeatureCount>& points) {
     initialised_ = false;
+    if (Status st = validate(params_); !st) return st;
     if (frame.empty() || !head.initialised()) return fail("features: no head pose to start from");
     const int w = frame.level(0).width(), h = frame.level(0).height();
     const Pose& pose = head.pose();

@@ -55,9 +55,6 @@ const char* toString(LostReason reason) {
 }
 
 HeadPoseTracker::HeadPoseTracker(const HeadPoseParams& params) : params_(params) {
-    params_.levels = std::clamp(params_.levels, 1, 5);
-    params_.depthRatio = std::clamp(params_.depthRatio, 1.0, 2.5);
-    params_.faceWidthShare = std::clamp(params_.faceWidthShare, 0.5, 2.0);
     const size_t n = static_cast<size_t>(std::max(params_.maxPoints, 1));
     allocate(current_);
     allocate(keyframe_);
@@ -138,6 +135,7 @@ Status HeadPoseTracker::init(const Pyramid& frame, const Box& box) {
 
 Status HeadPoseTracker::init(const Pyramid& frame, const Pose& face,
                              const Eigen::Vector2d& faceSizeMm) {
+    if (Status st = validate(params_); !st) return st;
     if (frame.empty() || !frame.hasGradients())
         return fail("head pose: the pyramid needs gradients (PyramidParams::gradients)");
     if (!(faceSizeMm.minCoeff() > 0) || !face.T.allFinite() || face.T.z() <= 0)

@@ -4,9 +4,24 @@
 #include <algorithm>
 #include <cmath>
 
+#include "param_table.h"
 #include "vision/head_pose.h"
 
 namespace am::vision {
+namespace {
+
+using LP = LandmarkPoseParams;
+constexpr ParamRange<LP> kLandmarkPoseRanges[] = {
+    {"iterations", &LP::iterations, 1, 50},
+    {"huberPx", &LP::huberPx, 0.005, 0.5},
+    {"maxRmsShare", &LP::maxRmsShare, 0.01, 1},
+};
+
+}  // namespace
+
+Status validate(const LandmarkPoseParams& params) {
+    return checkRanges<LP>("landmark pose", params, kLandmarkPoseRanges);
+}
 
 const std::array<Eigen::Vector3f, 68> kMeanFace68 = {{
     {-75.56f, -41.07f, 9.92f},   {-76.64f, -6.73f, 24.36f},    // 0, 1
@@ -101,6 +116,7 @@ double refine(const Shape68& shape, double f, double cx, double cy, double huber
 
 Status poseFromLandmarks(const Shape68& shape, double focalPx, double cx, double cy,
                          LandmarkPose& out, const LandmarkPoseParams& params, const Pose* start) {
+    if (Status st = validate(params); !st) return st;
     for (const Eigen::Vector2f& p : shape)
         if (!p.allFinite()) return fail("landmark pose: a landmark is not a number");
     const double eyes = (shape[kLEyeOuter] - shape[kREyeOuter]).cast<double>().norm();

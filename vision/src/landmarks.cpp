@@ -47,6 +47,7 @@
 #include <numbers>
 
 #include "core/image_io.h"
+#include "param_table.h"
 #include "vision/asset_file.h"
 
 namespace am::vision {
@@ -552,21 +553,34 @@ struct TrainFace {
 
 }  // namespace
 
+namespace {
+
+using TP = LandmarkTrainParams;
+// The ranges of LandmarkTrainParams (landmarks.h).
+constexpr ParamRange<TP> kTrainRanges[] = {
+    {"stages", &TP::stages, 1, 10},         {"perturbations", &TP::perturbations, 1, 1000},
+    {"shift", &TP::shift, 0, 0.5},          {"scale", &TP::scale, 0, 0.5},
+    {"aspect", &TP::aspect, 0, 0.3},        {"rotateDeg", &TP::rotateDeg, 0, 45},
+    {"modes", &TP::modes, 1, kCoords},      {"ridge", &TP::ridge, 1e-6, 10},
+    {"canonical", &TP::canonical, 24, 160}, {"margin", &TP::margin, 4, 64},
+    {"cells", &TP::cells, 1, kMaxCells},    {"bins", &TP::bins, 4, kMaxBins},
+    {"cellFirst", &TP::cellFirst, 1, 32},   {"cellLast", &TP::cellLast, 1, 32},
+    {"passes", &TP::passes, 1, 3},          {"weightBits", &TP::weightBits, 8, 16},
+};
+
+}  // namespace
+
+Status validate(const LandmarkTrainParams& params) {
+    if (Status st = checkRanges<TP>("train-landmarks", params, kTrainRanges); !st) return st;
+    if (params.weightBits != 8 && params.weightBits != 16)
+        return fail("train-landmarks: weightBits " + std::to_string(params.weightBits) +
+                    " is neither 8 nor 16");
+    return {};
+}
+
 Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images,
                                         const LandmarkTrainParams& p) {
-    if (p.stages < 1 || p.stages > 10) return fail("train-landmarks: stages must be 1..10");
-    if (p.perturbations < 1 || p.perturbations > 1000)
-        return fail("train-landmarks: perturbations must be 1..1000");
-    if (p.modes < 1 || p.modes > kCoords) return fail("train-landmarks: modes must be 1..136");
-    if (!(p.ridge > 0)) return fail("train-landmarks: ridge must be > 0");
-    if (p.canonical < 24 || p.canonical > 160 || p.margin < 4 || p.margin > 64 || p.cells < 1 ||
-        p.cells > kMaxCells || p.bins < 4 || p.bins > kMaxBins ||
-        !(p.cellFirst >= 1 && p.cellFirst <= 32) || !(p.cellLast >= 1 && p.cellLast <= 32) ||
-        (p.weightBits != 8 && p.weightBits != 16) || p.passes < 1 || p.passes > 3)
-        return fail("train-landmarks: descriptor parameters out of range");
-    if (!(p.shift >= 0 && p.shift <= 0.5f) || !(p.scale >= 0 && p.scale <= 0.5f) ||
-        !(p.aspect >= 0 && p.aspect <= 0.3f) || !(p.rotateDeg >= 0 && p.rotateDeg <= 45))
-        return fail("train-landmarks: perturbation parameters out of range");
+    if (Status st = validate(p); !st) return fail(st.error());
 
     // Grey images and the faces with 68 points.
     std::vector<GrayImage> greys;

@@ -21,6 +21,8 @@
 #include <string>
 #include <utility>
 
+#include "param_table.h"
+
 namespace am::vision {
 namespace {
 
@@ -264,7 +266,22 @@ inline bool sane(double x, double y) {
     return std::abs(x) < 1e6 && std::abs(y) < 1e6;
 }
 
+// The ranges of LkParams (lk.h).
+constexpr ParamRange<LkParams> kLkRanges[] = {
+    {"windowSize", &LkParams::windowSize, 5, 63},
+    {"maxLevel", &LkParams::maxLevel, 0, kMaxPyramidLevels - 1},
+    {"maxIterations", &LkParams::maxIterations, 1, 100},
+    {"epsilon", &LkParams::epsilon, 0.001, 0.5},
+    {"minEigen", &LkParams::minEigen, 0, 1000},
+    {"fbThreshold", &LkParams::fbThreshold, 0.05, 5},
+    {"maxResidual", &LkParams::maxResidual, 0, 255},
+};
+
 }  // namespace
+
+Status validate(const LkParams& params) {
+    return checkRanges<LkParams>("lk", params, kLkRanges);
+}
 
 const char* toString(LkStatus status) {
     switch (status) {
@@ -287,16 +304,7 @@ LkTracker::LkTracker(const LkParams& params) {
 }
 
 Status LkTracker::setParams(const LkParams& p) {
-    if (p.windowSize < 5 || p.windowSize > 63)
-        return fail("lk: windowSize " + std::to_string(p.windowSize) + " outside 5..63");
-    if (p.maxLevel < 0 || p.maxLevel >= kMaxPyramidLevels)
-        return fail("lk: maxLevel " + std::to_string(p.maxLevel) + " outside 0..7");
-    if (p.maxIterations < 1 || p.maxIterations > 100)
-        return fail("lk: maxIterations " + std::to_string(p.maxIterations) + " outside 1..100");
-    if (!(p.epsilon >= 0.f && p.epsilon <= 1.f)) return fail("lk: epsilon outside 0..1");
-    if (!(p.minEigen >= 0.f)) return fail("lk: minEigen must be >= 0");
-    if (!(p.fbThreshold > 0.f)) return fail("lk: fbThreshold must be > 0");
-    if (!(p.maxResidual >= 0.f)) return fail("lk: maxResidual must be >= 0");
+    if (Status st = validate(p); !st) return st;
     params_ = p;
     const int w = p.windowSize, h = p.windowSize;
     wp_ = roundUp8(w);

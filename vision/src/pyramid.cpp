@@ -4,8 +4,14 @@
 #include <algorithm>
 #include <string>
 
+#include "param_table.h"
+
 namespace am::vision {
 namespace {
+
+constexpr ParamRange<PyramidParams> kPyramidRanges[] = {
+    {"maxLevel", &PyramidParams::maxLevel, 0, kMaxPyramidLevels - 1},
+};
 
 // Reflect-101 index into [0, n) ("gfedcb|abcdefgh|gfedcba"), as OpenCV's default border.
 inline int reflect101(int i, int n) {
@@ -98,13 +104,15 @@ void scharrGradients(GrayView src, GradImage& gx, GradImage& gy, Image<int16_t>&
     }
 }
 
+Status validate(const PyramidParams& params) {
+    return checkRanges<PyramidParams>("pyramid", params, kPyramidRanges);
+}
+
 Status Pyramid::build(GrayView image, const PyramidParams& params) {
     levels_ = 0;
     hasGradients_ = false;
     if (image.empty()) return fail("pyramid: empty image");
-    if (params.maxLevel < 0 || params.maxLevel >= kMaxPyramidLevels)
-        return fail("pyramid: maxLevel " + std::to_string(params.maxLevel) + " outside 0.." +
-                    std::to_string(kMaxPyramidLevels - 1));
+    if (Status st = validate(params); !st) return st;
     GrayImage& base = images_[0];
     base.resize(image.width(), image.height());
     for (int y = 0; y < image.height(); ++y) std::copy_n(image.row(y), image.width(), base.row(y));

@@ -39,6 +39,7 @@ Box frontalStartBox(const Shape68& shape, const Box& box) {
 
 Result<std::unique_ptr<Tracker>> Tracker::create(const std::string& assetsDir,
                                                  const TrackerParams& params) {
+    if (Status st = validate(params); !st) return Error{st.error()};
     auto detector = FaceDetector::load(assetsDir + "/skin_ht.bin", assetsDir + "/eigenfaces.bin",
                                        params.detector);
     if (!detector) return Error{"tracker: " + detector.error()};

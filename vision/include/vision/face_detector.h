@@ -100,6 +100,10 @@ struct DetectorParams {
     float nmsIou = 0.3f;
 };
 
+// Fails naming the first field outside its range (above) and the range: "face detector:
+// maxBlobs 0 outside 1..64".
+Status validate(const DetectorParams& params);
+
 // Sets one parameter by its field name (e.g. "skinThreshold", "maxDffs") from text, for
 // config files and the tools; fails naming the key when it is unknown or the value is
 // not a number.

@@ -97,6 +97,11 @@ struct FeatureTrackerParams {
     }
 };
 
+// Fail naming the first field outside its range (in brackets above) and the range:
+// "features: windowShare 2 outside 0.05..1", "features: lk: windowSize 3 outside 5..63".
+Status validate(const OneEuroParams& params);
+Status validate(const FeatureTrackerParams& params);
+
 // A One Euro filter on a 3-vector: one cutoff for the three components, from the
 // vector's speed.
 class OneEuroFilter3 {
@@ -119,7 +124,8 @@ public:
 
     // Starts on the frame the head tracker was initialised on: `points` are the 17 feature
     // points in that frame (core/features.h order). Fails when a point's ray misses the
-    // head model or the points are degenerate (eyes on top of each other).
+    // head model or the points are degenerate (eyes on top of each other), and when the
+    // parameters do not validate().
     Status init(const Pyramid& frame, const HeadPoseTracker& head,
                 const std::array<Eigen::Vector2f, kFeatureCount>& points);
 

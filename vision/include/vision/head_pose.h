@@ -81,6 +81,10 @@ struct HeadPoseParams {
         2;  // a key frame moves the pose at most this much a frame [0.1, 45]
 };
 
+// Fails naming the first field outside its range (the ranges in brackets above) and the
+// range: "head pose: levels 7 outside 1..5".
+Status validate(const HeadPoseParams& params);
+
 // Why a frame was not tracked.
 enum class LostReason : uint8_t {
     None,
@@ -104,6 +108,7 @@ struct PoseUpdate {
 
 class HeadPoseTracker {
 public:
+    // The parameters are taken as they are; init() fails when they do not validate().
     explicit HeadPoseTracker(const HeadPoseParams& params);
 
     // Starts on this frame at a known pose: `face` is the face's rotation and the camera-frame

@@ -36,6 +36,10 @@ struct LandmarkPoseParams {
                                 // distance: not a fit                 [0.01, 1]
 };
 
+// Fails naming the first field outside its range and the range:
+// "landmark pose: iterations 0 outside 1..50".
+Status validate(const LandmarkPoseParams& params);
+
 struct LandmarkPose {
     Pose pose;         // the mean face's head frame in the camera frame (mm)
     Pose face;         // the same rotation, T moved to kMeanFaceCentreMm (head_pose.h init)
@@ -46,7 +50,8 @@ struct LandmarkPose {
 // Fits R and T so that the mean face's points project onto the shape's (all but the jaw
 // contour, whose points slide along the cheek's silhouette as the head turns), by Gauss-Newton
 // with Huber weights from three starting yaws (-30, 0, +30 deg) or from `start` when given.
-// Fails when no start converges below maxRmsShare, or on a degenerate shape.
+// Fails when no start converges below maxRmsShare, on a degenerate shape, or when the
+// parameters do not validate().
 Status poseFromLandmarks(const Shape68& shape, double focalPx, double cx, double cy,
                          LandmarkPose& out, const LandmarkPoseParams& params = {},
                          const Pose* start = nullptr);

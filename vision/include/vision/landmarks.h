@@ -81,7 +81,7 @@ struct LandmarkTrainParams {
     float aspect = 0.05f;     // 0..0.3
     float rotateDeg = 20.0f;  // 0..45
     int modes = 24;           // shape-update directions each stage regresses, 1..136
-    float ridge = 0.05f;      // ridge weight per sample (lambda = ridge * samples), > 0
+    float ridge = 0.05f;      // ridge weight per sample (lambda = ridge * samples), 1e-6..10
     // Descriptor: crop of (canonical + 2 margin)^2 px, the box being canonical^2; around
     // each point cells x cells histograms of `bins` signed gradient orientations, each cell
     // cellFirst px wide at the first stage shrinking linearly to cellLast at the last.
@@ -90,7 +90,7 @@ struct LandmarkTrainParams {
     int cells = 3;            // 1..4
     int bins = 8;             // 4..16
     float cellFirst = 14.0f;  // canonical px, 1..32
-    float cellLast = 4.0f;
+    float cellLast = 4.0f;    // 1..32
     // fit() runs the cascade this many times, each pass from the bounding box of the previous
     // pass's points (1..3).
     int passes = 2;
@@ -98,6 +98,10 @@ struct LandmarkTrainParams {
     uint32_t seed = 1;
     bool verbose = false;  // print the training error per stage on stdout
 };
+
+// Fails naming the first field outside its range and the range:
+// "train-landmarks: stages 0 outside 1..10".
+Status validate(const LandmarkTrainParams& params);
 
 class LandmarkDetector;
 Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images,

@@ -74,13 +74,17 @@ enum class LkStatus : uint8_t {
 
 const char* toString(LkStatus status);
 
+// Fails naming the first field outside its range and the range ("lk: windowSize 3 outside
+// 5..63").
+Status validate(const LkParams& params);
+
 class LkTracker {
 public:
     // Invalid parameters fall back to the defaults; call setParams() to see why they fail.
     explicit LkTracker(const LkParams& params = {});
 
-    // Validates and takes new parameters (resizes the window buffers, the only allocation
-    // besides the first track() call with a new largest point count).
+    // Validates (validate()) and takes new parameters (resizes the window buffers, the only
+    // allocation besides the first track() call with a new largest point count).
     Status setParams(const LkParams& params);
     const LkParams& params() const { return params_; }
 

@@ -40,6 +40,9 @@ struct PyramidParams {
 inline constexpr int kMaxPyramidLevels = 8;
 inline constexpr int kMinLevelSize = 8;
 
+// Fails naming the field outside its range ("pyramid: maxLevel 9 outside 0..7").
+Status validate(const PyramidParams& params);
+
 class Pyramid {
 public:
     // Builds all levels from `image` (not retained). Fails on an empty image or a bad

@@ -54,7 +54,7 @@ struct TrackerParams {
     // landmarks' by `gain` of the difference, at most maxStep a time. Pitch stays the model's:
     // the landmarks' pitch depends on how the visitor's proportions depart from the mean
     // face's. Disagreeing by more than lostDisagreeDeg three checks running is LOST.
-    int landmarkIntervalMs = 90;         //                              [0, 10000]
+    int landmarkIntervalMs = 90;         // (a day and more: never)    [0, 86400000]
     double reregisterMaxYawDeg = 15;     //                              [0, 90]
     double reregisterMaxPitchDeg = 20;   //                              [0, 90]
     double reregisterDeadbandDeg = 1.5;  //                              [0, 45]
@@ -66,10 +66,16 @@ struct TrackerParams {
     FeatureTrackerParams features;
 };
 
+// Fails naming the first field outside its range (in brackets above; the detector's, head
+// tracker's and feature tracker's included) and the range: "tracker: detectEvery 0 outside
+// 1..30", "tracker: head pose: levels 7 outside 1..5".
+Status validate(const TrackerParams& params);
+
 class Tracker {
 public:
     // Loads the trained skin table, eigenfaces and landmark model from assetsDir
-    // (skin_ht.bin, eigenfaces.bin, landmarks.bin); fails naming the file and the reason.
+    // (skin_ht.bin, eigenfaces.bin, landmarks.bin); fails naming the file and the reason, or
+    // the parameter (validate()).
     static Result<std::unique_ptr<Tracker>> create(const std::string& assetsDir,
                                                    const TrackerParams& params);
 
