@@ -14,6 +14,24 @@ constexpr double kDeg = M_PI / 180.0;
 constexpr double kI32 = 1 << kIntensityBits;  // fixed-point intensity scale (32)
 // A residual below this many grey levels (after brightness matching) is an inlier.
 constexpr double kInlierGrey = 12;
+// registerTemplate's steps (why each number, in one line):
+// a point nearer the camera than this (mm) is behind it or in the lens: not projected;
+constexpr float kMinDepthMm = 1;
+// where such a point is put: off any image, so the sampler marks it invalid;
+constexpr float kOffImagePx = -1e6f;
+// a brightness and contrast match needs a few points to mean anything;
+constexpr int kMinMatchPoints = 6;
+// a template with less variance than this (I32 units squared) is flat: no contrast to match;
+constexpr double kMinVariance = 1;
+// the contrast gain a lighting change can plausibly make, at most 2x either way;
+constexpr double kMinGain = 0.5, kMaxGain = 2.0;
+// the median absolute residual times this is the Gaussian sigma;
+constexpr double kMadToSigma = 1.4826;
+// the robust sigma is at least this many grey levels (image noise), so a perfect fit does not
+// make every point an outlier;
+constexpr double kMinSigmaGrey = 2.0;
+// the mean residual reported when no point could be judged: far above any LOST threshold.
+constexpr double kNoFitGrey = 1e9;
 
 double rotationAngleDeg(const Mat3& a, const Mat3& b) {
     const double c = std::clamp(((a.transpose() * b).trace() - 1.0) * 0.5, -1.0, 1.0);
@@ -231,40 +249,129 @@ void HeadPoseTracker::sampleTemplate(const Pyramid& frame, Template& t) {
     }
 }
 
+void HeadPoseTracker::projectPoints(const Template& t, const Pose& pose, const LevelCamera& cam,
+                                    int n) {
+    // Per point in float (mm and pixels: 24 bits are plenty); the sums below in double.
+    const Eigen::Matrix3f Rf = pose.R.cast<float>();
+    const Eigen::Vector3f Tf = pose.T.cast<float>();
+    const float flf = static_cast<float>(cam.f), cxf = static_cast<float>(cam.cx),
+                cyf = static_cast<float>(cam.cy);
+    for (int k = 0; k < n; ++k) {
+        const Eigen::Vector3f Xc = Rf * t.points[static_cast<size_t>(k * cam.stride)] + Tf;
+        cam_[static_cast<size_t>(k)] = Xc;
+        const float iz = Xc.z() > kMinDepthMm ? 1.0f / Xc.z() : 0.0f;
+        uv_[static_cast<size_t>(k)] =
+            iz > 0 ? Eigen::Vector2f(flf * Xc.x() * iz + cxf, flf * Xc.y() * iz + cyf)
+                   : Eigen::Vector2f(kOffImagePx, kOffImagePx);
+    }
+}
+
+bool HeadPoseTracker::weighAndMatch(const Template& t, const Pose& pose,
+                                    const std::vector<int16_t>& templ, int stride, int n,
+                                    const ViewLimits& view, BrightnessMatch& match) {
+    const Eigen::Matrix3f Rf = pose.R.cast<float>();
+    int m = 0;
+    double sT = 0, sI = 0, sTT = 0, sTI = 0, sII = 0;
+    for (int k = 0; k < n; ++k) {
+        const size_t i = static_cast<size_t>(k);
+        weight_[i] = 0;
+        if (!valid_[i]) continue;
+        // The surface normal against the ray.
+        const Eigen::Vector3f normal = Rf * t.normals[static_cast<size_t>(k * stride)];
+        const Eigen::Vector3f& Xc = cam_[i];
+        const double c = -normal.dot(Xc) / Xc.norm();
+        if (c < view.cosMax) continue;
+        weight_[i] = static_cast<float>(std::sqrt(c));
+        if (c < view.cosCore) continue;
+        const double T = templ[static_cast<size_t>(k * stride)], I = sampled_[i];
+        sT += T;
+        sI += I;
+        sTT += T * T;
+        sTI += T * I;
+        sII += I * I;
+        ++m;
+    }
+    if (m < kMinMatchPoints) return false;
+    const double meanT = sT / m, meanI = sI / m;
+    const double varT = sTT / m - meanT * meanT, cov = sTI / m - meanT * meanI;
+    match.gain = varT > kMinVariance ? std::clamp(cov / varT, kMinGain, kMaxGain) : 1.0;
+    match.bias = meanI - match.gain * meanT;
+    const double varI = sII / m - meanI * meanI;
+    match.correlation =
+        varT > kMinVariance && varI > kMinVariance ? cov / std::sqrt(varT * varI) : 0;
+    return true;
+}
+
+double HeadPoseTracker::robustResiduals(const std::vector<int16_t>& templ, int stride, int n,
+                                        const BrightnessMatch& match, int& m) {
+    m = 0;
+    for (int k = 0; k < n; ++k) {
+        const size_t i = static_cast<size_t>(k);
+        if (weight_[i] <= 0) continue;
+        residual_[i] = static_cast<float>(
+            sampled_[i] - (match.gain * templ[static_cast<size_t>(k * stride)] + match.bias));
+        sortScratch_[static_cast<size_t>(m++)] = std::abs(residual_[i]);
+    }
+    std::nth_element(sortScratch_.begin(), sortScratch_.begin() + m / 2, sortScratch_.begin() + m);
+    return std::max(kMadToSigma * sortScratch_[static_cast<size_t>(m / 2)], kMinSigmaGrey * kI32);
+}
+
+HeadPoseTracker::NormalEquations HeadPoseTracker::normalEquations(int n, double huber,
+                                                                  float cosCore, double fl) const {
+    // One intensityJacobian row per point; only H's 21 distinct sums are accumulated.
+    double h[21] = {};
+    double g6[6] = {};
+    NormalEquations ne;
+    for (int k = 0; k < n; ++k) {
+        const size_t i = static_cast<size_t>(k);
+        if (weight_[i] <= 0) continue;
+        const double res = residual_[i];
+        const double ares = std::abs(res);
+        if (weight_[i] * weight_[i] >= cosCore) {
+            ne.absSum += ares;
+            ne.inliers += ares < kInlierGrey * kI32;
+            ++ne.core;
+        }
+        const double w = weight_[i] * (ares <= huber ? 1.0 : huber / ares);
+        const Vec6 J = intensityJacobian(cam_[i].cast<double>(), gx_[i], gy_[i], fl);
+        int e = 0;
+        for (int p = 0; p < 6; ++p) {
+            const double wj = w * J[p];
+            g6[p] += wj * res;
+            for (int q = p; q < 6; ++q) h[e++] += wj * J[q];
+        }
+    }
+    for (int p = 0, e = 0; p < 6; ++p) {
+        ne.g(p) = g6[p];
+        for (int q = p; q < 6; ++q, ++e) ne.H(p, q) = ne.H(q, p) = h[e];
+    }
+    return ne;
+}
+
 PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Template& t, Pose& pose) {
     PoseUpdate result;
     const GrayView image0 = frame.level(0);
     const double f = params_.focalPx;
     const double cx = principalX(image0.width()), cy = principalY(image0.height());
-    const double cosMax = std::cos(params_.maxNormalAngleDeg * kDeg);
+    ViewLimits view;
+    view.cosMax = std::cos(params_.maxNormalAngleDeg * kDeg);
     // The points that judge the fit (brightness match, inliers, residual, likeness) are the
     // ones seen within coreNormalAngleDeg: taken over the oblique ones too, which hold the
     // face's outline, a face gone from the picture matched the background at 0.69.
-    const float cosCore =
-        static_cast<float>(std::max(cosMax, std::cos(params_.coreNormalAngleDeg * kDeg)));
+    view.cosCore =
+        static_cast<float>(std::max(view.cosMax, std::cos(params_.coreNormalAngleDeg * kDeg)));
     const int levels = std::min(params_.levels, frame.levels());
     const double stepTolRad = params_.stepTolDeg * kDeg, stepTolMm = params_.stepTolMm;
     for (int level = levels - 1; level >= 0; --level) {
         const double scale = 1.0 / (1 << level);
-        const double fl = f * scale, cxl = (cx + 0.5) * scale - 0.5, cyl = (cy + 0.5) * scale - 0.5;
         // Coarse levels use every 2^level-th point: their pixels are that much larger.
-        const int stride = 1 << level;
+        const LevelCamera cam{f * scale, (cx + 0.5) * scale - 0.5, (cy + 0.5) * scale - 0.5,
+                              1 << level};
+        const int stride = cam.stride;
         const int n = (t.count + stride - 1) / stride;
         const std::vector<int16_t>& templ = t.intensity[static_cast<size_t>(level)];
         for (int iter = 0; iter < params_.iterations; ++iter) {
-            // Per point in float (mm and pixels: 24 bits are plenty); the sums below in double.
-            const Eigen::Matrix3f Rf = pose.R.cast<float>();
-            const Eigen::Vector3f Tf = pose.T.cast<float>();
-            const float flf = static_cast<float>(fl), cxf = static_cast<float>(cxl),
-                        cyf = static_cast<float>(cyl);
-            for (int k = 0; k < n; ++k) {
-                const Eigen::Vector3f Xc = Rf * t.points[static_cast<size_t>(k * stride)] + Tf;
-                cam_[static_cast<size_t>(k)] = Xc;
-                const float iz = Xc.z() > 1 ? 1.0f / Xc.z() : 0.0f;
-                uv_[static_cast<size_t>(k)] =
-                    iz > 0 ? Eigen::Vector2f(flf * Xc.x() * iz + cxf, flf * Xc.y() * iz + cyf)
-                           : Eigen::Vector2f(-1e6f, -1e6f);
-            }
+            projectPoints(t, pose, cam, n);
             const auto span = [n](auto& v) { return std::span(v.data(), static_cast<size_t>(n)); };
             sampleIntensityGradients(frame.level(level), frame.gradX(level), frame.gradY(level),
                                      std::span<const Vec2f>(uv_.data(), static_cast<size_t>(n)),
@@ -272,87 +379,21 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
             // Geometric weights, then the template's brightness and contrast matched to the
             // image's over the visible points (so a lighting change is not a residual), then
             // residuals and their robust scale from the median.
+            BrightnessMatch match;
+            if (!weighAndMatch(t, pose, templ, stride, n, view, match)) break;
             int m = 0;
-            double sT = 0, sI = 0, sTT = 0, sTI = 0, sII = 0;
-            for (int k = 0; k < n; ++k) {
-                const size_t i = static_cast<size_t>(k);
-                weight_[i] = 0;
-                if (!valid_[i]) continue;
-                // The surface normal against the ray.
-                const Eigen::Vector3f normal = Rf * t.normals[static_cast<size_t>(k * stride)];
-                const Eigen::Vector3f& Xc = cam_[i];
-                const double c = -normal.dot(Xc) / Xc.norm();
-                if (c < cosMax) continue;
-                weight_[i] = static_cast<float>(std::sqrt(c));
-                if (c < cosCore) continue;
-                const double T = templ[static_cast<size_t>(k * stride)], I = sampled_[i];
-                sT += T;
-                sI += I;
-                sTT += T * T;
-                sTI += T * I;
-                sII += I * I;
-                ++m;
-            }
-            if (m < 6) break;
-            const double meanT = sT / m, meanI = sI / m;
-            const double varT = sTT / m - meanT * meanT, cov = sTI / m - meanT * meanI;
-            const double gain = varT > 1 ? std::clamp(cov / varT, 0.5, 2.0) : 1.0;
-            const double bias = meanI - gain * meanT;
-            const double varI = sII / m - meanI * meanI;
-            const double correlation = varT > 1 && varI > 1 ? cov / std::sqrt(varT * varI) : 0;
-            m = 0;
-            for (int k = 0; k < n; ++k) {
-                const size_t i = static_cast<size_t>(k);
-                if (weight_[i] <= 0) continue;
-                residual_[i] = static_cast<float>(
-                    sampled_[i] - (gain * templ[static_cast<size_t>(k * stride)] + bias));
-                sortScratch_[static_cast<size_t>(m++)] = std::abs(residual_[i]);
-            }
-            std::nth_element(sortScratch_.begin(), sortScratch_.begin() + m / 2,
-                             sortScratch_.begin() + m);
-            const double sigma =
-                std::max(1.4826 * sortScratch_[static_cast<size_t>(m / 2)], 2.0 * kI32);
+            const double sigma = robustResiduals(templ, stride, n, match, m);
             const double huber = params_.huberSigmas * sigma;
 
-            // The normal equations, one intensityJacobian row per point; only H's 21
-            // distinct sums are accumulated.
-            double h[21] = {};
-            double g6[6] = {};
-            double absSum = 0;
-            int inliers = 0, core = 0;
-            for (int k = 0; k < n; ++k) {
-                const size_t i = static_cast<size_t>(k);
-                if (weight_[i] <= 0) continue;
-                const double res = residual_[i];
-                const double ares = std::abs(res);
-                if (weight_[i] * weight_[i] >= cosCore) {
-                    absSum += ares;
-                    inliers += ares < kInlierGrey * kI32;
-                    ++core;
-                }
-                const double w = weight_[i] * (ares <= huber ? 1.0 : huber / ares);
-                const Vec6 J = intensityJacobian(cam_[i].cast<double>(), gx_[i], gy_[i], fl);
-                int e = 0;
-                for (int p = 0; p < 6; ++p) {
-                    const double wj = w * J[p];
-                    g6[p] += wj * res;
-                    for (int q = p; q < 6; ++q) h[e++] += wj * J[q];
-                }
-            }
-            Mat66 H;
-            Vec6 g;
-            for (int p = 0, e = 0; p < 6; ++p) {
-                g(p) = g6[p];
-                for (int q = p; q < 6; ++q, ++e) H(p, q) = H(q, p) = h[e];
-            }
-            const Vec6 mu = -H.ldlt().solve(g);
+            const NormalEquations ne = normalEquations(n, huber, view.cosCore, cam.f);
+            const Vec6 mu = -ne.H.ldlt().solve(ne.g);
             if (!mu.allFinite()) break;
             pose = compose(mu, pose);
             if (level == 0) {
                 result.points = m;
-                result.inlierShare = core > 0 ? static_cast<double>(inliers) / core : 0;
-                result.meanResidualGrey = core > 0 ? absSum / core / kI32 : 1e9;
-                result.correlation = correlation;
+                result.inlierShare = ne.core > 0 ? static_cast<double>(ne.inliers) / ne.core : 0;
+                result.meanResidualGrey = ne.core > 0 ? ne.absSum / ne.core / kI32 : kNoFitGrey;
+                result.correlation = match.correlation;
             }
             if (mu.head<3>().norm() < stepTolRad * stride &&
                 mu.tail<3>().norm() < stepTolMm * stride)

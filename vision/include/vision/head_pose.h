@@ -176,6 +176,36 @@ private:
     // Gauss-Newton of template `t` against `frame`, starting at and updating `pose`.
     // Returns the level-0 statistics.
     PoseUpdate registerTemplate(const Pyramid& frame, const Template& t, Pose& pose);
+    // registerTemplate's steps, each over the first n points (every stride-th of `t`).
+    struct LevelCamera {
+        double f, cx, cy;  // focal length and principal point in the level's pixels
+        int stride;        // every stride-th template point is used at this level
+    };
+    struct ViewLimits {
+        double cosMax = 0;  // points seen more obliquely take no part
+        float cosCore = 0;  // points seen within this judge the fit
+    };
+    struct BrightnessMatch {
+        double gain = 1, bias = 0;  // image = gain * template + bias
+        double correlation = 0;
+    };
+    struct NormalEquations {
+        Mat66 H;
+        Vec6 g;
+        double absSum = 0;  // sum of |residual| over the core points
+        int inliers = 0, core = 0;
+    };
+    // The points in the camera frame (cam_) and the level's image (uv_).
+    void projectPoints(const Template& t, const Pose& pose, const LevelCamera& cam, int n);
+    // The points' weights (weight_, the root of the cosine to the ray) and the template's
+    // brightness matched to the image over the core points; false when too few are seen.
+    bool weighAndMatch(const Template& t, const Pose& pose, const std::vector<int16_t>& templ,
+                       int stride, int n, const ViewLimits& view, BrightnessMatch& match);
+    // The residuals (residual_) of the m weighted points and their robust sigma.
+    double robustResiduals(const std::vector<int16_t>& templ, int stride, int n,
+                           const BrightnessMatch& match, int& m);
+    // The Huber-weighted Gauss-Newton normal equations and the core points' statistics.
+    NormalEquations normalEquations(int n, double huber, float cosCore, double fl) const;
     double principalX(int width) const { return params_.cx >= 0 ? params_.cx : (width - 1) * 0.5; }
     double principalY(int height) const {
         return params_.cy >= 0 ? params_.cy : (height - 1) * 0.5;
