@@ -95,6 +95,12 @@ constexpr double kGainDeadBand = 0.04;
 
 // A lost point's last dv fades to neutral by this factor a frame.
 constexpr double kFade = 0.9;
+// Confidence of a point re-found from its neighbours: placed, not seen.
+constexpr float kRefoundConfidence = 0.25f;
+// A tracked point's confidence falls from 1 to kMinTrackedConfidence as its LK residual
+// rises to LkParams::maxResidual (this many grey levels when that is off): it was seen.
+constexpr float kConfidenceResidualGrey = 40.f;
+constexpr float kMinTrackedConfidence = 0.3f;
 
 double smoothingAlpha(double cutoffHz, double dtS) {
     const double tau = 1.0 / (2 * M_PI * cutoffHz);
@@ -326,22 +332,17 @@ double FeatureTracker::estimateGain(GrayView next) const {
     return std::clamp(boxMean(next, nextPts_) / a, 0.25, 4.0);
 }
 
-void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadPoseTracker& head,
-                           double dtS, std::array<FeaturePoint, kFeatureCount>& out) {
-    if (!initialised_) {
-        for (FeaturePoint& o : out) o = FeaturePoint{};
-        return;
-    }
-    const int w = next.level(0).width(), h = next.level(0).height();
-    // 1. Prediction: each point's last displacement, placed by the new pose.
+void FeatureTracker::predict(const HeadPoseTracker& head, int w, int h) {
     for (int i = 0; i < kFeatureCount; ++i) {
         const Eigen::Vector2d q =
             head.projectHead(v0_[static_cast<size_t>(i)] + dv_[static_cast<size_t>(i)], w, h);
         nextPts_[static_cast<size_t>(i)] = q.cast<float>();
     }
-    // The frames LK compares: as they are, or brightness matched to the first frame.
-    const Pyramid* from = &prev;
-    const Pyramid* to = &next;
+}
+
+void FeatureTracker::matchBrightness(const Pyramid& next, const Pyramid*& from,
+                                     const Pyramid*& to) {
+    const int w = next.level(0).width(), h = next.level(0).height();
     if (params_.matchBrightness && !anchor_.empty() && next.level(0).width() == scaled_.width() &&
         next.level(0).height() == scaled_.height()) {
         // A gain near 1 is taken as 1: the estimate's own error (texture moving through the
@@ -374,23 +375,11 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
     } else {
         lastMatched_ = false;
     }
-    // 2. Frame to frame.
-    // (LK fails only on bad arguments, such as pyramids of two sizes: then nothing is found.)
-    if (!lk_.track(*from, *to, prevPts_, nextPts_, lkStatus_, residual_, /*useInitialGuess=*/true))
-        lkStatus_.fill(LkStatus::OutOfImage);
+}
 
-    // 3. From the first frame, while the view is near it: drift-free when it agrees.
-    const bool anchored = params_.anchorNearDeg > 0 && !anchor_.empty() &&
-                          angleBetweenDeg(anchorPose_.R, head.pose().R) < params_.anchorNearDeg;
-    if (anchored) {
-        anchorNext_ = nextPts_;
-        if (!lk_.track(anchor_, *to, anchorPts_, anchorNext_, anchorStatus_, anchorResidual_, true))
-            anchorStatus_.fill(LkStatus::OutOfImage);
-    }
-
-    // 4. Displacements of the points found, outliers out.
-    std::array<bool, kFeatureCount> ok{};
-    std::array<Vec3, kFeatureCount> dv{};
+void FeatureTracker::acceptPoints(const HeadPoseTracker& head, bool anchored, int w, int h,
+                                  std::array<bool, kFeatureCount>& ok,
+                                  std::array<Vec3, kFeatureCount>& dv) {
     for (int i = 0; i < kFeatureCount; ++i) {
         const size_t k = static_cast<size_t>(i);
         Eigen::Vector2f q = nextPts_[k];
@@ -413,11 +402,11 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
             nextPts_[k] = q;
         }
     }
-    // 5. What the head pose got wrong, out of every point found (see stabilise()).
-    if (params_.stabilise) stabilise(ok, dv);
+}
 
-    // 6. The others from their neighbours, else fading to neutral (values that already had
-    // the pose's error taken out: it is not taken out again).
+void FeatureTracker::refindFromNeighbours(const HeadPoseTracker& head, int w, int h,
+                                          const std::array<bool, kFeatureCount>& ok,
+                                          std::array<Vec3, kFeatureCount>& dv) {
     for (int i = 0; i < kFeatureCount; ++i) {
         const size_t k = static_cast<size_t>(i);
         if (ok[k]) continue;
@@ -432,8 +421,11 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
         nextPts_[k] = head.projectHead(v0_[k] + dv[k], w, h).cast<float>();
         flags_[k] = FeatureStatus::Refound;
     }
+}
 
-    // 7. Smoothing and the result.
+void FeatureTracker::smoothAndWrite(const HeadPoseTracker& head, int w, int h, double dtS,
+                                    const std::array<Vec3, kFeatureCount>& dv,
+                                    std::array<FeaturePoint, kFeatureCount>& out) {
     for (int i = 0; i < kFeatureCount; ++i) {
         const size_t k = static_cast<size_t>(i);
         dv_[k] = dv[k];
@@ -444,13 +436,54 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
         o.y = static_cast<float>(q.y());
         o.dv = dvSmooth_[k] * (kOuterEyeMm / eyeDistMm_);
         if (flags_[k] == FeatureStatus::Refound) {
-            o.confidence = 0.25f;
+            o.confidence = kRefoundConfidence;
         } else {
-            const float limit = params_.lk.maxResidual > 0 ? params_.lk.maxResidual : 40.f;
-            o.confidence = std::clamp(1.f - residual_[k] / limit, 0.3f, 1.f);
+            const float limit =
+                params_.lk.maxResidual > 0 ? params_.lk.maxResidual : kConfidenceResidualGrey;
+            o.confidence = std::clamp(1.f - residual_[k] / limit, kMinTrackedConfidence, 1.f);
         }
         prevPts_[k] = nextPts_[k];
     }
+}
+
+void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadPoseTracker& head,
+                           double dtS, std::array<FeaturePoint, kFeatureCount>& out) {
+    if (!initialised_) {
+        for (FeaturePoint& o : out) o = FeaturePoint{};
+        return;
+    }
+    const int w = next.level(0).width(), h = next.level(0).height();
+    // 1. Prediction: each point's last displacement, placed by the new pose.
+    predict(head, w, h);
+    // The frames LK compares: as they are, or brightness matched to the first frame.
+    const Pyramid* from = &prev;
+    const Pyramid* to = &next;
+    matchBrightness(next, from, to);
+    // 2. Frame to frame.
+    // (LK fails only on bad arguments, such as pyramids of two sizes: then nothing is found.)
+    if (!lk_.track(*from, *to, prevPts_, nextPts_, lkStatus_, residual_, /*useInitialGuess=*/true))
+        lkStatus_.fill(LkStatus::OutOfImage);
+
+    // 3. From the first frame, while the view is near it: drift-free when it agrees.
+    const bool anchored = params_.anchorNearDeg > 0 && !anchor_.empty() &&
+                          angleBetweenDeg(anchorPose_.R, head.pose().R) < params_.anchorNearDeg;
+    if (anchored) {
+        anchorNext_ = nextPts_;
+        if (!lk_.track(anchor_, *to, anchorPts_, anchorNext_, anchorStatus_, anchorResidual_, true))
+            anchorStatus_.fill(LkStatus::OutOfImage);
+    }
+
+    // 4. Displacements of the points found, outliers out.
+    std::array<bool, kFeatureCount> ok{};
+    std::array<Vec3, kFeatureCount> dv{};
+    acceptPoints(head, anchored, w, h, ok, dv);
+    // 5. What the head pose got wrong, out of every point found (see stabilise()).
+    if (params_.stabilise) stabilise(ok, dv);
+    // 6. The others from their neighbours, else fading to neutral (values that already had
+    // the pose's error taken out: it is not taken out again).
+    refindFromNeighbours(head, w, h, ok, dv);
+    // 7. Smoothing and the result.
+    smoothAndWrite(head, w, h, dtS, dv, out);
 }
 
 }  // namespace am::vision

@@ -162,6 +162,24 @@ private:
     // dv of image point uv at the current pose: the ray against point i's plane.
     bool displacement(int i, const HeadPoseTracker& head, const Eigen::Vector2f& uv, int width,
                       int height, Vec3& dv) const;
+    // track()'s steps (feature_tracker.cpp), for a w x h frame.
+    // Each point's last displacement placed by the new pose, in nextPts_.
+    void predict(const HeadPoseTracker& head, int w, int h);
+    // The frames LK compares (from, to; the given ones on entry): the brightness-matched
+    // pyramids instead when the frame's gain to the first frame is not taken as 1.
+    void matchBrightness(const Pyramid& next, const Pyramid*& from, const Pyramid*& to);
+    // The points found (from the last frame or, when it agrees, the first), their dv and
+    // whether each is believed (visible, and within its range of motion).
+    void acceptPoints(const HeadPoseTracker& head, bool anchored, int w, int h,
+                      std::array<bool, kFeatureCount>& ok, std::array<Vec3, kFeatureCount>& dv);
+    // The points not believed: dv from their believed neighbours, else fading to neutral.
+    void refindFromNeighbours(const HeadPoseTracker& head, int w, int h,
+                              const std::array<bool, kFeatureCount>& ok,
+                              std::array<Vec3, kFeatureCount>& dv);
+    // dv smoothed, and the result with its confidences.
+    void smoothAndWrite(const HeadPoseTracker& head, int w, int h, double dtS,
+                        const std::array<Vec3, kFeatureCount>& dv,
+                        std::array<FeaturePoint, kFeatureCount>& out);
 
     FeatureTrackerParams params_;
     LkTracker lk_;
