@@ -253,11 +253,21 @@ int64_t absoluteResidual(const int16_t* __restrict jval, const int16_t* __restri
     return total;
 }
 
+// Fixed-point scales: intensities are 32 I (kIntensityBits), so gradients are 32 dI/dx and G
+// holds 32^2 times the (grey / pixel)^2 sums; steps are compared in 1/65536 pixel.
+constexpr double kIntensityScale = 1 << kIntensityBits;
+constexpr double kGradientScale2 = kIntensityScale * kIntensityScale;
+constexpr double kStepScale = 65536.0;
+// Two successive steps that cancel to within this (px) are an oscillation between two
+// positions, not progress.
+constexpr double kOscillationPx = 0.01;
+
 // Step length test without floating-point contraction: |d|^2 <= eps^2 in 1/65536 pixel units.
 inline bool shortStep(double dx, double dy, int64_t eps2) {
     if (!(std::abs(dx) < 16384.0 && std::abs(dy) < 16384.0))
         return false;  // also NaN; keeps the casts defined
-    const int64_t qx = static_cast<int64_t>(dx * 65536.0), qy = static_cast<int64_t>(dy * 65536.0);
+    const int64_t qx = static_cast<int64_t>(dx * kStepScale),
+                  qy = static_cast<int64_t>(dy * kStepScale);
     return qx * qx + qy * qy <= eps2;
 }
 
@@ -319,19 +329,147 @@ Status LkTracker::setParams(const LkParams& p) {
     return {};
 }
 
+namespace {
+
+// One level's template window and the kernels for its padded width.
+struct Window {
+    int w, h, wp;         // window side and padded width
+    const int16_t* ival;  // h x wp template intensities
+    const int16_t* gx;    // h x wp gradients
+    const int16_t* gy;
+    uint8_t* patch;  // border patch scratch
+    std::ptrdiff_t patchStride;
+    MismatchFn mismatch;
+};
+
+enum class Iteration : uint8_t {
+    Done,       // converged, oscillating or out of iterations: the estimate stands
+    LeftImage,  // the window left the level: the estimate so far stands
+    NotANumber  // the estimate is off any image: this level's start stands
+};
+
+// Gauss-Newton at one level: moves the window's top-left (ox, oy) in the next frame until the
+// step is shorter than the tolerance (eps2, squared, in 1/65536 px).
+Iteration gaussNewton(GrayView nxt, const Window& win, const Hessian& g, int maxIterations,
+                      int64_t eps2, double& ox, double& oy) {
+    const int cols = nxt.width(), rows = nxt.height(), w = win.w, h = win.h, wp = win.wp;
+    const double invDet = 1.0 / static_cast<double>(static_cast<i128>(g.a11) * g.a22 -
+                                                    static_cast<i128>(g.a12) * g.a12);
+    double pdx = 0, pdy = 0;
+    for (int it = 0; it < maxIterations; ++it) {
+        if (!sane(ox, oy)) return Iteration::NotANumber;
+        const BilinearTap t = bilinearTap(ox, oy);
+        if (t.x < -w || t.y < -h || t.x >= cols || t.y >= rows) return Iteration::LeftImage;
+        int64_t b1, b2;
+        if (t.x >= 0 && t.y >= 0 && t.x + wp < cols && t.y + h < rows) {
+            win.mismatch(nxt.row(t.y) + t.x, nxt.stride(), t, win.ival, win.gx, win.gy, h, b1, b2);
+        } else {
+            copyClamped(nxt, t.x, t.y, wp + 1, h + 1, win.patch, win.patchStride);
+            win.mismatch(win.patch, win.patchStride, t, win.ival, win.gx, win.gy, h, b1, b2);
+        }
+        // Exact integer numerators, one rounding each: identical on every target.
+        const double dx =
+            static_cast<double>(static_cast<i128>(g.a12) * b2 - static_cast<i128>(g.a22) * b1) *
+            invDet;
+        const double dy =
+            static_cast<double>(static_cast<i128>(g.a12) * b1 - static_cast<i128>(g.a11) * b2) *
+            invDet;
+        ox += dx;
+        oy += dy;
+        if (shortStep(dx, dy, eps2)) break;
+        if (it > 0 && std::abs(dx + pdx) < kOscillationPx && std::abs(dy + pdy) < kOscillationPx) {
+            ox -= dx * 0.5;  // oscillating between two positions: take the middle
+            oy -= dy * 0.5;
+            break;
+        }
+        pdx = dx;
+        pdy = dy;
+    }
+    return Iteration::Done;
+}
+
+// The smaller eigenvalue of G per window pixel, in (grey levels / pixel)^2, or -1 when G is
+// singular.
+double minEigenPerPixel(const Hessian& g, int w, int h) {
+    const i128 det = static_cast<i128>(g.a11) * g.a22 - static_cast<i128>(g.a12) * g.a12;
+    if (det <= 0) return -1;
+    const i128 diff = g.a11 - g.a22;
+    const i128 disc = diff * diff + 4 * static_cast<i128>(g.a12) * g.a12;
+    // Gradients are 32 dI/dx (kIntensityBits) and the eigenvalue of the 2x2 is half the
+    // trace minus half the root: 1 / (2 * 32^2) per pixel.
+    const double minEigScale = 1.0 / (2.0 * w * h * kGradientScale2);
+    return (static_cast<double>(g.a11 + g.a22) - std::sqrt(static_cast<double>(disc))) *
+           minEigScale;
+}
+
+}  // namespace
+
+void LkTracker::sampleWindow(GrayView img, const BilinearTap& tt) {
+    const int w = params_.windowSize, h = params_.windowSize, wp = wp_, tw = tw_, ts = ts_;
+    const int cols = img.width(), rows = img.height();
+    const std::ptrdiff_t patchStride = tw + 1;
+    const SampleFn sampleTemplate = kSample[static_cast<size_t>(ts / 8 - 1)];
+    const PrepareFn prepare = kPrepare[static_cast<size_t>(wp / 8 - 1)];
+    const bool inside = tt.x >= 0 && tt.y >= 0 && tt.x + ts < cols && tt.y + h + 2 < rows;
+    if (inside) {
+        sampleTemplate(img.row(tt.y) + tt.x, img.stride(), tt, h + 2, tmpl_.data(), tw);
+    } else {
+        copyClamped(img, tt.x, tt.y, ts + 1, h + 3, patch_.data(), patchStride);
+        sampleTemplate(patch_.data(), patchStride, tt, h + 2, tmpl_.data(), tw);
+    }
+    prepare(tmpl_.data(), tw, w, h, ival_.data(), gx_.data(), gy_.data());
+    if (inside) return;
+    // Window pixels outside the previous frame take no part (zero gradient), as in
+    // OpenCV, instead of matching the replicated border.
+    const int c0 = std::clamp(-(tt.x + 1), 0, w), c1 = std::clamp(cols - (tt.x + 1), c0, w);
+    const int r0 = std::clamp(-(tt.y + 1), 0, h), r1 = std::clamp(rows - (tt.y + 1), r0, h);
+    for (int y = 0; y < h; ++y) {
+        int16_t* ox = gx_.data() + y * wp;
+        int16_t* oy = gy_.data() + y * wp;
+        if (y < r0 || y >= r1) {
+            std::fill_n(ox, w, int16_t{0});
+            std::fill_n(oy, w, int16_t{0});
+            continue;
+        }
+        std::fill_n(ox, c0, int16_t{0});
+        std::fill_n(oy, c0, int16_t{0});
+        std::fill_n(ox + c1, w - c1, int16_t{0});
+        std::fill_n(oy + c1, w - c1, int16_t{0});
+    }
+}
+
+float LkTracker::windowResidual(GrayView base, double qx, double qy) {
+    const int w = params_.windowSize, h = params_.windowSize, wp = wp_;
+    const double half = (w - 1) * 0.5;
+    const std::ptrdiff_t patchStride = tw_ + 1;
+    const BilinearTap t = bilinearTap(qx - half, qy - half);
+    if (t.x >= 0 && t.y >= 0 && t.x + wp < base.width() && t.y + h < base.height()) {
+        sampleGrid(base.row(t.y) + t.x, base.stride(), t, wp, h, jval_.data(), wp);
+    } else {
+        copyClamped(base, t.x, t.y, wp + 1, h + 1, patch_.data(), patchStride);
+        sampleGrid(patch_.data(), patchStride, t, wp, h, jval_.data(), wp);
+    }
+    return static_cast<float>(
+        static_cast<double>(absoluteResidual(jval_.data(), ival_.data(), w, wp, h)) /
+        (kIntensityScale * w * h));
+}
+
 LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int topLevel, Vec2f p,
                                Vec2f& q, bool guess, float* residual) {
-    const int w = params_.windowSize, h = params_.windowSize, wp = wp_, tw = tw_, ts = ts_;
+    const int w = params_.windowSize, h = params_.windowSize, wp = wp_;
     const double half = (w - 1) * 0.5;
-    const double eps = params_.epsilon;
-    const int64_t epsQ = static_cast<int64_t>(eps * 65536.0);
+    const int64_t epsQ = static_cast<int64_t>(params_.epsilon * kStepScale);
     const int64_t eps2 = epsQ * epsQ;
-    const double minEigScale = 1.0 / (2.0 * w * h * 1024.0);  // eigen of G -> (grey/px)^2 per pixel
-    const std::ptrdiff_t patchStride = tw + 1;
-    const MismatchFn mismatch = kMismatch[static_cast<size_t>(wp / 8 - 1)];
     const HessianFn hessian = kHessian[static_cast<size_t>(wp / 8 - 1)];
-    const PrepareFn prepare = kPrepare[static_cast<size_t>(wp / 8 - 1)];
-    const SampleFn sampleTemplate = kSample[static_cast<size_t>(ts / 8 - 1)];
+    const Window win{w,
+                     h,
+                     wp,
+                     ival_.data(),
+                     gx_.data(),
+                     gy_.data(),
+                     patch_.data(),
+                     tw_ + 1,
+                     kMismatch[static_cast<size_t>(wp / 8 - 1)]};
 
     const double top = std::ldexp(1.0, -topLevel);
     double qx = guess ? q.x() * top : p.x() * top;
@@ -352,7 +490,6 @@ LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int top
         }
         const double scale = std::ldexp(1.0, -level);
         const GrayView img = prev.level(level);
-        const GrayView nxt = next.level(level);
         const int cols = img.width(), rows = img.height();
 
         // Template with its 1-pixel ring, top-left at p - half - 1.
@@ -361,82 +498,19 @@ LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int top
             if (level == 0) return finish(LkStatus::OutOfImage);
             continue;
         }
-        const bool inside = tt.x >= 0 && tt.y >= 0 && tt.x + ts < cols && tt.y + h + 2 < rows;
-        if (inside) {
-            sampleTemplate(img.row(tt.y) + tt.x, img.stride(), tt, h + 2, tmpl_.data(), tw);
-        } else {
-            copyClamped(img, tt.x, tt.y, ts + 1, h + 3, patch_.data(), patchStride);
-            sampleTemplate(patch_.data(), patchStride, tt, h + 2, tmpl_.data(), tw);
-        }
-        prepare(tmpl_.data(), tw, w, h, ival_.data(), gx_.data(), gy_.data());
-        if (!inside) {
-            // Window pixels outside the previous frame take no part (zero gradient), as in
-            // OpenCV, instead of matching the replicated border.
-            const int c0 = std::clamp(-(tt.x + 1), 0, w), c1 = std::clamp(cols - (tt.x + 1), c0, w);
-            const int r0 = std::clamp(-(tt.y + 1), 0, h), r1 = std::clamp(rows - (tt.y + 1), r0, h);
-            for (int y = 0; y < h; ++y) {
-                int16_t* ox = gx_.data() + y * wp;
-                int16_t* oy = gy_.data() + y * wp;
-                if (y < r0 || y >= r1) {
-                    std::fill_n(ox, w, int16_t{0});
-                    std::fill_n(oy, w, int16_t{0});
-                    continue;
-                }
-                std::fill_n(ox, c0, int16_t{0});
-                std::fill_n(oy, c0, int16_t{0});
-                std::fill_n(ox + c1, w - c1, int16_t{0});
-                std::fill_n(oy + c1, w - c1, int16_t{0});
-            }
-        }
+        sampleWindow(img, tt);
         const Hessian g = hessian(gx_.data(), gy_.data(), h);
-        const i128 det = static_cast<i128>(g.a11) * g.a22 - static_cast<i128>(g.a12) * g.a12;
-        const i128 diff = g.a11 - g.a22;
-        const i128 disc = diff * diff + 4 * static_cast<i128>(g.a12) * g.a12;
-        const double minEig =
-            (static_cast<double>(g.a11 + g.a22) - std::sqrt(static_cast<double>(disc))) *
-            minEigScale;
-        if (det <= 0 || minEig < params_.minEigen) {
+        const double minEig = minEigenPerPixel(g, w, h);
+        if (minEig < 0 || minEig < params_.minEigen) {
             if (level == 0) return finish(LkStatus::Untextured);
             continue;
         }
-        const double invDet = 1.0 / static_cast<double>(det);
 
         double ox = qx - half, oy = qy - half;  // window top-left in the next frame
-        double pdx = 0, pdy = 0;
-        for (int it = 0; it < params_.maxIterations; ++it) {
-            if (!sane(ox, oy)) return finish(LkStatus::OutOfImage);  // q: this level's start
-            const BilinearTap t = bilinearTap(ox, oy);
-            if (t.x < -w || t.y < -h || t.x >= cols || t.y >= rows) {
-                if (level == 0) return finish(LkStatus::OutOfImage);
-                break;
-            }
-            int64_t b1, b2;
-            if (t.x >= 0 && t.y >= 0 && t.x + wp < cols && t.y + h < rows) {
-                mismatch(nxt.row(t.y) + t.x, nxt.stride(), t, ival_.data(), gx_.data(), gy_.data(),
-                         h, b1, b2);
-            } else {
-                copyClamped(nxt, t.x, t.y, wp + 1, h + 1, patch_.data(), patchStride);
-                mismatch(patch_.data(), patchStride, t, ival_.data(), gx_.data(), gy_.data(), h, b1,
-                         b2);
-            }
-            // Exact integer numerators, one rounding each: identical on every target.
-            const double dx =
-                static_cast<double>(static_cast<i128>(g.a12) * b2 - static_cast<i128>(g.a22) * b1) *
-                invDet;
-            const double dy =
-                static_cast<double>(static_cast<i128>(g.a12) * b1 - static_cast<i128>(g.a11) * b2) *
-                invDet;
-            ox += dx;
-            oy += dy;
-            if (shortStep(dx, dy, eps2)) break;
-            if (it > 0 && std::abs(dx + pdx) < 0.01 && std::abs(dy + pdy) < 0.01) {
-                ox -= dx * 0.5;  // oscillating between two positions: take the middle
-                oy -= dy * 0.5;
-                break;
-            }
-            pdx = dx;
-            pdy = dy;
-        }
+        const Iteration it =
+            gaussNewton(next.level(level), win, g, params_.maxIterations, eps2, ox, oy);
+        if (it == Iteration::NotANumber) return finish(LkStatus::OutOfImage);  // q: level's start
+        if (it == Iteration::LeftImage && level == 0) return finish(LkStatus::OutOfImage);
         qx = ox + half;
         qy = oy + half;
     }
@@ -449,16 +523,7 @@ LkStatus LkTracker::trackPoint(const Pyramid& prev, const Pyramid& next, int top
         return LkStatus::OutOfImage;
 
     if (residual || params_.maxResidual > 0.f) {
-        const BilinearTap t = bilinearTap(qx - half, qy - half);
-        if (t.x >= 0 && t.y >= 0 && t.x + wp < base.width() && t.y + h < base.height()) {
-            sampleGrid(base.row(t.y) + t.x, base.stride(), t, wp, h, jval_.data(), wp);
-        } else {
-            copyClamped(base, t.x, t.y, wp + 1, h + 1, patch_.data(), patchStride);
-            sampleGrid(patch_.data(), patchStride, t, wp, h, jval_.data(), wp);
-        }
-        const float r = static_cast<float>(
-            static_cast<double>(absoluteResidual(jval_.data(), ival_.data(), w, wp, h)) /
-            (32.0 * w * h));
+        const float r = windowResidual(base, qx, qy);
         if (residual) *residual = r;
         if (params_.maxResidual > 0.f && r > params_.maxResidual) return LkStatus::LargeResidual;
     }
@@ -489,7 +554,7 @@ Status LkTracker::track(const Pyramid& prev, const Pyramid& next, std::span<cons
         }
         // The residual of the forward pass is kept; the backward pass only decides status.
         const double thr = params_.fbThreshold;
-        const int64_t thrQ = static_cast<int64_t>(thr * 65536.0);
+        const int64_t thrQ = static_cast<int64_t>(thr * kStepScale);
         for (size_t i = 0; i < n; ++i) {
             if (status[i] != LkStatus::Ok) continue;
             const LkStatus s = trackPoint(next, prev, top, nextPts[i], back_[i], false, nullptr);

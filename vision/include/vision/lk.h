@@ -102,6 +102,13 @@ private:
     LkStatus trackPoint(const Pyramid& prev, const Pyramid& next, int topLevel, Vec2f p, Vec2f& q,
                         bool guess, float* residual);
 
+    // trackPoint's steps (lk.cpp): the template window at tt (its top-left with the 1-pixel
+    // ring) sampled from one level of the previous frame into ival_ / gx_ / gy_, pixels
+    // outside the frame with zero gradient; and the mean absolute residual of the window
+    // at (qx, qy) in the next frame's level 0.
+    void sampleWindow(GrayView img, const BilinearTap& tt);
+    float windowResidual(GrayView base, double qx, double qy);
+
     // Affine refinement at level 0 around the converged window centre (cx, cy), in
     // lk_affine.cpp; uses the level-0 template in ival_ / gx_ / gy_. False (centre unchanged)
     // if it does not converge to a plausible warp.
