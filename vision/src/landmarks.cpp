@@ -578,13 +578,26 @@ Status validate(const LandmarkTrainParams& params) {
     return {};
 }
 
-Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images,
-                                        const LandmarkTrainParams& p) {
-    if (Status st = validate(p); !st) return fail(st.error());
+namespace {
 
-    // Grey images and the faces with 68 points.
-    std::vector<GrayImage> greys;
-    std::vector<TrainFace> faces;
+// The landmarks' bounding box in image pixels.
+struct PointBox {
+    float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+};
+PointBox pointBox(const TrainFace& f) {
+    PointBox b;
+    for (int n = 0; n < kPoints; ++n) {
+        b.x0 = std::min(b.x0, f.points[2 * n]);
+        b.x1 = std::max(b.x1, f.points[2 * n]);
+        b.y0 = std::min(b.y0, f.points[2 * n + 1]);
+        b.y1 = std::max(b.y1, f.points[2 * n + 1]);
+    }
+    return b;
+}
+
+// Grey images and the faces with 68 points.
+Status loadFaces(const std::vector<LabelledImage>& images, std::vector<GrayImage>& greys,
+                 std::vector<TrainFace>& faces) {
     for (const LabelledImage& li : images) {
         bool any = false;
         for (const LabelledFace& f : li.faces) any = any || f.points.size() == kPoints;
@@ -603,185 +616,240 @@ Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images
             faces.push_back(t);
         }
     }
-    if (faces.size() < 2)
-        return fail("train-landmarks: need at least 2 faces with 68 points, got " +
-                    std::to_string(faces.size()));
+    return {};
+}
 
-    LandmarkDetector m;
-    m.canonical_ = p.canonical;
-    m.margin_ = p.margin;
-    m.cells_ = p.cells;
-    m.bins_ = p.bins;
-    m.weightBits_ = p.weightBits;
-    m.passes_ = p.passes;
-    const int copies = p.mirror ? 2 : 1;
-    const int samples = static_cast<int>(faces.size()) * copies * p.perturbations;
-    const int d = m.descriptorSize();
-    const int c = m.cropSize();
-    const float S = static_cast<float>(p.canonical), M = static_cast<float>(p.margin);
-
-    // Mean shape: every face (and mirror) in its own landmark box.
-    m.mean_.assign(kCoords, 0.0f);
+// Mean shape: every face (and mirror) in its own landmark box.
+std::vector<float> meanShape(const std::vector<TrainFace>& faces, int copies) {
+    std::vector<float> mean(kCoords, 0.0f);
     for (const TrainFace& f : faces) {
-        float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
-        for (int n = 0; n < kPoints; ++n) {
-            x0 = std::min(x0, f.points[2 * n]);
-            x1 = std::max(x1, f.points[2 * n]);
-            y0 = std::min(y0, f.points[2 * n + 1]);
-            y1 = std::max(y1, f.points[2 * n + 1]);
-        }
-        const float w = std::max(1.0f, x1 - x0), h = std::max(1.0f, y1 - y0);
+        const PointBox b = pointBox(f);
+        const float w = std::max(1.0f, b.x1 - b.x0), h = std::max(1.0f, b.y1 - b.y0);
         for (int copy = 0; copy < copies; ++copy)
             for (int n = 0; n < kPoints; ++n) {
                 const int dst = copy ? kIbug68Mirror[n] : n;
-                float u = (f.points[2 * n] - x0) / w;
+                float u = (f.points[2 * n] - b.x0) / w;
                 if (copy) u = 1 - u;
-                m.mean_[2 * dst] += u;
-                m.mean_[2 * dst + 1] += (f.points[2 * n + 1] - y0) / h;
+                mean[2 * dst] += u;
+                mean[2 * dst + 1] += (f.points[2 * n + 1] - b.y0) / h;
             }
     }
-    for (float& v : m.mean_) v /= static_cast<float>(faces.size() * copies);
-    m.allocateScratch();
+    for (float& v : mean) v /= static_cast<float>(faces.size() * copies);
+    return mean;
+}
 
-    // Samples: a perturbed crop frame each, the crop pixels and the true shape in it.
-    Rng rng(p.seed);
-    std::vector<uint8_t> crops(static_cast<size_t>(samples) * c * c);
-    Eigen::MatrixXf truth(samples, kCoords), current(samples, kCoords);
-    int si = 0;
-    for (const TrainFace& f : faces) {
-        float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
-        for (int n = 0; n < kPoints; ++n) {
-            x0 = std::min(x0, f.points[2 * n]);
-            x1 = std::max(x1, f.points[2 * n]);
-            y0 = std::min(y0, f.points[2 * n + 1]);
-            y1 = std::max(y1, f.points[2 * n + 1]);
-        }
-        // The box a detector would give, as fit() reads an integer box (left edge x - 0.5).
-        const float bw = std::max(8.0f, x1 - x0), bh = std::max(8.0f, y1 - y0);
-        const Eigen::Vector2f centre(x0 - 0.5f + 0.5f * bw, y0 - 0.5f + 0.5f * bh);
-        for (int copy = 0; copy < copies; ++copy)
-            for (int k = 0; k < p.perturbations; ++k, ++si) {
-                const float s = 1 + p.scale * rng.symmetric();
-                const float asp = 1 + p.aspect * rng.symmetric();
-                const float dx = p.shift * rng.symmetric(), dy = p.shift * rng.symmetric();
-                const float th = p.rotateDeg * std::numbers::pi_v<float> / 180.0f * rng.symmetric();
-                const float w = bw * s * asp, h = bh * s / asp;
-                Eigen::Matrix2f rot;
-                rot << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
-                LandmarkDetector::Frame fr;
-                fr.a = rot * Eigen::Vector2f(copy ? -w / S : w / S, h / S).asDiagonal();
-                const Eigen::Vector2f cc = centre + Eigen::Vector2f(dx * bw, dy * bh);
-                fr.t = cc - fr.a * Eigen::Vector2f(M + 0.5f * S, M + 0.5f * S);
-                if (!m.prepareCrop(greys[f.image].view(), fr))
-                    return fail("train-landmarks: a face box lies outside its image");
-                std::copy(m.crop_.begin(), m.crop_.end(),
-                          crops.begin() + static_cast<std::ptrdiff_t>(si) * c * c);
-                const Eigen::Matrix2f ainv = fr.a.inverse();
-                for (int n = 0; n < kPoints; ++n) {
-                    const Eigen::Vector2f q =
-                        ainv * (Eigen::Vector2f(f.points[2 * n], f.points[2 * n + 1]) - fr.t);
-                    const int dst = copy ? kIbug68Mirror[n] : n;
-                    truth(si, 2 * dst) = (q.x() - M) / S;
-                    truth(si, 2 * dst + 1) = (q.y() - M) / S;
+using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// One stage's regression of the shape updates Y (samples x 136) on the descriptors X
+// (samples x d): the updates' principal directions (uncentred: the mean update matters too)
+// and a ridge regression of the update along each on the centred descriptors, the bias
+// absorbing the means. Writes the stage's modes, basis, weights and bias.
+template <class Stage>
+Status regressStage(const RowMatrixXf& X, const Eigen::MatrixXd& Y, const LandmarkTrainParams& p,
+                    Stage& st) {
+    const int samples = static_cast<int>(X.rows()), d = static_cast<int>(X.cols());
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> pca(Y.transpose() * Y);
+    if (pca.info() != Eigen::Success) return fail("train-landmarks: PCA of the targets failed");
+    st.modes = p.modes;
+    Eigen::MatrixXd B(st.modes, kCoords);
+    for (int j = 0; j < st.modes; ++j)
+        B.row(j) = pca.eigenvectors().col(kCoords - 1 - j).transpose();
+    const Eigen::MatrixXd Ym = Y * B.transpose();  // samples x modes
+    const Eigen::RowVectorXd mx = X.cast<double>().colwise().mean();
+    const Eigen::RowVectorXd my = Ym.colwise().mean();
+    Eigen::MatrixXf Xc = X;  // column-major for the products
+    Xc.rowwise() -= mx.cast<float>();
+    const Eigen::MatrixXd Yc = Ym.rowwise() - my;
+    const double lambda = static_cast<double>(p.ridge) * samples;
+    Eigen::MatrixXd Wd;
+    if (samples < d) {  // dual: W = Xc^T (Xc Xc^T + lambda I)^-1 Yc
+        Eigen::MatrixXd K = (Xc * Xc.transpose()).cast<double>();
+        K.diagonal().array() += lambda;
+        const Eigen::LLT<Eigen::MatrixXd> llt(K);
+        if (llt.info() != Eigen::Success) return fail("train-landmarks: ridge system is singular");
+        const Eigen::MatrixXf A = llt.solve(Yc).cast<float>();
+        Wd = (Xc.transpose() * A).cast<double>();
+    } else {
+        Eigen::MatrixXd K = (Xc.transpose() * Xc).cast<double>();
+        K.diagonal().array() += lambda;
+        const Eigen::LLT<Eigen::MatrixXd> llt(K);
+        if (llt.info() != Eigen::Success) return fail("train-landmarks: ridge system is singular");
+        Wd = llt.solve((Xc.transpose() * Yc.cast<float>()).cast<double>());
+    }
+    const Eigen::RowVectorXd bias = my - mx * Wd;
+    st.weights.resize(static_cast<size_t>(d) * st.modes);
+    for (int i = 0; i < d; ++i)
+        for (int j = 0; j < st.modes; ++j)
+            st.weights[static_cast<size_t>(i) * st.modes + j] = static_cast<float>(Wd(i, j));
+    st.bias.resize(st.modes);
+    for (int j = 0; j < st.modes; ++j) st.bias[j] = static_cast<float>(bias[j]);
+    st.basis.resize(static_cast<size_t>(st.modes) * kCoords);
+    for (int j = 0; j < st.modes; ++j)
+        for (int k = 0; k < kCoords; ++k)
+            st.basis[static_cast<size_t>(j) * kCoords + k] = static_cast<float>(B(j, k));
+    return {};
+}
+
+}  // namespace
+
+// trainLandmarks' steps that need the detector's internals (its crop frames and stages).
+class LandmarkTrainer {
+public:
+    // The training samples: a perturbed crop frame each (a detector's box, see
+    // LandmarkTrainParams), its crop pixels (crops, c x c each) and the true shape in it
+    // (truth); current starts at the mean shape.
+    static Status makeSamples(LandmarkDetector& m, const LandmarkTrainParams& p,
+                              const std::vector<GrayImage>& greys,
+                              const std::vector<TrainFace>& faces, std::vector<uint8_t>& crops,
+                              Eigen::MatrixXf& truth, Eigen::MatrixXf& current) {
+        const int copies = p.mirror ? 2 : 1;
+        const int c = m.cropSize();
+        const float S = static_cast<float>(p.canonical), M = static_cast<float>(p.margin);
+        Rng rng(p.seed);
+        int si = 0;
+        for (const TrainFace& f : faces) {
+            const PointBox b = pointBox(f);
+            // The box a detector would give, as fit() reads an integer box (left edge x - 0.5).
+            const float bw = std::max(kMinBoxPx, b.x1 - b.x0),
+                        bh = std::max(kMinBoxPx, b.y1 - b.y0);
+            const Eigen::Vector2f centre(b.x0 - 0.5f + 0.5f * bw, b.y0 - 0.5f + 0.5f * bh);
+            for (int copy = 0; copy < copies; ++copy)
+                for (int k = 0; k < p.perturbations; ++k, ++si) {
+                    const float s = 1 + p.scale * rng.symmetric();
+                    const float asp = 1 + p.aspect * rng.symmetric();
+                    const float dx = p.shift * rng.symmetric(), dy = p.shift * rng.symmetric();
+                    const float th =
+                        p.rotateDeg * std::numbers::pi_v<float> / 180.0f * rng.symmetric();
+                    const float w = bw * s * asp, h = bh * s / asp;
+                    Eigen::Matrix2f rot;
+                    rot << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
+                    LandmarkDetector::Frame fr;
+                    fr.a = rot * Eigen::Vector2f(copy ? -w / S : w / S, h / S).asDiagonal();
+                    const Eigen::Vector2f cc = centre + Eigen::Vector2f(dx * bw, dy * bh);
+                    fr.t = cc - fr.a * Eigen::Vector2f(M + 0.5f * S, M + 0.5f * S);
+                    if (!m.prepareCrop(greys[f.image].view(), fr))
+                        return fail("train-landmarks: a face box lies outside its image");
+                    std::copy(m.crop_.begin(), m.crop_.end(),
+                              crops.begin() + static_cast<std::ptrdiff_t>(si) * c * c);
+                    const Eigen::Matrix2f ainv = fr.a.inverse();
+                    for (int n = 0; n < kPoints; ++n) {
+                        const Eigen::Vector2f q =
+                            ainv * (Eigen::Vector2f(f.points[2 * n], f.points[2 * n + 1]) - fr.t);
+                        const int dst = copy ? kIbug68Mirror[n] : n;
+                        truth(si, 2 * dst) = (q.x() - M) / S;
+                        truth(si, 2 * dst + 1) = (q.y() - M) / S;
+                    }
+                    for (int i = 0; i < kCoords; ++i) current(si, i) = m.mean_[i];
                 }
-                for (int i = 0; i < kCoords; ++i) current(si, i) = m.mean_[i];
-            }
+        }
+        return {};
     }
 
-    // The crop_ -> integral_ part of prepareCrop for a stored crop: resample an identity
-    // frame of the stored crop itself (exact: k = 1, integer sample positions).
-    auto loadCrop = [&](int i) {
-        const GrayView view(crops.data() + static_cast<size_t>(i) * c * c, c, c, c);
-        LandmarkDetector::Frame id;
-        (void)m.prepareCrop(view, id);
-    };
-
-    auto meanError = [&]() {  // mean point error in box units
-        double e = 0;
-        for (int i = 0; i < samples; ++i)
-            for (int n = 0; n < kPoints; ++n)
-                e += std::hypot(truth(i, 2 * n) - current(i, 2 * n),
-                                truth(i, 2 * n + 1) - current(i, 2 * n + 1));
-        return e / (static_cast<double>(samples) * kPoints);
-    };
-    if (p.verbose)
-        std::printf("train-landmarks: %zu faces, %d samples, descriptor %d; start error %.4f box\n",
-                    faces.size(), samples, d, meanError());
-
-    Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> X(samples, d);
-    std::vector<float> row(kCoords);
-    for (int s = 0; s < p.stages; ++s) {
-        LandmarkDetector::Stage st;
-        st.cell = p.stages == 1 ? p.cellFirst
-                                : p.cellFirst + (p.cellLast - p.cellFirst) * static_cast<float>(s) /
-                                                    static_cast<float>(p.stages - 1);
-        for (int i = 0; i < samples; ++i) {
-            loadCrop(i);
+    // The descriptors (rows of X) of every sample's current shape, with cells `cell` px wide.
+    static void describeSamples(LandmarkDetector& m, const std::vector<uint8_t>& crops,
+                                const Eigen::MatrixXf& current, float cell, RowMatrixXf& X) {
+        const int c = m.cropSize(), d = m.descriptorSize();
+        std::vector<float> row(kCoords);
+        for (int i = 0; i < static_cast<int>(X.rows()); ++i) {
+            // The crop_ -> integral_ part of prepareCrop for a stored crop: resample an
+            // identity frame of the stored crop itself (exact: k = 1, integer sample positions).
+            const GrayView view(crops.data() + static_cast<size_t>(i) * c * c, c, c, c);
+            LandmarkDetector::Frame id;
+            (void)m.prepareCrop(view, id);
             for (int k = 0; k < kCoords; ++k) row[k] = current(i, k);
-            m.describe(row, st.cell, m.descriptor_);
+            m.describe(row, cell, m.descriptor_);
             X.row(i) = Eigen::Map<const Eigen::RowVectorXf>(m.descriptor_.data(), d);
         }
-        // Targets and their principal directions (uncentred: the mean update matters too).
-        const Eigen::MatrixXd Y = (truth - current).cast<double>();
-        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> pca(Y.transpose() * Y);
-        if (pca.info() != Eigen::Success) return fail("train-landmarks: PCA of the targets failed");
-        st.modes = p.modes;
-        Eigen::MatrixXd B(st.modes, kCoords);
-        for (int j = 0; j < st.modes; ++j)
-            B.row(j) = pca.eigenvectors().col(kCoords - 1 - j).transpose();
-        const Eigen::MatrixXd Ym = Y * B.transpose();  // samples x modes
-        // Ridge regression on centred descriptors; the bias absorbs the means.
-        const Eigen::RowVectorXd mx = X.cast<double>().colwise().mean();
-        const Eigen::RowVectorXd my = Ym.colwise().mean();
-        Eigen::MatrixXf Xc = X;  // column-major for the products
-        Xc.rowwise() -= mx.cast<float>();
-        const Eigen::MatrixXd Yc = Ym.rowwise() - my;
-        const double lambda = static_cast<double>(p.ridge) * samples;
-        Eigen::MatrixXd Wd;
-        if (samples < d) {  // dual: W = Xc^T (Xc Xc^T + lambda I)^-1 Yc
-            Eigen::MatrixXd K = (Xc * Xc.transpose()).cast<double>();
-            K.diagonal().array() += lambda;
-            const Eigen::LLT<Eigen::MatrixXd> llt(K);
-            if (llt.info() != Eigen::Success)
-                return fail("train-landmarks: ridge system is singular");
-            const Eigen::MatrixXf A = llt.solve(Yc).cast<float>();
-            Wd = (Xc.transpose() * A).cast<double>();
-        } else {
-            Eigen::MatrixXd K = (Xc.transpose() * Xc).cast<double>();
-            K.diagonal().array() += lambda;
-            const Eigen::LLT<Eigen::MatrixXd> llt(K);
-            if (llt.info() != Eigen::Success)
-                return fail("train-landmarks: ridge system is singular");
-            Wd = llt.solve((Xc.transpose() * Yc.cast<float>()).cast<double>());
-        }
-        const Eigen::RowVectorXd bias = my - mx * Wd;
-        st.weights.resize(static_cast<size_t>(d) * st.modes);
-        for (int i = 0; i < d; ++i)
-            for (int j = 0; j < st.modes; ++j)
-                st.weights[static_cast<size_t>(i) * st.modes + j] = static_cast<float>(Wd(i, j));
-        st.bias.resize(st.modes);
-        for (int j = 0; j < st.modes; ++j) st.bias[j] = static_cast<float>(bias[j]);
-        st.basis.resize(static_cast<size_t>(st.modes) * kCoords);
-        for (int j = 0; j < st.modes; ++j)
-            for (int k = 0; k < kCoords; ++k)
-                st.basis[static_cast<size_t>(j) * kCoords + k] = static_cast<float>(B(j, k));
+    }
+
+    // Adds a stage, quantised as the file stores it, and moves the training shapes with it.
+    static Status addStage(LandmarkDetector& m, LandmarkDetector::Stage st, const RowMatrixXf& X,
+                           Eigen::MatrixXf& current) {
+        const int d = m.descriptorSize();
         m.stages_.push_back(std::move(st));
-        // Quantise as the file stores it, then move the training shapes with that stage.
         auto reloaded = LandmarkDetector::fromBytes(m.toBytes(), "train-landmarks");
         if (!reloaded) return fail(reloaded.error());
         m.stages_.back() = reloaded->stages_.back();
         m.allocateScratch();
-        for (int i = 0; i < samples; ++i) {
+        std::vector<float> row(kCoords);
+        for (int i = 0; i < static_cast<int>(X.rows()); ++i) {
             for (int k = 0; k < kCoords; ++k) row[k] = current(i, k);
             m.applyStage(m.stages_.back(),
                          std::span<const float>(X.data() + static_cast<size_t>(i) * d, d), row);
             for (int k = 0; k < kCoords; ++k) current(i, k) = row[k];
         }
-        if (p.verbose)
-            std::printf("train-landmarks: stage %d (cell %.1f px): error %.4f box\n", s,
-                        m.stages_.back().cell, meanError());
+        return {};
     }
-    return m;
+
+    static Result<LandmarkDetector> train(const std::vector<LabelledImage>& images,
+                                          const LandmarkTrainParams& p) {
+        if (Status st = validate(p); !st) return fail(st.error());
+        std::vector<GrayImage> greys;
+        std::vector<TrainFace> faces;
+        if (Status st = loadFaces(images, greys, faces); !st) return fail(st.error());
+        if (faces.size() < 2)
+            return fail("train-landmarks: need at least 2 faces with 68 points, got " +
+                        std::to_string(faces.size()));
+
+        LandmarkDetector m;
+        m.canonical_ = p.canonical;
+        m.margin_ = p.margin;
+        m.cells_ = p.cells;
+        m.bins_ = p.bins;
+        m.weightBits_ = p.weightBits;
+        m.passes_ = p.passes;
+        const int copies = p.mirror ? 2 : 1;
+        const int samples = static_cast<int>(faces.size()) * copies * p.perturbations;
+        const int d = m.descriptorSize();
+        const int c = m.cropSize();
+        m.mean_ = meanShape(faces, copies);
+        m.allocateScratch();
+
+        std::vector<uint8_t> crops(static_cast<size_t>(samples) * c * c);
+        Eigen::MatrixXf truth(samples, kCoords), current(samples, kCoords);
+        if (Status st = makeSamples(m, p, greys, faces, crops, truth, current); !st)
+            return fail(st.error());
+
+        auto meanError = [&]() {  // mean point error in box units
+            double e = 0;
+            for (int i = 0; i < samples; ++i)
+                for (int n = 0; n < kPoints; ++n)
+                    e += std::hypot(truth(i, 2 * n) - current(i, 2 * n),
+                                    truth(i, 2 * n + 1) - current(i, 2 * n + 1));
+            return e / (static_cast<double>(samples) * kPoints);
+        };
+        if (p.verbose)
+            std::printf(
+                "train-landmarks: %zu faces, %d samples, descriptor %d; start error %.4f box\n",
+                faces.size(), samples, d, meanError());
+
+        RowMatrixXf X(samples, d);
+        for (int s = 0; s < p.stages; ++s) {
+            LandmarkDetector::Stage st;
+            // The cells shrink linearly from cellFirst at the first stage to cellLast at the last.
+            st.cell = p.stages == 1
+                          ? p.cellFirst
+                          : p.cellFirst + (p.cellLast - p.cellFirst) * static_cast<float>(s) /
+                                              static_cast<float>(p.stages - 1);
+            describeSamples(m, crops, current, st.cell, X);
+            if (Status r = regressStage(X, (truth - current).cast<double>(), p, st); !r)
+                return fail(r.error());
+            if (Status r = addStage(m, std::move(st), X, current); !r) return fail(r.error());
+            if (p.verbose)
+                std::printf("train-landmarks: stage %d (cell %.1f px): error %.4f box\n", s,
+                            m.stages_.back().cell, meanError());
+        }
+        return m;
+    }
+
+private:
+    // A face box is at least this wide and high, as the detector's smallest.
+    static constexpr float kMinBoxPx = 8.0f;
+};
+
+Result<LandmarkDetector> trainLandmarks(const std::vector<LabelledImage>& images,
+                                        const LandmarkTrainParams& p) {
+    return LandmarkTrainer::train(images, p);
 }
 
 }  // namespace am::vision
