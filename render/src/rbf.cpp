@@ -12,6 +12,9 @@ namespace am::render {
 
 namespace {
 
+// Control points nearer than this (mm) to each other are taken to coincide.
+constexpr double kMinSigmaMm = 1e-6;
+
 // Shortest-path distances over the mesh edges from `source` to every vertex (infinity where
 // unreachable).
 std::vector<double> edgeDistances(std::span<const Vec3f> pos,
@@ -35,6 +38,160 @@ std::vector<double> edgeDistances(std::span<const Vec3f> pos,
     return dist;
 }
 
+// Distances from each feature's control vertex: over the mesh edges (geodesic) or straight.
+class ControlDistance {
+public:
+    Status init(std::span<const Vec3f> rest, std::span<const uint32_t> triangles,
+                const FeatureMap& controls, bool geodesic) {
+        rest_ = rest;
+        controls_ = &controls;
+        geodesic_ = geodesic;
+        if (!geodesic) return {};
+        if (triangles.empty()) return fail("rbf: geodesic distances need the mesh triangles");
+        const int n = static_cast<int>(rest.size());
+        std::vector<std::vector<std::pair<int, double>>> adj(n);
+        for (auto [a, b] : uniqueEdges(triangles)) {
+            const double len = (rest[a] - rest[b]).norm();
+            adj[a].push_back({b, len});
+            adj[b].push_back({a, len});
+        }
+        for (int f = 0; f < kFeatureCount; ++f) geo_.push_back(edgeDistances(rest, adj, controls.vertex[f]));
+        return {};
+    }
+    // From feature f's control vertex to vertex v.
+    double operator()(int f, int v) const {
+        return geodesic_ ? geo_[f][v]
+                         : (rest_[v].cast<double>() - rest_[controls_->vertex[f]].cast<double>()).norm();
+    }
+
+private:
+    std::span<const Vec3f> rest_;
+    const FeatureMap* controls_ = nullptr;
+    bool geodesic_ = false;
+    std::vector<std::vector<double>> geo_;
+};
+
+using Members = std::array<std::vector<int>, kGroupCount>;
+using KernelInverses = std::array<Eigen::MatrixXd, kGroupCount>;
+
+// sigma_i: sigmaWeight times the farthest other control of i's region, or the nearest other
+// control when i is alone in its region.
+Status regionSigmas(const ControlDistance& dist, const FeatureMap& controls, const Members& members,
+                    double sigmaWeight, std::array<float, kFeatureCount>& sigma) {
+    for (int f = 0; f < kFeatureCount; ++f) {
+        const auto& m = members[kFeatureGroup[f]];
+        double far = 0, nearestOther = std::numeric_limits<double>::max();
+        for (int g : m)
+            if (g != f) far = std::max(far, dist(f, controls.vertex[g]));
+        for (int g = 0; g < kFeatureCount; ++g)
+            if (g != f) nearestOther = std::min(nearestOther, dist(f, controls.vertex[g]));
+        const double s = m.size() > 1 ? sigmaWeight * far : nearestOther;
+        if (!(s > kMinSigmaMm) || !std::isfinite(s)) return fail("rbf: control points of " + std::string(kFeatureNames[f]) +
+                                     " coincide or are not connected (sigma " + std::to_string(s) + ")");
+        sigma[f] = static_cast<float>(s);
+    }
+    return {};
+}
+
+// Per region: H^-1 (H_ji = h_i(||x_j - x_i||)).
+Status inverseKernels(const ControlDistance& dist, const FeatureMap& controls, const Members& members,
+                      const std::array<float, kFeatureCount>& sigma, KernelInverses& hInv) {
+    for (int r = 0; r < kGroupCount; ++r) {
+        const auto& m = members[r];
+        const int k = static_cast<int>(m.size());
+        Eigen::MatrixXd h(k, k);
+        for (int j = 0; j < k; ++j)
+            for (int i = 0; i < k; ++i) {
+                const double s = sigma[m[i]];
+                const double dji = dist(m[i], controls.vertex[m[j]]);
+                h(j, i) = std::exp(-dji * dji / (s * s));
+            }
+        Eigen::FullPivLU<Eigen::MatrixXd> lu(h);
+        if (!lu.isInvertible()) return fail("rbf: kernel matrix of region " + std::to_string(r) +
+                                            " is singular (raise or lower the sigma weight)");
+        hInv[r] = lu.inverse();
+    }
+    return {};
+}
+
+// Hard-region weights: W(x, f) = (k_r(x) H_r^-1)_f for the features f of x's region r.
+Status hardRegionWeights(int n, const ControlDistance& dist, const KMeansResult& regions,
+                         const Members& members, const std::array<float, kFeatureCount>& sigma,
+                         const KernelInverses& hInv, Eigen::MatrixXd& w) {
+    w = Eigen::MatrixXd::Zero(n, kFeatureCount);
+    for (int v = 0; v < n; ++v) {
+        const int r = regions.labels[v];
+        if (r < 0 || r >= kGroupCount) return fail("rbf: vertex " + std::to_string(v) + " has no region");
+        const auto& m = members[r];
+        const int k = static_cast<int>(m.size());
+        Eigen::RowVectorXd kr(k);
+        for (int i = 0; i < k; ++i) {
+            const double s = sigma[m[i]];
+            const double dr = dist(m[i], v);
+            kr(i) = std::isfinite(dr) ? std::exp(-dr * dr / (s * s)) : 0.0;
+        }
+        const Eigen::RowVectorXd wr = kr * hInv[r];
+        for (int i = 0; i < k; ++i) w(v, m[i]) = wr(i);
+    }
+    return {};
+}
+
+// The control vertices take exactly their own feature: k_r(x_i) H^-1 = e_i up to
+// rounding, which the returned residual records (a wrong kernel matrix would show here).
+// `fixed` marks them.
+double pinControls(const FeatureMap& controls, Eigen::MatrixXd& w, std::vector<bool>& fixed) {
+    double residual = 0;
+    for (int f = 0; f < kFeatureCount; ++f)
+        for (int g = 0; g < kFeatureCount; ++g)
+            residual = std::max(residual, std::abs(w(controls.vertex[f], g) - (f == g ? 1.0 : 0.0)));
+    for (int f = 0; f < kFeatureCount; ++f) {
+        w.row(controls.vertex[f]).setZero();
+        w(controls.vertex[f], f) = 1.0;
+        fixed[controls.vertex[f]] = true;
+    }
+    return residual;
+}
+
+// Blending across borders: the vertices within blendMm of a region border (by the
+// Voronoi margin ||x - c_r|| - min_k ||x - c_k|| to the second-nearest centroid) are
+// replaced by the harmonic interpolation (umbrella operator over mesh edges) of the
+// weights around them, with the control vertices and every vertex outside the band held.
+void blendBorders(std::span<const Vec3f> rest, std::span<const uint32_t> triangles,
+                  const KMeansResult& regions, const std::vector<bool>& fixed, const RbfParams& params,
+                  Eigen::MatrixXd& w) {
+    const int n = static_cast<int>(rest.size());
+    std::vector<bool> band(n, false);
+    for (int v = 0; v < n; ++v) {
+        double first = std::numeric_limits<double>::max(), second = first;
+        for (int r = 0; r < kGroupCount; ++r) {
+            const double dr = (rest[v] - regions.centroids[r]).norm();
+            if (dr < first) {
+                second = first;
+                first = dr;
+            } else if (dr < second) {
+                second = dr;
+            }
+        }
+        band[v] = !fixed[v] && second - first < params.blendMm;
+    }
+    std::vector<std::vector<int>> nbr(n);
+    for (auto [a, b] : uniqueEdges(triangles)) {
+        nbr[a].push_back(b);
+        nbr[b].push_back(a);
+    }
+    Eigen::MatrixXd next = w;
+    for (int it = 0; it < params.blendIterations; ++it) {
+        for (int v = 0; v < n; ++v) {
+            if (!band[v] || nbr[v].empty()) continue;
+            Eigen::RowVectorXd sum = Eigen::RowVectorXd::Zero(kFeatureCount);
+            for (int u : nbr[v]) sum += w.row(u);
+            next.row(v) = sum / static_cast<double>(nbr[v].size());
+        }
+        w.swap(next);
+        next = w;
+    }
+}
+
 }  // namespace
 
 Result<RbfDeformer> RbfDeformer::build(std::span<const Vec3f> rest, std::span<const uint32_t> triangles,
@@ -54,123 +211,22 @@ Result<RbfDeformer> RbfDeformer::build(std::span<const Vec3f> rest, std::span<co
     RbfDeformer d;
     d.rest_.assign(rest.begin(), rest.end());
     d.labels_ = regions.labels;
-    auto x = [&](int f) { return rest[controls.vertex[f]].cast<double>(); };
-    // dist(f, v): from feature f's control vertex to vertex v.
-    std::vector<std::vector<double>> geo;
-    if (params.geodesic) {
-        if (triangles.empty()) return fail("rbf: geodesic distances need the mesh triangles");
-        std::vector<std::vector<std::pair<int, double>>> adj(n);
-        for (auto [a, b] : uniqueEdges(triangles)) {
-            const double len = (rest[a] - rest[b]).norm();
-            adj[a].push_back({b, len});
-            adj[b].push_back({a, len});
-        }
-        for (int f = 0; f < kFeatureCount; ++f) geo.push_back(edgeDistances(rest, adj, controls.vertex[f]));
-    }
-    auto dist = [&](int f, int v) {
-        return params.geodesic ? geo[f][v] : (rest[v].cast<double>() - x(f)).norm();
-    };
+    ControlDistance dist;
+    if (Status st = dist.init(rest, triangles, controls, params.geodesic); !st) return fail(st.error());
 
-    // Region members and sigma_i.
-    std::array<std::vector<int>, kGroupCount> members;
+    Members members;
     for (int f = 0; f < kFeatureCount; ++f) members[kFeatureGroup[f]].push_back(f);
-    for (int f = 0; f < kFeatureCount; ++f) {
-        const auto& m = members[kFeatureGroup[f]];
-        double far = 0, nearestOther = std::numeric_limits<double>::max();
-        for (int g : m)
-            if (g != f) far = std::max(far, dist(f, controls.vertex[g]));
-        for (int g = 0; g < kFeatureCount; ++g)
-            if (g != f) nearestOther = std::min(nearestOther, dist(f, controls.vertex[g]));
-        const double s = m.size() > 1 ? params.sigmaWeight * far : nearestOther;
-        if (!(s > 1e-6) || !std::isfinite(s)) return fail("rbf: control points of " + std::string(kFeatureNames[f]) +
-                                     " coincide or are not connected (sigma " + std::to_string(s) + ")");
-        d.sigma_[f] = static_cast<float>(s);
-    }
-
-    // Per region: H^-1 (H_ji = h_i(||x_j - x_i||)).
-    std::array<Eigen::MatrixXd, kGroupCount> hInv;
-    for (int r = 0; r < kGroupCount; ++r) {
-        const auto& m = members[r];
-        const int k = static_cast<int>(m.size());
-        Eigen::MatrixXd h(k, k);
-        for (int j = 0; j < k; ++j)
-            for (int i = 0; i < k; ++i) {
-                const double s = d.sigma_[m[i]];
-                const double dji = dist(m[i], controls.vertex[m[j]]);
-                h(j, i) = std::exp(-dji * dji / (s * s));
-            }
-        Eigen::FullPivLU<Eigen::MatrixXd> lu(h);
-        if (!lu.isInvertible()) return fail("rbf: kernel matrix of region " + std::to_string(r) +
-                                            " is singular (raise or lower the sigma weight)");
-        hInv[r] = lu.inverse();
-    }
-
-    // Hard-region weights: W(x, f) = (k_r(x) H_r^-1)_f for the features f of x's region r.
-    Eigen::MatrixXd w = Eigen::MatrixXd::Zero(n, kFeatureCount);
-    for (int v = 0; v < n; ++v) {
-        const int r = regions.labels[v];
-        if (r < 0 || r >= kGroupCount) return fail("rbf: vertex " + std::to_string(v) + " has no region");
-        const auto& m = members[r];
-        const int k = static_cast<int>(m.size());
-        Eigen::RowVectorXd kr(k);
-        for (int i = 0; i < k; ++i) {
-            const double s = d.sigma_[m[i]];
-            const double dr = dist(m[i], v);
-            kr(i) = std::isfinite(dr) ? std::exp(-dr * dr / (s * s)) : 0.0;
-        }
-        const Eigen::RowVectorXd wr = kr * hInv[r];
-        for (int i = 0; i < k; ++i) w(v, m[i]) = wr(i);
-    }
-    // The control vertices take exactly their own feature: k_r(x_i) H^-1 = e_i up to
-    // rounding, which the residual records (a wrong kernel matrix would show here).
-    double residual = 0;
-    for (int f = 0; f < kFeatureCount; ++f)
-        for (int g = 0; g < kFeatureCount; ++g)
-            residual = std::max(residual, std::abs(w(controls.vertex[f], g) - (f == g ? 1.0 : 0.0)));
-    d.crossTalk_ = static_cast<float>(residual);
+    if (Status st = regionSigmas(dist, controls, members, params.sigmaWeight, d.sigma_); !st)
+        return fail(st.error());
+    KernelInverses hInv;
+    if (Status st = inverseKernels(dist, controls, members, d.sigma_, hInv); !st) return fail(st.error());
+    Eigen::MatrixXd w;
+    if (Status st = hardRegionWeights(n, dist, regions, members, d.sigma_, hInv, w); !st)
+        return fail(st.error());
     std::vector<bool> fixed(n, false);
-    for (int f = 0; f < kFeatureCount; ++f) {
-        w.row(controls.vertex[f]).setZero();
-        w(controls.vertex[f], f) = 1.0;
-        fixed[controls.vertex[f]] = true;
-    }
+    d.crossTalk_ = static_cast<float>(pinControls(controls, w, fixed));
+    if (params.blendMm > 0 && !triangles.empty()) blendBorders(rest, triangles, regions, fixed, params, w);
 
-    // Blending across borders: the vertices within blendMm of a region border (by the
-    // Voronoi margin ||x - c_r|| - min_k ||x - c_k|| to the second-nearest centroid) are
-    // replaced by the harmonic interpolation (umbrella operator over mesh edges) of the
-    // weights around them, with the control vertices and every vertex outside the band held.
-    if (params.blendMm > 0 && !triangles.empty()) {
-        std::vector<bool> band(n, false);
-        for (int v = 0; v < n; ++v) {
-            double first = std::numeric_limits<double>::max(), second = first;
-            for (int r = 0; r < kGroupCount; ++r) {
-                const double dr = (rest[v] - regions.centroids[r]).norm();
-                if (dr < first) {
-                    second = first;
-                    first = dr;
-                } else if (dr < second) {
-                    second = dr;
-                }
-            }
-            band[v] = !fixed[v] && second - first < params.blendMm;
-        }
-        std::vector<std::vector<int>> nbr(n);
-        for (auto [a, b] : uniqueEdges(triangles)) {
-            nbr[a].push_back(b);
-            nbr[b].push_back(a);
-        }
-        Eigen::MatrixXd next = w;
-        for (int it = 0; it < params.blendIterations; ++it) {
-            for (int v = 0; v < n; ++v) {
-                if (!band[v] || nbr[v].empty()) continue;
-                Eigen::RowVectorXd sum = Eigen::RowVectorXd::Zero(kFeatureCount);
-                for (int u : nbr[v]) sum += w.row(u);
-                next.row(v) = sum / static_cast<double>(nbr[v].size());
-            }
-            w.swap(next);
-            next = w;
-        }
-    }
     d.w_ = w.cast<float>();
     for (int v = 0; v < n; ++v)
         d.amplification_ = std::max(d.amplification_, d.w_.row(v).cwiseAbs().sum());
