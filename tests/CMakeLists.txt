@@ -24,12 +24,20 @@ function(am_test_module name)
   # not survive gtest_discover_tests): llvmpipe leaks 112 bytes in its shader JIT at the
   # first draw, so the ASan run checks them with leak detection off (ctest -L gl / -LE gl
   # match labels by regular expression).
-  if(name STREQUAL "render" OR name STREQUAL "integration")
+  if(name STREQUAL "integration")
     set(label "${name}-gl")
   else()
     set(label "${name}")
   endif()
-  if(name STREQUAL "app")
+  if(name STREQUAL "render")
+    # Per test: only these draw (the others load meshes, build the RBF and the synthetic
+    # head on the CPU, so they run with leak detection under ASan and need no GPU).
+    set(gl_tests "AvatarGolden.*:AvatarGl.*:AvatarDemo.RendersTheScriptHeadless:SyntheticCamera.*")
+    gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         TEST_FILTER "-${gl_tests}" PROPERTIES LABELS "render" TIMEOUT 600)
+    gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         TEST_FILTER "${gl_tests}" PROPERTIES LABELS "render-gl" TIMEOUT 600)
+  elseif(name STREQUAL "app")
     gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
                          TEST_FILTER "-MirrorProcess*" PROPERTIES LABELS "${label}" TIMEOUT 600)
     gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60

@@ -51,6 +51,36 @@ RgbImage faceCrop(const RgbImage& img) {
     return out;
 }
 
+// The whole picture (head shell, hair, neck, background) is held too, since the face crop
+// misses them: PSNR over every pixel at least kWholePsnrDb, and no 8 x 8 block differing by
+// more than kMaxBlockDiff grey levels on average (a small wrong part, such as an ear, drowns
+// in a whole-frame PSNR but not in its block). llvmpipe gives identical pictures; Mesa's
+// softpipe (no multisampling) gives at least 39.2 dB and at most 9.5 per block, at edges.
+// A skull 6 mm wider fails both (32.4 dB, a block of 45 at the temple; its face crop stays at
+// 44.7 dB), a background 10 grey levels redder fails the PSNR (35.1 dB).
+constexpr double kWholePsnrDb = 36.0;
+constexpr double kMaxBlockDiff = 16.0;
+constexpr int kBlock = 8;
+
+struct BlockDiff {
+    double meanAbs = 0;  // mean |difference| over the block's pixels and channels
+    int x = 0, y = 0;    // its top-left corner
+};
+
+// The block of the two pictures (same size) that differs most.
+BlockDiff maxBlockDiff(const RgbImage& a, const RgbImage& b) {
+    BlockDiff worst;
+    for (int y0 = 0; y0 + kBlock <= a.height; y0 += kBlock)
+        for (int x0 = 0; x0 + kBlock <= a.width; x0 += kBlock) {
+            int sum = 0;
+            for (int y = y0; y < y0 + kBlock; ++y)
+                for (int i = 3 * x0; i < 3 * (x0 + kBlock); ++i) sum += std::abs(a.row(y)[i] - b.row(y)[i]);
+            const double mean = sum / (3.0 * kBlock * kBlock);
+            if (mean > worst.meanAbs) worst = {mean, x0, y0};
+        }
+    return worst;
+}
+
 const std::string kAssets = std::string(AM_SOURCE_DIR) + "/assets/avatar";
 const std::string kGoldenDir = std::string(AM_SOURCE_DIR) + "/tests/render/golden";
 
@@ -191,10 +221,14 @@ TEST(AvatarGolden, MatchesGoldenImages) {
         ASSERT_EQ(expected->width, img.width);
         ASSERT_EQ(expected->height, img.height);
         const double db = psnr(faceCrop(*expected), faceCrop(img));
-        std::printf("golden %-16s PSNR %.1f dB (whole picture %.1f dB)\n", name.c_str(), db,
-                    psnr(*expected, img));
-        EXPECT_GE(db, kGoldenPsnrDb) << name << ": render differs from " << golden << ", see "
-                                     << outDir;
+        const double whole = psnr(*expected, img);
+        const BlockDiff block = maxBlockDiff(*expected, img);
+        std::printf("golden %-16s PSNR %.1f dB, whole picture %.1f dB, worst 8x8 block %.1f at (%d, %d)\n",
+                    name.c_str(), db, whole, block.meanAbs, block.x, block.y);
+        EXPECT_GE(db, kGoldenPsnrDb) << name << ": face differs from " << golden << ", see " << outDir;
+        EXPECT_GE(whole, kWholePsnrDb) << name << ": picture differs from " << golden << ", see " << outDir;
+        EXPECT_LE(block.meanAbs, kMaxBlockDiff) << name << ": the 8x8 block at (" << block.x << ", " << block.y
+                                               << ") differs from " << golden << ", see " << outDir;
     }
 }
 
