@@ -331,14 +331,14 @@ Result<Eigenfaces> Eigenfaces::fromBytes(std::span<const uint8_t> payload,
                                          const std::string& name) {
     ByteReader r(payload);
     Eigenfaces e;
-    e.size_ = r.u16();
-    e.count_ = r.u16();
-    const int templates = r.u16();
-    e.flags_ = r.u16();
-    e.inner_.x = r.f32();
-    e.inner_.y = r.f32();
-    e.inner_.w = r.f32();
-    e.inner_.h = r.f32();
+    e.size_ = r.read<uint16_t>();
+    e.count_ = r.read<uint16_t>();
+    const int templates = r.read<uint16_t>();
+    e.flags_ = r.read<uint16_t>();
+    e.inner_.x = r.read<float>();
+    e.inner_.y = r.read<float>();
+    e.inner_.w = r.read<float>();
+    e.inner_.h = r.read<float>();
     if (!r.ok()) return fail(name + ": eigenface header truncated");
     if (e.size_ < 8 || e.size_ > 128 || e.count_ < 1 || e.count_ > e.size_ * e.size_ ||
         (e.flags_ & ~(kPatchEllipse | kPatchEqualise | kPatchPlane)) != 0 ||
@@ -355,19 +355,19 @@ Result<Eigenfaces> Eigenfaces::fromBytes(std::span<const uint8_t> payload,
         return fail(name + ": eigenface payload has " + std::to_string(r.remaining()) +
                     " bytes after the header, expected " + std::to_string(expect));
     e.mean_.resize(n);
-    for (float& v : e.mean_) v = r.f32();
+    for (float& v : e.mean_) v = r.read<float>();
     e.eigenvalues_.resize(e.count_);
-    for (float& v : e.eigenvalues_) v = r.f32();
+    for (float& v : e.eigenvalues_) v = r.read<float>();
     e.basis_.resize(static_cast<size_t>(e.count_) * n);
     for (int c = 0; c < e.count_; ++c) {
-        const float scale = r.f32();
+        const float scale = r.read<float>();
         if (!std::isfinite(scale) || scale <= 0 || scale > 1)
             return fail(name + ": eigenface " + std::to_string(c) + " has a bad scale");
         float* b = e.basis_.data() + static_cast<size_t>(c) * n;
-        for (int i = 0; i < n; ++i) b[i] = static_cast<float>(r.i16()) * scale;
+        for (int i = 0; i < n; ++i) b[i] = static_cast<float>(r.read<int16_t>()) * scale;
     }
     e.templates_.resize(static_cast<size_t>(templates) * e.count_);
-    for (float& v : e.templates_) v = r.f32();
+    for (float& v : e.templates_) v = r.read<float>();
     if (!r.ok()) return fail(name + ": eigenface payload truncated");
     for (float v : e.mean_)
         if (!std::isfinite(v)) return fail(name + ": eigenface mean has a non-finite value");

@@ -461,13 +461,13 @@ Result<LandmarkDetector> LandmarkDetector::fromBytes(std::span<const uint8_t> pa
                                                      const std::string& name) {
     ByteReader r(payload);
     LandmarkDetector m;
-    m.canonical_ = r.u16();
-    m.margin_ = r.u16();
-    m.cells_ = r.u16();
-    m.bins_ = r.u16();
-    const int stages = r.u16();
-    m.weightBits_ = r.u16();
-    m.passes_ = r.u16();
+    m.canonical_ = r.read<uint16_t>();
+    m.margin_ = r.read<uint16_t>();
+    m.cells_ = r.read<uint16_t>();
+    m.bins_ = r.read<uint16_t>();
+    const int stages = r.read<uint16_t>();
+    m.weightBits_ = r.read<uint16_t>();
+    m.passes_ = r.read<uint16_t>();
     if (!r.ok()) return fail(name + ": landmark model header truncated");
     if (m.canonical_ < 24 || m.canonical_ > 160 || m.margin_ < 4 || m.margin_ > 64 ||
         m.cells_ < 1 || m.cells_ > kMaxCells || m.bins_ < 4 || m.bins_ > kMaxBins || stages < 1 ||
@@ -478,13 +478,13 @@ Result<LandmarkDetector> LandmarkDetector::fromBytes(std::span<const uint8_t> pa
                     ", bins " + std::to_string(m.bins_) + ", stages " + std::to_string(stages) +
                     ")");
     m.mean_.resize(kCoords);
-    for (float& v : m.mean_) v = r.f32();
+    for (float& v : m.mean_) v = r.read<float>();
     const int d = m.descriptorSize();
     const float span = static_cast<float>(m.margin_) / static_cast<float>(m.canonical_);
     for (int s = 0; s < stages; ++s) {
         Stage st;
-        st.cell = r.f32();
-        st.modes = r.u16();
+        st.cell = r.read<float>();
+        st.modes = r.read<uint16_t>();
         if (!r.ok()) return fail(name + ": landmark model truncated in stage " + std::to_string(s));
         if (!(st.cell >= 0.5f && st.cell <= 64.0f) || st.modes < 1 || st.modes > kCoords)
             return fail(name + ": landmark stage " + std::to_string(s) + " is implausible (cell " +
@@ -494,12 +494,12 @@ Result<LandmarkDetector> LandmarkDetector::fromBytes(std::span<const uint8_t> pa
         if (r.remaining() < need)
             return fail(name + ": landmark model truncated in stage " + std::to_string(s));
         st.basis.resize(static_cast<size_t>(st.modes) * kCoords);
-        for (float& v : st.basis) v = r.f32();
+        for (float& v : st.basis) v = r.read<float>();
         st.bias.resize(st.modes);
-        for (float& v : st.bias) v = r.f32();
+        for (float& v : st.bias) v = r.read<float>();
         std::vector<float> scale(st.modes);
         for (float& v : scale) {
-            v = r.f32();
+            v = r.read<float>();
             if (!std::isfinite(v) || v <= 0 || v > 1e3f)
                 return fail(name + ": landmark stage " + std::to_string(s) +
                             " has a bad weight scale");
@@ -507,8 +507,9 @@ Result<LandmarkDetector> LandmarkDetector::fromBytes(std::span<const uint8_t> pa
         st.weights.resize(static_cast<size_t>(d) * st.modes);
         for (int i = 0; i < d; ++i)
             for (int j = 0; j < st.modes; ++j) {
-                const float q = m.weightBits_ == 8 ? static_cast<float>(static_cast<int8_t>(r.u8()))
-                                                   : static_cast<float>(r.i16());
+                const float q = m.weightBits_ == 8
+                                    ? static_cast<float>(static_cast<int8_t>(r.read<uint8_t>()))
+                                    : static_cast<float>(r.read<int16_t>());
                 st.weights[static_cast<size_t>(i) * st.modes + j] = q * scale[j];
             }
         for (float v : st.basis)

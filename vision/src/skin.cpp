@@ -174,12 +174,12 @@ std::vector<uint8_t> SkinModel::toBytes() const {
 
 Result<SkinModel> SkinModel::fromBytes(std::span<const uint8_t> payload, const std::string& name) {
     ByteReader r(payload);
-    const int hb = r.u16(), tb = r.u16();
+    const int hb = r.read<uint16_t>(), tb = r.read<uint16_t>();
     SkinGate gate;
-    gate.minChroma = r.u8();
-    gate.maxChroma = r.u8();
-    gate.minLuma = r.u8();
-    gate.maxLuma = r.u8();
+    gate.minChroma = r.read<uint8_t>();
+    gate.maxChroma = r.read<uint8_t>();
+    gate.minLuma = r.read<uint8_t>();
+    gate.maxLuma = r.read<uint8_t>();
     if (!r.ok()) return fail(name + ": skin table header truncated");
     if (hb != kHueBins || tb != kTintBins)
         return fail(name + ": skin table is " + std::to_string(hb) + "x" + std::to_string(tb) +

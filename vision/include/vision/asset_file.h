@@ -19,6 +19,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "core/result.h"
@@ -72,29 +73,12 @@ private:
 class ByteReader {
 public:
     explicit ByteReader(std::span<const uint8_t> bytes) : bytes_(bytes) {}
-    uint8_t u8() {
-        uint8_t v = 0;
-        get(&v, 1);
-        return v;
-    }
-    uint16_t u16() {
-        uint16_t v = 0;
-        get(&v, 2);
-        return v;
-    }
-    uint32_t u32() {
-        uint32_t v = 0;
-        get(&v, 4);
-        return v;
-    }
-    int16_t i16() {
-        int16_t v = 0;
-        get(&v, 2);
-        return v;
-    }
-    float f32() {
-        float v = 0;
-        get(&v, 4);
+    // The next sizeof(T) bytes as a T (the host is little-endian, as the files).
+    template <class T>
+    T read() {
+        static_assert(std::is_arithmetic_v<T>, "ByteReader reads numbers");
+        T v{};
+        get(&v, sizeof v);
         return v;
     }
     bool raw(std::span<uint8_t> out) { return get(out.data(), out.size()); }
