@@ -3,9 +3,8 @@
 // llvmpipe here: report only, a Pi's GPU differs).
 //
 //     ./bench/bench_avatar [--benchmark_filter=Deform]
-#include <benchmark/benchmark.h>
-
 #include <GLES3/gl3.h>
+#include <benchmark/benchmark.h>
 
 #include <cmath>
 
@@ -71,8 +70,7 @@ void BM_AvatarDeformAndNormals(benchmark::State& state) {
     double t = 0;
     for (auto _ : state) {
         avatar->deform(someDv(t), std::span<Vec3f>(pos).first(nFace));
-        for (size_t k = 0; k < parts.shellParent.size(); ++k)
-            pos[nFace + k] = parts.shellRest[k];
+        for (size_t k = 0; k < parts.shellParent.size(); ++k) pos[nFace + k] = parts.shellRest[k];
         computeNormals(pos, idx, nrm);
         benchmark::DoNotOptimize(nrm.data());
         t += 0.01;
@@ -88,7 +86,8 @@ void BM_AvatarHeadlessDraw(benchmark::State& state) {
     config.width = size;
     config.height = size;
     config.snapshotEvery = 0;
-    auto display = hal::openDisplay("headless:" + std::string(AM_BINARY_DIR) + "/bench-avatar", config);
+    auto display =
+        hal::openDisplay("headless:" + std::string(AM_BINARY_DIR) + "/bench-avatar", config);
     if (!display || !(*display)->start()) {
         state.SkipWithError("no headless EGL display");
         return;

@@ -28,8 +28,9 @@ namespace {
 using namespace am;
 using namespace am::vision;
 
-const char* kImages[] = {"2007_007763.jpg", "2008_001009.jpg", "2008_001322.jpg", "2008_002079.jpg",
-                         "breakingbad_half.jpg", "einstein.jpg", "dogs.jpg"};
+const char* kImages[] = {"2007_007763.jpg", "2008_001009.jpg",      "2008_001322.jpg",
+                         "2008_002079.jpg", "breakingbad_half.jpg", "einstein.jpg",
+                         "dogs.jpg"};
 
 // Nearest-neighbour letterbox into 640x480 RGB.
 RgbImage letterbox(const RgbImage& src) {
@@ -79,7 +80,9 @@ void runOurs(benchmark::State& state, int eigenCount, const std::vector<size_t>&
     auto det = FaceDetector::load(assets + "/skin_ht.bin", assets + "/eigenfaces.bin", params);
     auto verifier = LandmarkDetector::load(assets + "/landmarks.bin");
     if (!det || !verifier || indices.empty()) {
-        state.SkipWithError(!det ? det.error().c_str() : !verifier ? verifier.error().c_str() : "no frames");
+        state.SkipWithError(!det        ? det.error().c_str()
+                            : !verifier ? verifier.error().c_str()
+                                        : "no frames");
         return;
     }
     std::array<Detection, 16> out;
@@ -92,8 +95,10 @@ void runOurs(benchmark::State& state, int eigenCount, const std::vector<size_t>&
         windows += det->windowsScored();
         i = (i + 1) % indices.size();
     }
-    state.counters["faces/frame"] = benchmark::Counter(static_cast<double>(faces), benchmark::Counter::kAvgIterations);
-    state.counters["windows/frame"] = benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kAvgIterations);
+    state.counters["faces/frame"] =
+        benchmark::Counter(static_cast<double>(faces), benchmark::Counter::kAvgIterations);
+    state.counters["windows/frame"] =
+        benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kAvgIterations);
 }
 
 // state.range(0): eigenfaces used (0: the default, DetectorParams::eigenCount).
@@ -133,11 +138,18 @@ void haar(benchmark::State& state, int minSize, int threads) {
         faces += static_cast<int64_t>(rects.size());
         i = (i + 1) % frames().size();
     }
-    state.counters["faces/frame"] = benchmark::Counter(static_cast<double>(faces), benchmark::Counter::kAvgIterations);
+    state.counters["faces/frame"] =
+        benchmark::Counter(static_cast<double>(faces), benchmark::Counter::kAvgIterations);
 }
-void BM_OpenCvHaarDefault(benchmark::State& state) { haar(state, 0, 0); }
-void BM_OpenCvHaarOneThread(benchmark::State& state) { haar(state, 0, 1); }
-void BM_OpenCvHaarMinSize40OneThread(benchmark::State& state) { haar(state, 40, 1); }
+void BM_OpenCvHaarDefault(benchmark::State& state) {
+    haar(state, 0, 0);
+}
+void BM_OpenCvHaarOneThread(benchmark::State& state) {
+    haar(state, 0, 1);
+}
+void BM_OpenCvHaarMinSize40OneThread(benchmark::State& state) {
+    haar(state, 40, 1);
+}
 BENCHMARK(BM_OpenCvHaarDefault)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OpenCvHaarOneThread)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OpenCvHaarMinSize40OneThread)->Unit(benchmark::kMillisecond);

@@ -1,10 +1,10 @@
 // Time per frame of the feature points (vision/feature_tracker.h): the brightness-matched
 // copy of the frame and its pyramid, LK of the 17 points from the last frame (and from the
-// first while near it), back-projection, stabilisation, dv and smoothing, at 640x480 on the textured cylinder of bench_head_pose (face box 117 px, outer
-// eye corners 75 px apart), alternating between two poses 3 degrees apart so that every
-// call tracks a real motion. The head pose is registered before each timed call and is not
-// part of the time (bench_head_pose measures it). Variants: translation LK (the default)
-// and the affine window.
+// first while near it), back-projection, stabilisation, dv and smoothing, at 640x480 on the
+// textured cylinder of bench_head_pose (face box 117 px, outer eye corners 75 px apart),
+// alternating between two poses 3 degrees apart so that every call tracks a real motion. The head
+// pose is registered before each timed call and is not part of the time (bench_head_pose measures
+// it). Variants: translation LK (the default) and the affine window.
 #include <benchmark/benchmark.h>
 
 #include "cylinder_scene.h"
@@ -51,9 +51,15 @@ void featureStep(benchmark::State& state, bool affine) {
         benchmark::Counter(refound, benchmark::Counter::kAvgIterations);
 }
 
-void BM_FeatureStep(benchmark::State& state) { featureStep(state, false); }
-void BM_FeatureStepAffine(benchmark::State& state) { featureStep(state, true); }
+void BM_FeatureStep(benchmark::State& state) {
+    featureStep(state, false);
+}
+void BM_FeatureStepAffine(benchmark::State& state) {
+    featureStep(state, true);
+}
 BENCHMARK(BM_FeatureStep)->Name("feature_step/640x480/17pts")->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_FeatureStepAffine)->Name("feature_step_affine/640x480/17pts")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FeatureStepAffine)
+    ->Name("feature_step_affine/640x480/17pts")
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

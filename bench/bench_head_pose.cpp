@@ -59,6 +59,8 @@ void BM_PoseStepWithPyramid(benchmark::State& state) {
         benchmark::DoNotOptimize(u);
     }
 }
-BENCHMARK(BM_PoseStepWithPyramid)->Name("pose_step_with_pyramid/640x480/face117")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PoseStepWithPyramid)
+    ->Name("pose_step_with_pyramid/640x480/face117")
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -22,13 +22,12 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <string>
-#include <vector>
-
 #include <opencv2/core.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
+#include <string>
+#include <vector>
 
 #include "core/image_io.h"
 #include "test_data.h"
@@ -41,10 +40,10 @@ using namespace am;
 using namespace am::vision;
 
 struct Clip {
-    std::vector<cv::Mat> frames;                      // 640x480 CV_8U
-    std::vector<GrayImage> images;                    // the same pixels for us
-    std::vector<std::vector<cv::Point2f>> corners;    // per frame, 400 strongest
-    std::vector<int> order;                           // 0..11..1: forward and back
+    std::vector<cv::Mat> frames;                    // 640x480 CV_8U
+    std::vector<GrayImage> images;                  // the same pixels for us
+    std::vector<std::vector<cv::Point2f>> corners;  // per frame, 400 strongest
+    std::vector<int> order;                         // 0..11..1: forward and back
 };
 
 const Clip& clip() {
@@ -60,7 +59,8 @@ const Clip& clip() {
                 std::exit(1);
             }
             const GrayImage& g = img.value();
-            cv::Mat small(g.height(), g.width(), CV_8U, const_cast<uint8_t*>(g.data()), static_cast<size_t>(g.stride()));
+            cv::Mat small(g.height(), g.width(), CV_8U, const_cast<uint8_t*>(g.data()),
+                          static_cast<size_t>(g.stride()));
             cv::Mat big;
             cv::resize(small, big, cv::Size(640, 480), 0, 0, cv::INTER_LINEAR);
             GrayImage mine(640, 480);
@@ -107,14 +107,16 @@ void accuracyCounters(benchmark::State& state, size_t n, int window, int levels)
     int both = 0, total = 0;
     for (size_t s = 0; s + 1 < c.order.size(); ++s) {
         const int a = c.order[s], b = c.order[s + 1];
-        std::vector<cv::Point2f> in(c.corners[static_cast<size_t>(a)].begin(),
-                                    c.corners[static_cast<size_t>(a)].begin() +
-                                        static_cast<long>(std::min(n, c.corners[static_cast<size_t>(a)].size())));
+        std::vector<cv::Point2f> in(
+            c.corners[static_cast<size_t>(a)].begin(),
+            c.corners[static_cast<size_t>(a)].begin() +
+                static_cast<long>(std::min(n, c.corners[static_cast<size_t>(a)].size())));
         std::vector<cv::Point2f> cvOut;
         std::vector<uint8_t> cvSt;
         std::vector<float> cvErr;
-        cv::calcOpticalFlowPyrLK(c.frames[static_cast<size_t>(a)], c.frames[static_cast<size_t>(b)], in, cvOut, cvSt,
-                                 cvErr, cv::Size(window, window), levels, kCriteria);
+        cv::calcOpticalFlowPyrLK(c.frames[static_cast<size_t>(a)], c.frames[static_cast<size_t>(b)],
+                                 in, cvOut, cvSt, cvErr, cv::Size(window, window), levels,
+                                 kCriteria);
         const std::vector<Vec2f> pts = toVec(in, n);
         std::vector<Vec2f> out(pts.size());
         std::vector<LkStatus> st(pts.size());
@@ -157,18 +159,24 @@ void lkOursImpl(benchmark::State& state, bool affine) {
         Pyramid& next = pyr[(step + 1) & 1];
         (void)next.build(c.images[b].view(), pp);
         const size_t m = pts[a].size();
-        (void)lk.track(prev, next, pts[a], std::span(out.data(), m), std::span(st.data(), m), std::span(res.data(), m));
+        (void)lk.track(prev, next, pts[a], std::span(out.data(), m), std::span(st.data(), m),
+                       std::span(res.data(), m));
         benchmark::DoNotOptimize(out.data());
         tracked += m;
         ++step;
     }
-    state.counters["points"] = static_cast<double>(tracked) / static_cast<double>(state.iterations());
+    state.counters["points"] =
+        static_cast<double>(tracked) / static_cast<double>(state.iterations());
     if (!affine) accuracyCounters(state, n, window, levels);
 }
 
-void lkOurs(benchmark::State& state) { lkOursImpl(state, false); }
+void lkOurs(benchmark::State& state) {
+    lkOursImpl(state, false);
+}
 // For reference: with the affine window refinement (LkParams::affine), not an OpenCV pair.
-void lkOursAffine(benchmark::State& state) { lkOursImpl(state, true); }
+void lkOursAffine(benchmark::State& state) {
+    lkOursImpl(state, true);
+}
 
 void lkOpenCV(benchmark::State& state) {
     const size_t n = static_cast<size_t>(state.range(0));
@@ -179,12 +187,14 @@ void lkOpenCV(benchmark::State& state) {
     std::vector<cv::Mat> pyr[2];
     std::vector<std::vector<cv::Point2f>> pts;
     for (const auto& corners : c.corners)
-        pts.emplace_back(corners.begin(), corners.begin() + static_cast<long>(std::min(n, corners.size())));
+        pts.emplace_back(corners.begin(),
+                         corners.begin() + static_cast<long>(std::min(n, corners.size())));
     std::vector<cv::Point2f> out;
     std::vector<uint8_t> st;
     std::vector<float> err;
     size_t step = 0;
-    cv::buildOpticalFlowPyramid(c.frames[static_cast<size_t>(c.order[0])], pyr[0], win, levels, true);
+    cv::buildOpticalFlowPyramid(c.frames[static_cast<size_t>(c.order[0])], pyr[0], win, levels,
+                                true);
     size_t tracked = 0;
     for (auto _ : state) {
         const size_t s = step % (c.order.size());
@@ -198,7 +208,8 @@ void lkOpenCV(benchmark::State& state) {
         tracked += pts[a].size();
         ++step;
     }
-    state.counters["points"] = static_cast<double>(tracked) / static_cast<double>(state.iterations());
+    state.counters["points"] =
+        static_cast<double>(tracked) / static_cast<double>(state.iterations());
 }
 
 void lkOpenCVImages(benchmark::State& state) {
@@ -208,7 +219,8 @@ void lkOpenCVImages(benchmark::State& state) {
     const Clip& c = clip();
     std::vector<std::vector<cv::Point2f>> pts;
     for (const auto& corners : c.corners)
-        pts.emplace_back(corners.begin(), corners.begin() + static_cast<long>(std::min(n, corners.size())));
+        pts.emplace_back(corners.begin(),
+                         corners.begin() + static_cast<long>(std::min(n, corners.size())));
     std::vector<cv::Point2f> out;
     std::vector<uint8_t> st;
     std::vector<float> err;
@@ -217,8 +229,8 @@ void lkOpenCVImages(benchmark::State& state) {
         const size_t s = step % (c.order.size());
         const size_t a = static_cast<size_t>(c.order[s]);
         const size_t b = static_cast<size_t>(c.order[(s + 1) % c.order.size()]);
-        cv::calcOpticalFlowPyrLK(c.frames[a], c.frames[b], pts[a], out, st, err, cv::Size(window, window), levels,
-                                 kCriteria);
+        cv::calcOpticalFlowPyrLK(c.frames[a], c.frames[b], pts[a], out, st, err,
+                                 cv::Size(window, window), levels, kCriteria);
         benchmark::DoNotOptimize(out.data());
         ++step;
     }
@@ -242,7 +254,8 @@ void pyramidOpenCV(benchmark::State& state) {
     std::vector<cv::Mat> pyr;
     size_t i = 0;
     for (auto _ : state) {
-        cv::buildOpticalFlowPyramid(c.frames[i++ % c.frames.size()], pyr, cv::Size(21, 21), 3, state.range(0) != 0);
+        cv::buildOpticalFlowPyramid(c.frames[i++ % c.frames.size()], pyr, cv::Size(21, 21), 3,
+                                    state.range(0) != 0);
         benchmark::DoNotOptimize(pyr.back().data);
     }
 }
@@ -265,9 +278,9 @@ void sampleGradOurs(benchmark::State& state) {
     std::vector<uint8_t> valid(n);
     const bool withGradients = state.range(1) != 0;
     for (auto _ : state) {
-        const int k = withGradients
-                          ? sampleIntensityGradients(pyr.level(0), pyr.gradX(0), pyr.gradY(0), pts, I, gx, gy, valid)
-                          : sampleIntensity(pyr.level(0), pts, I, valid);
+        const int k = withGradients ? sampleIntensityGradients(pyr.level(0), pyr.gradX(0),
+                                                               pyr.gradY(0), pts, I, gx, gy, valid)
+                                    : sampleIntensity(pyr.level(0), pts, I, valid);
         benchmark::DoNotOptimize(k);
         benchmark::DoNotOptimize(I.data());
     }
@@ -284,9 +297,20 @@ BENCHMARK(lkOurs)->Name("lk_ours")->Apply(lkArgs);
 BENCHMARK(lkOursAffine)->Name("lk_ours_affine")->Apply(lkArgs);
 BENCHMARK(lkOpenCV)->Name("lk_opencv")->Apply(lkArgs);
 BENCHMARK(lkOpenCVImages)->Name("lk_opencv_images")->Apply(lkArgs);
-BENCHMARK(sampleGradOurs)->Name("sample_ours/points/gradients")->Args({4096, 0})->Args({4096, 1})
+BENCHMARK(sampleGradOurs)
+    ->Name("sample_ours/points/gradients")
+    ->Args({4096, 0})
+    ->Args({4096, 1})
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK(pyramidOurs)->Name("pyramid_ours/gradients")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
-BENCHMARK(pyramidOpenCV)->Name("pyramid_opencv/derivatives")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(pyramidOurs)
+    ->Name("pyramid_ours/gradients")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(pyramidOpenCV)
+    ->Name("pyramid_opencv/derivatives")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

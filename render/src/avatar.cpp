@@ -1,10 +1,9 @@
 #include "render/avatar.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-
-#include <Eigen/Geometry>
 
 #include "render/gl_util.h"
 
@@ -56,9 +55,10 @@ Result<std::unique_ptr<Avatar>> Avatar::load(const std::string& assetsDir, const
     auto mesh = loadObjMesh(assetsDir + "/canonical_face_model.obj");
     if (!mesh) return fail("avatar: " + mesh.error());
     if (mesh->vertexCount() != 468)
-        return fail("avatar: " + assetsDir + "/canonical_face_model.obj: expected the 468-vertex "
-                    "MediaPipe canonical face model, got " + std::to_string(mesh->vertexCount()) +
-                    " vertices");
+        return fail("avatar: " + assetsDir +
+                    "/canonical_face_model.obj: expected the 468-vertex "
+                    "MediaPipe canonical face model, got " +
+                    std::to_string(mesh->vertexCount()) + " vertices");
     auto features = loadFeatureMap(assetsDir + "/features.csv", mesh->vertexCount());
     if (!features) return fail("avatar: " + features.error());
 
@@ -91,7 +91,8 @@ Result<std::unique_ptr<Avatar>> Avatar::load(const std::string& assetsDir, const
     for (int v : kLeftBrow) a->faceMaterial_[v] = Vec4f(0.4f, 0.6f, 0, 0);
     for (int e = 0; e < 2; ++e) {
         const auto [top, bottom] = a->lidVertices(e);
-        a->restEyeOpening_[e] = std::max(0.1f, a->face_.positions[bottom].y() - a->face_.positions[top].y());
+        a->restEyeOpening_[e] =
+            std::max(0.1f, a->face_.positions[bottom].y() - a->face_.positions[top].y());
     }
     a->retargeter_ = Retargeter(retarget, a->eyeDistanceMm_, a->mouthWidthMm_, a->restEyeOpening_);
     return a;
@@ -144,11 +145,13 @@ AvatarFrame Avatar::animate(const AvatarInput& in) {
 
     AvatarFrame f;
     // Idle: breathing (a slow nod and rise), a slow sway, blinks at jittered intervals.
-    const double breath = m.breathPeriodS > 0 ? std::sin(2 * std::numbers::pi * t / m.breathPeriodS) : 0.0;
+    const double breath =
+        m.breathPeriodS > 0 ? std::sin(2 * std::numbers::pi * t / m.breathPeriodS) : 0.0;
     const double sway = std::sin(2 * std::numbers::pi * t / 11.0);
     const double roll = std::sin(2 * std::numbers::pi * t / 7.3 + 1.0);
     const Pose idle = Pose::fromEuler(
-        {m.idleSwayDeg * sway, 1.2 * breath + 0.5 * m.idleSwayDeg * std::sin(2 * std::numbers::pi * t / 17.0),
+        {m.idleSwayDeg * sway,
+         1.2 * breath + 0.5 * m.idleSwayDeg * std::sin(2 * std::numbers::pi * t / 17.0),
          0.35 * m.idleSwayDeg * roll},
         Vec3::Zero());
     FeatureDisplacements idleDv = FeatureDisplacements::Zero();
@@ -156,14 +159,18 @@ AvatarFrame Avatar::animate(const AvatarInput& in) {
         const long k = static_cast<long>(std::floor(t / m.blinkIntervalS));
         float closure = 0;
         for (long j : {k - 1, k}) {
-            const double start = (static_cast<double>(j) + 0.25 + 0.5 * hash01(j)) * m.blinkIntervalS;
+            const double start =
+                (static_cast<double>(j) + 0.25 + 0.5 * hash01(j)) * m.blinkIntervalS;
             const double s = t - start;
-            if (s >= 0 && s < 0.07) closure = std::max(closure, smooth01(static_cast<float>(s / 0.07)));
-            else if (s >= 0.07 && s < 0.20) closure = std::max(closure, 1 - smooth01(static_cast<float>((s - 0.07) / 0.13)));
+            if (s >= 0 && s < 0.07)
+                closure = std::max(closure, smooth01(static_cast<float>(s / 0.07)));
+            else if (s >= 0.07 && s < 0.20)
+                closure = std::max(closure, 1 - smooth01(static_cast<float>((s - 0.07) / 0.13)));
         }
         const RetargetParams& rp = retargeter_.params();
         for (int e = 0; e < 2; ++e) {
-            const int top = e == 0 ? static_cast<int>(Feature::REyeTop) : static_cast<int>(Feature::LEyeTop);
+            const int top =
+                e == 0 ? static_cast<int>(Feature::REyeTop) : static_cast<int>(Feature::LEyeTop);
             idleDv(top, 1) = closure * std::min(restEyeOpening_[e], rp.limitMm[top]);
         }
     }
@@ -171,8 +178,9 @@ AvatarFrame Avatar::animate(const AvatarInput& in) {
     if (w > 0) retargeter_.apply(in.dv, tracked);
 
     const Eigen::Quaterniond qIdle(idle.R);
-    const Eigen::Quaterniond qTrack =
-        in.head.R.allFinite() ? Eigen::Quaterniond(orthonormalize(in.head.R)) : Eigen::Quaterniond::Identity();
+    const Eigen::Quaterniond qTrack = in.head.R.allFinite()
+                                          ? Eigen::Quaterniond(orthonormalize(in.head.R))
+                                          : Eigen::Quaterniond::Identity();
     f.R = qIdle.slerp(w, qTrack).toRotationMatrix();
     f.dv = w * tracked + (1 - w) * idleDv;
     f.offsetMm = Vec3f(0, static_cast<float>(-1.5 * breath * (1 - w)), 0);
@@ -241,8 +249,8 @@ Status Avatar::initGl() {
     glBindVertexArray(g->faceVao);
     glGenBuffers(1, &g->faceDynamicVbo);
     glBindBuffer(GL_ARRAY_BUFFER, g->faceDynamicVbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(g->faceDynamic.size() * sizeof(float)), nullptr,
-                 GL_DYNAMIC_DRAW);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(g->faceDynamic.size() * sizeof(float)),
+                 nullptr, GL_DYNAMIC_DRAW);
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
     glEnableVertexAttribArray(1);
@@ -256,8 +264,9 @@ Status Avatar::initGl() {
     glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, sizeof(Vec4f), nullptr);
     glGenBuffers(1, &g->faceIbo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g->faceIbo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(faceIndices.size() * sizeof(uint32_t)),
-                 faceIndices.data(), GL_STATIC_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(faceIndices.size() * sizeof(uint32_t)), faceIndices.data(),
+                 GL_STATIC_DRAW);
 
     // Rigid parts in one buffer.
     std::vector<PartVertex> vertices;
@@ -291,8 +300,9 @@ Status Avatar::initGl() {
                           reinterpret_cast<const void*>(offsetof(PartVertex, material)));
     glGenBuffers(1, &g->partsIbo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g->partsIbo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(indices.size() * sizeof(uint32_t)),
-                 indices.data(), GL_STATIC_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(indices.size() * sizeof(uint32_t)), indices.data(),
+                 GL_STATIC_DRAW);
     glBindVertexArray(0);
     glBindBuffer(GL_ARRAY_BUFFER, 0);
 
@@ -307,7 +317,8 @@ Status Avatar::initGl() {
 void Avatar::releaseGl() {
     if (!gl_) return;
     Gl& g = *gl_;
-    const GLuint buffers[] = {g.faceDynamicVbo, g.faceMaterialVbo, g.faceIbo, g.partsVbo, g.partsIbo};
+    const GLuint buffers[] = {g.faceDynamicVbo, g.faceMaterialVbo, g.faceIbo, g.partsVbo,
+                              g.partsIbo};
     glDeleteBuffers(5, buffers);
     const GLuint vaos[] = {g.faceVao, g.partsVao};
     glDeleteVertexArrays(2, vaos);
@@ -326,7 +337,8 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     for (size_t k = 0; k < parts_.shellParent.size(); ++k) {
         const int parent = parts_.shellParent[k];
         deformed_[nFace + k] =
-            parts_.shellRest[k] + parts_.shellFollow[k] * (deformed_[parent] - face_.positions[parent]);
+            parts_.shellRest[k] +
+            parts_.shellFollow[k] * (deformed_[parent] - face_.positions[parent]);
     }
     computeNormals(deformed_, drawIndices_, normals_);
     for (size_t v = 0; v < deformed_.size(); ++v) {
@@ -366,8 +378,9 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     glUniform3f(g.u.teeth, 0.86f, 0.84f, 0.78f);
     glUniform3f(g.u.other, 0.35f, 0.08f, 0.08f);
     glUniformMatrix4fv(g.u.proj, 1, GL_FALSE, mats.projection.data());
-    const float centres[6] = {parts_.eyeCentre[0].x(), parts_.eyeCentre[0].y(), parts_.eyeCentre[0].z(),
-                              parts_.eyeCentre[1].x(), parts_.eyeCentre[1].y(), parts_.eyeCentre[1].z()};
+    const float centres[6] = {parts_.eyeCentre[0].x(), parts_.eyeCentre[0].y(),
+                              parts_.eyeCentre[0].z(), parts_.eyeCentre[1].x(),
+                              parts_.eyeCentre[1].y(), parts_.eyeCentre[1].z()};
     glUniform3fv(g.u.eyeCentre, 2, centres);
     glUniform3f(g.u.eyeRadii, parts_.eyeRadii.x(), parts_.eyeRadii.y(), parts_.eyeRadii.z());
     glUniform1fv(g.u.lidY, 2, lid.data());
@@ -380,8 +393,9 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
         glUniform1f(g.u.occlusion, occlusion);
     };
     auto drawRange = [](const Gl::Range& r) {
-        glDrawElements(GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
-                       reinterpret_cast<const void*>(static_cast<size_t>(r.first) * sizeof(uint32_t)));
+        glDrawElements(
+            GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
+            reinterpret_cast<const void*>(static_cast<size_t>(r.first) * sizeof(uint32_t)));
     };
 
     // Neck (not turned with the head).
@@ -402,7 +416,8 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     // Face.
     glBindVertexArray(g.faceVao);
     glBindBuffer(GL_ARRAY_BUFFER, g.faceDynamicVbo);
-    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(g.faceDynamic.size() * sizeof(float)),
+    glBufferSubData(GL_ARRAY_BUFFER, 0,
+                    static_cast<GLsizeiptr>(g.faceDynamic.size() * sizeof(float)),
                     g.faceDynamic.data());
     surface(0, 0.12f, 18.f, 1.f);
     glDrawElements(GL_TRIANGLES, g.faceIndexCount, GL_UNSIGNED_INT, nullptr);

@@ -1,11 +1,10 @@
 #include "render/avatar_geometry.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
-
-#include <Eigen/Geometry>
 
 namespace am::render {
 
@@ -28,7 +27,8 @@ void addEllipsoid(Part& part, const Vec3f& c, const Vec3f& r, int rings, int seg
         const float theta = kPi * static_cast<float>(i) / static_cast<float>(rings);
         for (int j = 0; j <= segments; ++j) {
             const float phi = 2 * kPi * static_cast<float>(j) / static_cast<float>(segments);
-            const Vec3f u(std::sin(theta) * std::cos(phi), -std::cos(theta), std::sin(theta) * std::sin(phi));
+            const Vec3f u(std::sin(theta) * std::cos(phi), -std::cos(theta),
+                          std::sin(theta) * std::sin(phi));
             const Vec3f p = c + r.cwiseProduct(u);
             const Vec3f n = u.cwiseQuotient(r).normalized();
             part.vertices.push_back({p, n, material(p)});
@@ -38,7 +38,8 @@ void addEllipsoid(Part& part, const Vec3f& c, const Vec3f& r, int rings, int seg
     for (int i = 0; i < rings; ++i)
         for (int j = 0; j < segments; ++j) {
             const std::array<std::array<uint32_t, 3>, 2> tris = {
-                {{id(i, j), id(i + 1, j), id(i + 1, j + 1)}, {id(i, j), id(i + 1, j + 1), id(i, j + 1)}}};
+                {{id(i, j), id(i + 1, j), id(i + 1, j + 1)},
+                 {id(i, j), id(i + 1, j + 1), id(i, j + 1)}}};
             for (auto t : tris) {
                 const Vec3f& a = part.vertices[t[0]].pos;
                 const Vec3f& b = part.vertices[t[1]].pos;
@@ -108,7 +109,8 @@ void addBackOfHead(HeadParts& h, const Mesh& face, const std::vector<int>& loop)
         for (int k = 1; k < kRings; ++k) {
             const float t = static_cast<float>(k) / kRings;
             // slerp(u, pole, t)
-            const float s0 = std::sin((1 - t) * angle), s1 = std::sin(t * angle), sa = std::sin(angle);
+            const float s0 = std::sin((1 - t) * angle), s1 = std::sin(t * angle),
+                        sa = std::sin(angle);
             const Vec3f d = sa > 1e-5f ? Vec3f((s0 * u + s1 * pole) / sa) : pole;
             const float blend = 1.f - smoothstep01(t / kShellBlendShare);
             h.shellRest.push_back(sc + (ellipsoidRadius(d) + excess * blend) * d);
@@ -140,8 +142,9 @@ void addEars(HeadParts& h, const Mesh& face, const FeatureMap& fm) {
     const float earY = 0.5f * (P(Feature::REyeOuter).y() + P(Feature::NoseTip).y());
     for (int side : {-1, 1}) {
         const Vec3f cheek = face.positions[side < 0 ? kRightCheek : kLeftCheek];
-        addEllipsoid(h.ears, Vec3f(cheek.x() - side * 1.f, earY, cheek.z() + kEarBehindCheekMm), kEarRadii,
-                     16, 24, [](const Vec3f&) { return true; }, [](const Vec3f&) { return kSkin; });
+        addEllipsoid(
+            h.ears, Vec3f(cheek.x() - side * 1.f, earY, cheek.z() + kEarBehindCheekMm), kEarRadii,
+            16, 24, [](const Vec3f&) { return true; }, [](const Vec3f&) { return kSkin; });
     }
 }
 
@@ -176,8 +179,9 @@ void addHair(HeadParts& h, const Mesh& face) {
     for (const Vec3f& p : h.shellRest) cover(p);
     hr *= grow;
     h.hairGrow = grow;
-    addEllipsoid(h.hair, hc, hr, 64, 96, [](const Vec3f&) { return true; },
-                 [](const Vec3f&) { return kHair; });
+    addEllipsoid(
+        h.hair, hc, hr, 64, 96, [](const Vec3f&) { return true; },
+        [](const Vec3f&) { return kHair; });
 }
 
 // Neck: a vertical elliptic tube from inside the skull down out of the picture, the throat
@@ -201,7 +205,8 @@ void addNeck(HeadParts& h) {
     for (int i = 0; i < rows; ++i)
         for (int j = 0; j < segments; ++j) {
             std::array<std::array<uint32_t, 3>, 2> tris = {
-                {{id(i, j), id(i + 1, j), id(i + 1, j + 1)}, {id(i, j), id(i + 1, j + 1), id(i, j + 1)}}};
+                {{id(i, j), id(i + 1, j), id(i + 1, j + 1)},
+                 {id(i, j), id(i + 1, j + 1), id(i, j + 1)}}};
             for (auto t : tris) {
                 const Vec3f& a = h.neck.vertices[t[0]].pos;
                 const Vec3f& b = h.neck.vertices[t[1]].pos;
@@ -230,8 +235,9 @@ void addEyes(HeadParts& h, const Mesh& face, const FeatureMap& fm) {
         h.eyeCentre[e] = c;
         h.lidOpenY[e] = top.y() - c.y() - kLidOpenMm;
         h.lidClosedY[e] = bottom.y() - c.y() + kLidClosedMm;
-        addEllipsoid(h.eyes, c, h.eyeRadii, 24, 32, [](const Vec3f&) { return true; },
-                     [](const Vec3f&) { return kOther; });
+        addEllipsoid(
+            h.eyes, c, h.eyeRadii, 24, 32, [](const Vec3f&) { return true; },
+            [](const Vec3f&) { return kOther; });
     }
 }
 
@@ -244,12 +250,13 @@ void addMouth(HeadParts& h, const Mesh& face, const FeatureMap& fm) {
     const Vec3f c = mouthMid + Vec3f(0, 4, 17);
     const Vec3f r(0.47f * (P(Feature::MouthLeft) - P(Feature::MouthRight)).norm(), 18, 14);
     const float cut = c.z() - 7;
-    addEllipsoid(h.mouth, c, r, 24, 32, [&](const Vec3f& p) { return p.z() >= cut; },
-                 [&](const Vec3f& p) {
-                     const float dy = p.y() - c.y();
-                     const bool front = p.z() < c.z() - 1;
-                     return front && (dy < -0.1f * r.y() || dy > 0.45f * r.y()) ? kTeeth : kOther;
-                 });
+    addEllipsoid(
+        h.mouth, c, r, 24, 32, [&](const Vec3f& p) { return p.z() >= cut; },
+        [&](const Vec3f& p) {
+            const float dy = p.y() - c.y();
+            const bool front = p.z() < c.z() - 1;
+            return front && (dy < -0.1f * r.y() || dy > 0.45f * r.y()) ? kTeeth : kOther;
+        });
     for (PartVertex& v : h.mouth.vertices) v.normal = -v.normal;
     for (size_t t = 0; t + 2 < h.mouth.indices.size(); t += 3)
         std::swap(h.mouth.indices[t + 1], h.mouth.indices[t + 2]);

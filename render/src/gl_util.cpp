@@ -7,13 +7,20 @@ namespace am::render {
 
 const char* glErrorName(GLenum error) {
     switch (error) {
-        case GL_NO_ERROR: return "GL_NO_ERROR";
-        case GL_INVALID_ENUM: return "GL_INVALID_ENUM";
-        case GL_INVALID_VALUE: return "GL_INVALID_VALUE";
-        case GL_INVALID_OPERATION: return "GL_INVALID_OPERATION";
-        case GL_INVALID_FRAMEBUFFER_OPERATION: return "GL_INVALID_FRAMEBUFFER_OPERATION";
-        case GL_OUT_OF_MEMORY: return "GL_OUT_OF_MEMORY";
-        default: return "GL error";
+        case GL_NO_ERROR:
+            return "GL_NO_ERROR";
+        case GL_INVALID_ENUM:
+            return "GL_INVALID_ENUM";
+        case GL_INVALID_VALUE:
+            return "GL_INVALID_VALUE";
+        case GL_INVALID_OPERATION:
+            return "GL_INVALID_OPERATION";
+        case GL_INVALID_FRAMEBUFFER_OPERATION:
+            return "GL_INVALID_FRAMEBUFFER_OPERATION";
+        case GL_OUT_OF_MEMORY:
+            return "GL_OUT_OF_MEMORY";
+        default:
+            return "GL error";
     }
 }
 
@@ -57,7 +64,8 @@ Result<GLuint> compile(const char* name, GLenum type, const char* source) {
 
 }  // namespace
 
-Result<GLuint> buildProgram(const char* name, const char* vertexSource, const char* fragmentSource) {
+Result<GLuint> buildProgram(const char* name, const char* vertexSource,
+                            const char* fragmentSource) {
     auto vs = compile(name, GL_VERTEX_SHADER, vertexSource);
     if (!vs) return fail(vs.error());
     auto fs = compile(name, GL_FRAGMENT_SHADER, fragmentSource);

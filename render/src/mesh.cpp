@@ -1,15 +1,16 @@
 #include "render/mesh.h"
 
+#include <tiny_obj_loader.h>
+
 #include <algorithm>
 #include <fstream>
 #include <map>
 #include <sstream>
 
-#include <tiny_obj_loader.h>
-
 namespace am::render {
 
 // From mediapipe/python/solutions/face_mesh_connections.py (RIGHT/LEFT are the subject's).
+// clang-format off
 const std::array<int, 16> kRightEyeLoop = {33,  7,   163, 144, 145, 153, 154, 155,
                                            133, 173, 157, 158, 159, 160, 161, 246};
 const std::array<int, 16> kLeftEyeLoop = {263, 249, 390, 373, 374, 380, 381, 382,
@@ -18,6 +19,7 @@ const std::array<int, 20> kInnerLipLoop = {78,  95,  88,  178, 87,  14,  317, 40
                                            308, 415, 310, 311, 312, 13,  82,  81,  80,  191};
 const std::array<int, 20> kOuterLipLoop = {61,  146, 91,  181, 84,  17,  314, 405, 321, 375,
                                            291, 409, 270, 269, 267, 0,   37,  39,  40,  185};
+// clang-format on
 const std::array<int, 10> kRightBrow = {46, 53, 52, 65, 55, 70, 63, 105, 66, 107};
 const std::array<int, 10> kLeftBrow = {276, 283, 282, 295, 285, 300, 293, 334, 296, 336};
 
@@ -52,7 +54,8 @@ Result<Mesh> loadObjMesh(const std::string& path) {
             for (int c = 0; c < 3; ++c, ++k) {
                 const tinyobj::index_t& idx = shape.mesh.indices[k];
                 if (idx.vertex_index < 0 || static_cast<size_t>(idx.vertex_index) >= n)
-                    return fail(path + ": face " + std::to_string(f) + ": vertex index out of range");
+                    return fail(path + ": face " + std::to_string(f) +
+                                ": vertex index out of range");
                 mesh.indices.push_back(static_cast<uint32_t>(idx.vertex_index));
                 if (haveUv && idx.texcoord_index >= 0 &&
                     static_cast<size_t>(2 * idx.texcoord_index + 1) < attrib.texcoords.size())
@@ -118,7 +121,8 @@ std::vector<std::array<int, 2>> uniqueEdges(std::span<const uint32_t> indices) {
     std::vector<std::array<int, 2>> edges;
     for (size_t t = 0; t + 2 < indices.size(); t += 3)
         for (int k = 0; k < 3; ++k) {
-            int a = static_cast<int>(indices[t + k]), b = static_cast<int>(indices[t + (k + 1) % 3]);
+            int a = static_cast<int>(indices[t + k]),
+                b = static_cast<int>(indices[t + (k + 1) % 3]);
             if (a > b) std::swap(a, b);
             edges.push_back({a, b});
         }
@@ -131,7 +135,8 @@ std::vector<std::array<int, 2>> boundaryEdges(std::span<const uint32_t> indices)
     std::map<std::array<int, 2>, int> count;
     for (size_t t = 0; t + 2 < indices.size(); t += 3)
         for (int k = 0; k < 3; ++k) {
-            int a = static_cast<int>(indices[t + k]), b = static_cast<int>(indices[t + (k + 1) % 3]);
+            int a = static_cast<int>(indices[t + k]),
+                b = static_cast<int>(indices[t + (k + 1) % 3]);
             ++count[{std::min(a, b), std::max(a, b)}];
         }
     std::vector<std::array<int, 2>> out;
@@ -172,7 +177,8 @@ Result<FeatureMap> loadFeatureMap(const std::string& path, int vertexCount) {
         map.vertex[f] = vertex;
     }
     for (int f = 0; f < kFeatureCount; ++f)
-        if (!seen[f]) return fail(path + ": feature '" + std::string(kFeatureNames[f]) + "' missing");
+        if (!seen[f])
+            return fail(path + ": feature '" + std::string(kFeatureNames[f]) + "' missing");
     return map;
 }
 

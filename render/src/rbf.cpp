@@ -1,12 +1,10 @@
 #include "render/rbf.h"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
 #include <queue>
-
-#include <Eigen/LU>
 
 namespace am::render {
 
@@ -55,13 +53,15 @@ public:
             adj[a].push_back({b, len});
             adj[b].push_back({a, len});
         }
-        for (int f = 0; f < kFeatureCount; ++f) geo_.push_back(edgeDistances(rest, adj, controls.vertex[f]));
+        for (int f = 0; f < kFeatureCount; ++f)
+            geo_.push_back(edgeDistances(rest, adj, controls.vertex[f]));
         return {};
     }
     // From feature f's control vertex to vertex v.
     double operator()(int f, int v) const {
-        return geodesic_ ? geo_[f][v]
-                         : (rest_[v].cast<double>() - rest_[controls_->vertex[f]].cast<double>()).norm();
+        return geodesic_
+                   ? geo_[f][v]
+                   : (rest_[v].cast<double>() - rest_[controls_->vertex[f]].cast<double>()).norm();
     }
 
 private:
@@ -86,16 +86,18 @@ Status regionSigmas(const ControlDistance& dist, const FeatureMap& controls, con
         for (int g = 0; g < kFeatureCount; ++g)
             if (g != f) nearestOther = std::min(nearestOther, dist(f, controls.vertex[g]));
         const double s = m.size() > 1 ? sigmaWeight * far : nearestOther;
-        if (!(s > kMinSigmaMm) || !std::isfinite(s)) return fail("rbf: control points of " + std::string(kFeatureNames[f]) +
-                                     " coincide or are not connected (sigma " + std::to_string(s) + ")");
+        if (!(s > kMinSigmaMm) || !std::isfinite(s))
+            return fail("rbf: control points of " + std::string(kFeatureNames[f]) +
+                        " coincide or are not connected (sigma " + std::to_string(s) + ")");
         sigma[f] = static_cast<float>(s);
     }
     return {};
 }
 
 // Per region: H^-1 (H_ji = h_i(||x_j - x_i||)).
-Status inverseKernels(const ControlDistance& dist, const FeatureMap& controls, const Members& members,
-                      const std::array<float, kFeatureCount>& sigma, KernelInverses& hInv) {
+Status inverseKernels(const ControlDistance& dist, const FeatureMap& controls,
+                      const Members& members, const std::array<float, kFeatureCount>& sigma,
+                      KernelInverses& hInv) {
     for (int r = 0; r < kGroupCount; ++r) {
         const auto& m = members[r];
         const int k = static_cast<int>(m.size());
@@ -107,8 +109,9 @@ Status inverseKernels(const ControlDistance& dist, const FeatureMap& controls, c
                 h(j, i) = std::exp(-dji * dji / (s * s));
             }
         Eigen::FullPivLU<Eigen::MatrixXd> lu(h);
-        if (!lu.isInvertible()) return fail("rbf: kernel matrix of region " + std::to_string(r) +
-                                            " is singular (raise or lower the sigma weight)");
+        if (!lu.isInvertible())
+            return fail("rbf: kernel matrix of region " + std::to_string(r) +
+                        " is singular (raise or lower the sigma weight)");
         hInv[r] = lu.inverse();
     }
     return {};
@@ -121,7 +124,8 @@ Status hardRegionWeights(int n, const ControlDistance& dist, const KMeansResult&
     w = Eigen::MatrixXd::Zero(n, kFeatureCount);
     for (int v = 0; v < n; ++v) {
         const int r = regions.labels[v];
-        if (r < 0 || r >= kGroupCount) return fail("rbf: vertex " + std::to_string(v) + " has no region");
+        if (r < 0 || r >= kGroupCount)
+            return fail("rbf: vertex " + std::to_string(v) + " has no region");
         const auto& m = members[r];
         const int k = static_cast<int>(m.size());
         Eigen::RowVectorXd kr(k);
@@ -143,7 +147,8 @@ double pinControls(const FeatureMap& controls, Eigen::MatrixXd& w, std::vector<b
     double residual = 0;
     for (int f = 0; f < kFeatureCount; ++f)
         for (int g = 0; g < kFeatureCount; ++g)
-            residual = std::max(residual, std::abs(w(controls.vertex[f], g) - (f == g ? 1.0 : 0.0)));
+            residual =
+                std::max(residual, std::abs(w(controls.vertex[f], g) - (f == g ? 1.0 : 0.0)));
     for (int f = 0; f < kFeatureCount; ++f) {
         w.row(controls.vertex[f]).setZero();
         w(controls.vertex[f], f) = 1.0;
@@ -157,8 +162,8 @@ double pinControls(const FeatureMap& controls, Eigen::MatrixXd& w, std::vector<b
 // replaced by the harmonic interpolation (umbrella operator over mesh edges) of the
 // weights around them, with the control vertices and every vertex outside the band held.
 void blendBorders(std::span<const Vec3f> rest, std::span<const uint32_t> triangles,
-                  const KMeansResult& regions, const std::vector<bool>& fixed, const RbfParams& params,
-                  Eigen::MatrixXd& w) {
+                  const KMeansResult& regions, const std::vector<bool>& fixed,
+                  const RbfParams& params, Eigen::MatrixXd& w) {
     const int n = static_cast<int>(rest.size());
     std::vector<bool> band(n, false);
     for (int v = 0; v < n; ++v) {
@@ -194,7 +199,8 @@ void blendBorders(std::span<const Vec3f> rest, std::span<const uint32_t> triangl
 
 }  // namespace
 
-Result<RbfDeformer> RbfDeformer::build(std::span<const Vec3f> rest, std::span<const uint32_t> triangles,
+Result<RbfDeformer> RbfDeformer::build(std::span<const Vec3f> rest,
+                                       std::span<const uint32_t> triangles,
                                        const FeatureMap& controls, const KMeansResult& regions,
                                        const RbfParams& params) {
     const int n = static_cast<int>(rest.size());
@@ -206,26 +212,30 @@ Result<RbfDeformer> RbfDeformer::build(std::span<const Vec3f> rest, std::span<co
     if (params.blendMm < 0) return fail("rbf: blend width must be >= 0");
     for (int f = 0; f < kFeatureCount; ++f)
         if (controls.vertex[f] < 0 || controls.vertex[f] >= n)
-            return fail("rbf: control vertex of " + std::string(kFeatureNames[f]) + " out of range");
+            return fail("rbf: control vertex of " + std::string(kFeatureNames[f]) +
+                        " out of range");
 
     RbfDeformer d;
     d.rest_.assign(rest.begin(), rest.end());
     d.labels_ = regions.labels;
     ControlDistance dist;
-    if (Status st = dist.init(rest, triangles, controls, params.geodesic); !st) return fail(st.error());
+    if (Status st = dist.init(rest, triangles, controls, params.geodesic); !st)
+        return fail(st.error());
 
     Members members;
     for (int f = 0; f < kFeatureCount; ++f) members[kFeatureGroup[f]].push_back(f);
     if (Status st = regionSigmas(dist, controls, members, params.sigmaWeight, d.sigma_); !st)
         return fail(st.error());
     KernelInverses hInv;
-    if (Status st = inverseKernels(dist, controls, members, d.sigma_, hInv); !st) return fail(st.error());
+    if (Status st = inverseKernels(dist, controls, members, d.sigma_, hInv); !st)
+        return fail(st.error());
     Eigen::MatrixXd w;
     if (Status st = hardRegionWeights(n, dist, regions, members, d.sigma_, hInv, w); !st)
         return fail(st.error());
     std::vector<bool> fixed(n, false);
     d.crossTalk_ = static_cast<float>(pinControls(controls, w, fixed));
-    if (params.blendMm > 0 && !triangles.empty()) blendBorders(rest, triangles, regions, fixed, params, w);
+    if (params.blendMm > 0 && !triangles.empty())
+        blendBorders(rest, triangles, regions, fixed, params, w);
 
     d.w_ = w.cast<float>();
     for (int v = 0; v < n; ++v)

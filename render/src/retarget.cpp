@@ -34,7 +34,8 @@ void Retargeter::apply(const std::array<Vec3, kFeatureCount>& visitorDv,
                        FeatureDisplacements& out) const {
     for (int f = 0; f < kFeatureCount; ++f) {
         const bool mouth = kFeatureGroup[f] == static_cast<int>(FeatureGroup::Mouth);
-        Eigen::Vector3f d = visitorDv[f].cast<float>() * (params_.gain[f] * (mouth ? mouthScale_ : eyeScale_));
+        Eigen::Vector3f d =
+            visitorDv[f].cast<float>() * (params_.gain[f] * (mouth ? mouthScale_ : eyeScale_));
         if (!d.allFinite()) d.setZero();
         const float len = d.norm();
         const float limit = std::max(0.f, params_.limitMm[f]);

@@ -2,6 +2,7 @@
 
 #include <GLES3/gl3.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -9,8 +10,6 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
-
-#include <Eigen/Dense>
 
 #include "render/gl_util.h"
 #include "render/kmeans.h"
@@ -167,7 +166,8 @@ Result<SyntheticHead> SyntheticHead::build(const std::string& assetsDir, const R
         for (Eigen::Index k = 0; k < m; ++k) {
             const int i = used[static_cast<size_t>(k)];
             q.row(k) = (R2 * ibugPoint(i).cast<double>()).transpose();
-            r.row(k) = ((landmarks[static_cast<size_t>(i)] - projectPhoto(ibugPoint(i))) / s).transpose();
+            r.row(k) =
+                ((landmarks[static_cast<size_t>(i)] - projectPhoto(ibugPoint(i))) / s).transpose();
         }
         Eigen::MatrixXd K(m, m);
         for (Eigen::Index i = 0; i < m; ++i)
@@ -210,7 +210,8 @@ Result<SyntheticHead> SyntheticHead::build(const std::string& assetsDir, const R
             size_t best = v;
             float bestD = 1e30f;
             for (size_t u = 0; u < P.size(); ++u)
-                if (const float d = (canonical[u] - m).squaredNorm(); d < bestD) bestD = d, best = u;
+                if (const float d = (canonical[u] - m).squaredNorm(); d < bestD)
+                    bestD = d, best = u;
             h.face_.uvs[v] = h.face_.uvs[best];
         }
     }
@@ -221,7 +222,8 @@ Result<SyntheticHead> SyntheticHead::build(const std::string& assetsDir, const R
         for (int j : {2, 3, 4, 12, 13, 14})
             cheeks.push_back(0.65 * landmarks[static_cast<size_t>(j)] + 0.35 * landmarks[30]);
         h.skin_ = meanColour(photo, cheeks);
-        for (int c = 0; c < 3; ++c) h.hair_[static_cast<size_t>(c)] = 0.3f * h.skin_[static_cast<size_t>(c)];
+        for (int c = 0; c < 3; ++c)
+            h.hair_[static_cast<size_t>(c)] = 0.3f * h.skin_[static_cast<size_t>(c)];
     }
 
     h.parts_ = buildHeadParts(h.face_, h.controls_);
@@ -244,7 +246,9 @@ Result<SyntheticHead> SyntheticHead::build(const std::string& assetsDir, const R
         break;
     }
     if (!built) return fail("synthetic head: " + why);
-    auto ctrl = [&](Feature f) { return P[static_cast<size_t>(h.controls_.vertex[static_cast<int>(f)])]; };
+    auto ctrl = [&](Feature f) {
+        return P[static_cast<size_t>(h.controls_.vertex[static_cast<int>(f)])];
+    };
     h.eyeOpeningMm_ = {ctrl(Feature::REyeBottom).y() - ctrl(Feature::REyeTop).y(),
                        ctrl(Feature::LEyeBottom).y() - ctrl(Feature::LEyeTop).y()};
 
@@ -270,7 +274,8 @@ void SyntheticHead::deform(const HeadExpression& e, std::span<Vec3f> out) const 
     add(Feature::MouthLeft, 5 * sm, -4 * sm, 2 * sm);
     add(Feature::LipTop, 0, -1 * sm, 0);
     // Brows up; the upper lids follow a little.
-    for (Feature f : {Feature::RBrowOuter, Feature::RBrowInner, Feature::LBrowOuter, Feature::LBrowInner})
+    for (Feature f :
+         {Feature::RBrowOuter, Feature::RBrowInner, Feature::LBrowOuter, Feature::LBrowInner})
         add(f, 0, -8 * bu, 0);
     add(Feature::REyeTop, 0, -1.5f * bu, 0);
     add(Feature::LEyeTop, 0, -1.5f * bu, 0);
@@ -288,7 +293,8 @@ std::array<Vec3, kFeatureCount> SyntheticHead::featurePoints(const HeadExpressio
     std::array<Vec3, kFeatureCount> out;
     for (int f = 0; f < kFeatureCount; ++f) {
         const Ibug68Source src = kFeatureFromIbug68[static_cast<size_t>(f)];
-        const Vec3f p = 0.5f * (buf[static_cast<size_t>(ibug_[src.a])] + buf[static_cast<size_t>(ibug_[src.b])]);
+        const Vec3f p = 0.5f * (buf[static_cast<size_t>(ibug_[src.a])] +
+                                buf[static_cast<size_t>(ibug_[src.b])]);
         out[static_cast<size_t>(f)] = (p - origin_).cast<double>();
     }
     return out;
@@ -388,8 +394,8 @@ void main() {
 
 }  // namespace
 
-Result<std::unique_ptr<SyntheticHeadRenderer>> SyntheticHeadRenderer::create(const SyntheticHead& head,
-                                                                             const RgbImage& photo) {
+Result<std::unique_ptr<SyntheticHeadRenderer>> SyntheticHeadRenderer::create(
+    const SyntheticHead& head, const RgbImage& photo) {
     std::unique_ptr<SyntheticHeadRenderer> r(new SyntheticHeadRenderer());
     r->head_ = &head;
     auto program = buildProgram("synthetic head", kVertexShader, kFragmentShader);
@@ -422,7 +428,8 @@ Result<std::unique_ptr<SyntheticHeadRenderer>> SyntheticHeadRenderer::create(con
     const size_t nFace = face.positions.size();
     const size_t n = nFace + parts.shellRest.size();
     r->drawIndices_ = face.indices;
-    r->drawIndices_.insert(r->drawIndices_.end(), parts.shellIndices.begin(), parts.shellIndices.end());
+    r->drawIndices_.insert(r->drawIndices_.end(), parts.shellIndices.begin(),
+                           parts.shellIndices.end());
     r->deformed_.assign(nFace, Vec3f::Zero());
     r->positions_.assign(n, Vec3f::Zero());
     r->normals_.assign(n, Vec3f::Zero());
@@ -447,17 +454,22 @@ Result<std::unique_ptr<SyntheticHeadRenderer>> SyntheticHeadRenderer::create(con
     glBindVertexArray(r->faceVao_);
     glGenBuffers(1, &r->faceVbo_);
     glBindBuffer(GL_ARRAY_BUFFER, r->faceVbo_);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(Vertex)), nullptr, GL_DYNAMIC_DRAW);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(Vertex)), nullptr,
+                 GL_DYNAMIC_DRAW);
     auto attributes = [] {
         const GLsizei stride = sizeof(Vertex);
         glEnableVertexAttribArray(0);
-        glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(offsetof(Vertex, pos)));
+        glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride,
+                              reinterpret_cast<void*>(offsetof(Vertex, pos)));
         glEnableVertexAttribArray(1);
-        glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(offsetof(Vertex, normal)));
+        glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
+                              reinterpret_cast<void*>(offsetof(Vertex, normal)));
         glEnableVertexAttribArray(2);
-        glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(offsetof(Vertex, uv)));
+        glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride,
+                              reinterpret_cast<void*>(offsetof(Vertex, uv)));
         glEnableVertexAttribArray(3);
-        glVertexAttribPointer(3, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(offsetof(Vertex, mat)));
+        glVertexAttribPointer(3, 4, GL_FLOAT, GL_FALSE, stride,
+                              reinterpret_cast<void*>(offsetof(Vertex, mat)));
     };
     attributes();
     glGenBuffers(1, &r->faceIbo_);
@@ -496,7 +508,8 @@ Result<std::unique_ptr<SyntheticHeadRenderer>> SyntheticHeadRenderer::create(con
     attributes();
     glGenBuffers(1, &r->partsIbo_);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->partsIbo_);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(pi.size() * 4), pi.data(), GL_STATIC_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(pi.size() * 4), pi.data(),
+                 GL_STATIC_DRAW);
     r->partsIndexCount_ = static_cast<int>(pi.size());
     glBindVertexArray(0);
     glGenVertexArrays(1, &r->backdropVao_);  // the backdrop's corners come from gl_VertexID
@@ -525,8 +538,8 @@ Status SyntheticHeadRenderer::draw(const View& view) {
     for (size_t v = 0; v < nFace; ++v) positions_[v] = deformed_[v];
     for (size_t k = 0; k < parts.shellRest.size(); ++k) {
         const auto parent = static_cast<size_t>(parts.shellParent[k]);
-        positions_[nFace + k] =
-            parts.shellRest[k] + parts.shellFollow[k] * (deformed_[parent] - face.positions[parent]);
+        positions_[nFace + k] = parts.shellRest[k] +
+                                parts.shellFollow[k] * (deformed_[parent] - face.positions[parent]);
     }
     computeNormals(positions_, drawIndices_, normals_);
     for (size_t v = 0; v < positions_.size(); ++v) {
@@ -547,8 +560,8 @@ Status SyntheticHeadRenderer::draw(const View& view) {
     const auto fx = static_cast<float>(2 * view.focalPx / view.width);
     const auto fy = static_cast<float>(2 * view.focalPx / view.height);
     Eigen::Matrix4f proj;
-    proj << fx, 0, 0, 0,  //
-        0, -fy, 0, 0,     //
+    proj << fx, 0, 0, 0,                                //
+        0, -fy, 0, 0,                                   //
         0, 0, (f + n) / (f - n), -2 * f * n / (f - n),  //
         0, 0, 1, 0;
     const Eigen::Matrix4f mvp = proj * model;
@@ -580,7 +593,8 @@ Status SyntheticHeadRenderer::draw(const View& view) {
 
     glBindVertexArray(faceVao_);
     glBindBuffer(GL_ARRAY_BUFFER, faceVbo_);
-    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(faceVertices_.size() * sizeof(Vertex)),
+    glBufferSubData(GL_ARRAY_BUFFER, 0,
+                    static_cast<GLsizeiptr>(faceVertices_.size() * sizeof(Vertex)),
                     faceVertices_.data());
     glDrawElements(GL_TRIANGLES, faceIndexCount_, GL_UNSIGNED_INT, nullptr);
     glBindVertexArray(partsVao_);

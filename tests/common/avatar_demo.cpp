@@ -22,7 +22,8 @@ double window(double t, double a, double b, double c, double d) {
 }  // namespace
 
 AvatarInput avatarDemoInput(double timeS) {
-    const double t = std::fmod(std::fmod(timeS, kAvatarDemoLoopS) + kAvatarDemoLoopS, kAvatarDemoLoopS);
+    const double t =
+        std::fmod(std::fmod(timeS, kAvatarDemoLoopS) + kAvatarDemoLoopS, kAvatarDemoLoopS);
     AvatarInput in;
     in.timeS = timeS;
     in.visitorPresent = t >= 1.0 && t < 13.0;  // idle for 1 s and for the last 3 s
@@ -37,7 +38,8 @@ AvatarInput avatarDemoInput(double timeS) {
     set(Feature::LipTop, open * Vec3(0, -2, 0));
 
     const double brows = window(t, 5.3, 5.7, 6.5, 7.0);
-    for (Feature f : {Feature::RBrowOuter, Feature::RBrowInner, Feature::LBrowOuter, Feature::LBrowInner})
+    for (Feature f :
+         {Feature::RBrowOuter, Feature::RBrowInner, Feature::LBrowOuter, Feature::LBrowInner})
         set(f, brows * Vec3(0, -8, 0));
 
     const double blink = window(t, 7.2, 7.3, 7.4, 7.55) + window(t, 12.2, 12.3, 12.4, 12.55);

@@ -22,7 +22,8 @@ struct Scene {
 
 // Smooth, textured "skin" on the cylinder (angle a from the face front, height y in mm).
 inline double skin(double a, double y) {
-    return 120 + 38 * std::sin(7 * a + 0.05 * y) + 30 * std::sin(0.11 * y + 3 * a) * std::cos(5 * a) +
+    return 120 + 38 * std::sin(7 * a + 0.05 * y) +
+           30 * std::sin(0.11 * y + 3 * a) * std::cos(5 * a) +
            18 * std::sin(23 * a) * std::sin(0.3 * y + 1.0) + 10 * std::cos(0.23 * y - 11 * a);
 }
 inline double background(double u, double v) {
@@ -59,6 +60,7 @@ inline GrayImage renderCylinder(const Scene& s, int w, int h, double f, double r
 
 // The 17 feature points of an average face (MediaPipe canonical mesh), in outer-eye
 // distances from the eye centres, x right, y down (core/features.h order).
+// clang-format off
 inline constexpr double kAverageFaceLayout[kFeatureCount][2] = {
     {-0.500, -0.003}, {-0.209, 0.006}, {-0.360, -0.034}, {-0.360, 0.034},  //
     {0.500, -0.003},  {0.209, 0.006},  {0.360, -0.034},  {0.360, 0.034},   //
@@ -66,6 +68,7 @@ inline constexpr double kAverageFaceLayout[kFeatureCount][2] = {
     {-0.276, 0.785},  {0.276, 0.785},  {0.000, 0.680},   {0.000, 0.900},   //
     {0.000, 0.349},
 };
+// clang-format on
 
 // Two frames of the cylinder 600 mm from a 640x480 camera with f = 500 px, the second 3 deg
 // and a few mm away from the first (benchmarks alternate between them so that every call
@@ -96,8 +99,9 @@ struct CylinderPair {
         const double eye = fb.w / 1.55, cx = fb.x + fb.w / 2.0, cy = fb.y + fb.h * 0.35;
         std::array<Eigen::Vector2f, kFeatureCount> p;
         for (int i = 0; i < kFeatureCount; ++i)
-            p[static_cast<size_t>(i)] = Eigen::Vector2f(static_cast<float>(cx + kAverageFaceLayout[i][0] * eye),
-                                                        static_cast<float>(cy + kAverageFaceLayout[i][1] * eye));
+            p[static_cast<size_t>(i)] =
+                Eigen::Vector2f(static_cast<float>(cx + kAverageFaceLayout[i][0] * eye),
+                                static_cast<float>(cy + kAverageFaceLayout[i][1] * eye));
         return p;
     }
 };

@@ -49,7 +49,8 @@ inline ProcessResult runProcess(const std::vector<std::string>& argv, int timeou
     int open = 2;
     while (open > 0) {
         const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-                              deadline - std::chrono::steady_clock::now()).count();
+                              deadline - std::chrono::steady_clock::now())
+                              .count();
         if (left <= 0) {
             kill(pid, SIGKILL);
             r.timedOut = true;

@@ -3,6 +3,8 @@
 // tracking stage against the truth.
 #pragma once
 
+#include <unistd.h>
+
 #include <array>
 #include <cmath>
 #include <exception>
@@ -10,8 +12,6 @@
 #include <fstream>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include "core/features.h"
 #include "core/frame.h"
@@ -67,8 +67,9 @@ inline std::vector<TruthRow> readTruth(const std::string& path) {
                 r.pose = Pose::fromEuler({std::stod(c[3]), std::stod(c[4]), std::stod(c[5])},
                                          Vec3(std::stod(c[6]), std::stod(c[7]), std::stod(c[8])));
                 for (int k = 0; k < kFeatureCount; ++k)
-                    r.points[static_cast<size_t>(k)] = {std::stod(c[static_cast<size_t>(9 + 2 * k)]),
-                                                        std::stod(c[static_cast<size_t>(10 + 2 * k)])};
+                    r.points[static_cast<size_t>(k)] = {
+                        std::stod(c[static_cast<size_t>(9 + 2 * k)]),
+                        std::stod(c[static_cast<size_t>(10 + 2 * k)])};
             } catch (const std::exception&) {
                 break;
             }

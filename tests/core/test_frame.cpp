@@ -28,8 +28,8 @@ TEST(Frame, LastReferenceHandsTheBufferBack) {
     frame.setOwner(&owner);
     {
         FrameRef a(&frame);
-        FrameRef b = a;       // the tracker
-        FrameRef c = b;       // the renderer
+        FrameRef b = a;  // the tracker
+        FrameRef c = b;  // the renderer
         a.reset();
         b.reset();
         EXPECT_EQ(owner.recycled, 0) << "the renderer still holds it";

@@ -1,6 +1,10 @@
 // A small deterministic fuzzing driver for targets written for libFuzzer: the seeds in
 // the corpus folder given as argv[1], then argv[2] (default 20000) mutations with a fixed
 // seed: bit flips, byte changes, inserts, deletes, truncations and splices of seeds.
+#include <fcntl.h>
+#include <signal.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -10,10 +14,6 @@
 #include <random>
 #include <string>
 #include <vector>
-
-#include <fcntl.h>
-#include <signal.h>
-#include <unistd.h>
 
 #include "fuzz.h"
 
@@ -61,8 +61,8 @@ int main(int argc, char** argv) {
 
     std::mt19937_64 rng(1);
     auto pick = [&](size_t n) { return n ? static_cast<size_t>(rng() % n) : 0; };
-    const char interesting[] = {'\0', '\n', '=', '[', ']', '"', '\'', ':', '?', '&', ' ', '-',
-                                '9', 'W', 'H', 'F', 'C', '\x80', '\xff'};
+    const char interesting[] = {'\0', '\n', '=', '[', ']', '"', '\'', ':',    '?',   '&',
+                                ' ',  '-',  '9', 'W', 'H', 'F', 'C',  '\x80', '\xff'};
     for (long i = 0; i < iterations; ++i) {
         std::string s = seeds[pick(seeds.size())];
         const int edits = 1 + static_cast<int>(pick(4));
@@ -74,11 +74,15 @@ int main(int argc, char** argv) {
                 case 1:
                     if (!s.empty()) s[pick(s.size())] = interesting[pick(sizeof interesting)];
                     break;
-                case 2: s.insert(pick(s.size() + 1), 1, interesting[pick(sizeof interesting)]); break;
+                case 2:
+                    s.insert(pick(s.size() + 1), 1, interesting[pick(sizeof interesting)]);
+                    break;
                 case 3:
                     if (!s.empty()) s.erase(pick(s.size()), 1 + pick(8));
                     break;
-                case 4: s.resize(pick(s.size() + 1)); break;
+                case 4:
+                    s.resize(pick(s.size() + 1));
+                    break;
                 case 5: {
                     const std::string& other = seeds[pick(seeds.size())];
                     const size_t from = pick(other.size() + 1);

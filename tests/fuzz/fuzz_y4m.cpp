@@ -11,8 +11,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     using namespace am;
-    const std::string line(reinterpret_cast<const char*>(data),
-                           std::min<size_t>(size, 200));
+    const std::string line(reinterpret_cast<const char*>(data), std::min<size_t>(size, 200));
     (void)hal::parseY4mHeader(line.substr(0, line.find('\n')));
 
     static const int fd = memfd_create("fuzz.y4m", 0);

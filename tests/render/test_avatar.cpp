@@ -24,21 +24,25 @@ std::unique_ptr<Avatar> load(const RetargetParams& rp = {}, const AvatarOptions&
 // Normalised device x of a head-frame point after the frame's head transform.
 float ndcX(const Avatar& avatar, const AvatarFrame& frame, const Vec3f& p) {
     const AvatarMatrices m = avatar.matrices(frame, 1.f);
-    const Eigen::Vector4f clip = m.projection * m.headModelView * Eigen::Vector4f(p.x(), p.y(), p.z(), 1);
+    const Eigen::Vector4f clip =
+        m.projection * m.headModelView * Eigen::Vector4f(p.x(), p.y(), p.z(), 1);
     return clip.x() / clip.w();
 }
 
 TEST(Avatar, LoadErrorNamesTheFile) {
     auto a = Avatar::load("/nonexistent/assets", AvatarLook{}, RetargetParams{});
     ASSERT_FALSE(a.ok());
-    EXPECT_NE(a.error().find("/nonexistent/assets/canonical_face_model.obj"), std::string::npos) << a.error();
+    EXPECT_NE(a.error().find("/nonexistent/assets/canonical_face_model.obj"), std::string::npos)
+        << a.error();
 }
 
 TEST(Avatar, MirrorConvention) {
     auto avatar = load();
     ASSERT_TRUE(avatar);
     const Vec3f nose = avatar->faceMesh().positions[1];
-    const Vec3f rightBrow = avatar->faceMesh().positions[avatar->features().vertex[static_cast<int>(Feature::RBrowOuter)]];
+    const Vec3f rightBrow =
+        avatar->faceMesh()
+            .positions[avatar->features().vertex[static_cast<int>(Feature::RBrowOuter)]];
     AvatarFrame frontal;
     // Mirrored: the visitor's right brow (head x < 0) shows on the screen's right...
     EXPECT_GT(ndcX(*avatar, frontal, rightBrow), 0.1f);
@@ -114,7 +118,7 @@ TEST(Avatar, IdleBreathesAndBlinks) {
         minOpen = std::min(minOpen, avatar->eyeOpenness(out, 0));
         maxAngle = std::max(maxAngle, static_cast<float>(Eigen::AngleAxisd(f.R).angle()));
     }
-    EXPECT_LT(minOpen, 0.3f);               // blinked
+    EXPECT_LT(minOpen, 0.3f);                    // blinked
     EXPECT_GT(maxAngle, 2.0f * 3.14159f / 180);  // swayed
 }
 
@@ -166,7 +170,8 @@ TEST(AvatarDemo, ScriptShowsEveryExpressionAndIdles) {
     EXPECT_LT(avatarDemoInput(6.0).dv[static_cast<int>(Feature::LBrowInner)].y(), -7.0);  // brows
     EXPECT_NEAR(avatarDemoInput(8.8).head.euler().yaw, 30.0, 0.5);
     EXPECT_NEAR(avatarDemoInput(10.8).head.euler().yaw, -30.0, 0.5);
-    EXPECT_NEAR(avatarDemoInput(2.5 + kAvatarDemoLoopS).dv[12].x(), avatarDemoInput(2.5).dv[12].x(), 1e-9);
+    EXPECT_NEAR(avatarDemoInput(2.5 + kAvatarDemoLoopS).dv[12].x(), avatarDemoInput(2.5).dv[12].x(),
+                1e-9);
 }
 
 }  // namespace

@@ -74,7 +74,8 @@ BlockDiff maxBlockDiff(const RgbImage& a, const RgbImage& b) {
         for (int x0 = 0; x0 + kBlock <= a.width; x0 += kBlock) {
             int sum = 0;
             for (int y = y0; y < y0 + kBlock; ++y)
-                for (int i = 3 * x0; i < 3 * (x0 + kBlock); ++i) sum += std::abs(a.row(y)[i] - b.row(y)[i]);
+                for (int i = 3 * x0; i < 3 * (x0 + kBlock); ++i)
+                    sum += std::abs(a.row(y)[i] - b.row(y)[i]);
             const double mean = sum / (3.0 * kBlock * kBlock);
             if (mean > worst.meanAbs) worst = {mean, x0, y0};
         }
@@ -144,7 +145,8 @@ public:
         for (int y = 0; y < kH; ++y)  // GL rows run bottom-up
             for (int x = 0; x < kW; ++x)
                 for (int c = 0; c < 3; ++c)
-                    img.row(kH - 1 - y)[3 * x + c] = rgba[(static_cast<size_t>(y) * kW + x) * 4 + c];
+                    img.row(kH - 1 - y)[3 * x + c] =
+                        rgba[(static_cast<size_t>(y) * kW + x) * 4 + c];
         return img;
     }
 
@@ -153,10 +155,10 @@ private:
     GLuint fbo_ = 0, rb_ = 0;
 };
 
-#define OPEN_HEADLESS_OR_SKIP(h, name)                                                      \
-    do {                                                                                    \
-        const std::string why = (h).open(name);                                             \
-        if (!why.empty()) AM_SKIP_UNLESS_CI("no headless EGL display here: " << why);         \
+#define OPEN_HEADLESS_OR_SKIP(h, name)                                                \
+    do {                                                                              \
+        const std::string why = (h).open(name);                                       \
+        if (!why.empty()) AM_SKIP_UNLESS_CI("no headless EGL display here: " << why); \
     } while (0)
 
 // The named test inputs: visitor dv in mm, head frame (y down), as the tracker gives them.
@@ -179,7 +181,8 @@ AvatarInput expression(const std::string& name) {
         set(Feature::MouthRight, {1.5, 1, 0});
         set(Feature::MouthLeft, {-1.5, 1, 0});
     } else if (name == "brows_raised") {
-        for (Feature f : {Feature::RBrowOuter, Feature::RBrowInner, Feature::LBrowOuter, Feature::LBrowInner})
+        for (Feature f :
+             {Feature::RBrowOuter, Feature::RBrowInner, Feature::LBrowOuter, Feature::LBrowInner})
             set(f, {0, -8, 0});
         set(Feature::REyeTop, {0, -1.5, 0});
         set(Feature::LEyeTop, {0, -1.5, 0});
@@ -195,8 +198,8 @@ AvatarInput expression(const std::string& name) {
     }
     return in;
 }
-const std::vector<std::string> kGoldens = {"neutral", "smile", "mouth_open", "brows_raised",
-                                           "eyes_closed", "head_turned_30"};
+const std::vector<std::string> kGoldens = {"neutral",      "smile",       "mouth_open",
+                                           "brows_raised", "eyes_closed", "head_turned_30"};
 
 TEST(AvatarGolden, MatchesGoldenImages) {
     Headless h;
@@ -204,7 +207,8 @@ TEST(AvatarGolden, MatchesGoldenImages) {
     auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{});
     ASSERT_TRUE(avatar.ok()) << avatar.error();
     ASSERT_TRUE((*avatar)->initGl().ok());
-    const bool update = std::getenv("AM_UPDATE_GOLDEN") && std::string(std::getenv("AM_UPDATE_GOLDEN")) == "1";
+    const bool update =
+        std::getenv("AM_UPDATE_GOLDEN") && std::string(std::getenv("AM_UPDATE_GOLDEN")) == "1";
     const std::string outDir = std::string(AM_BINARY_DIR) + "/test-scratch/avatar_golden";
     for (const std::string& name : kGoldens) {
         const RgbImage img = h.draw(**avatar, expression(name));
@@ -216,19 +220,23 @@ TEST(AvatarGolden, MatchesGoldenImages) {
             continue;
         }
         auto expected = loadRgb(golden);
-        ASSERT_TRUE(expected.ok()) << expected.error()
-                                   << " (regenerate with AM_UPDATE_GOLDEN=1, see this file)";
+        ASSERT_TRUE(expected.ok())
+            << expected.error() << " (regenerate with AM_UPDATE_GOLDEN=1, see this file)";
         ASSERT_EQ(expected->width, img.width);
         ASSERT_EQ(expected->height, img.height);
         const double db = psnr(faceCrop(*expected), faceCrop(img));
         const double whole = psnr(*expected, img);
         const BlockDiff block = maxBlockDiff(*expected, img);
-        std::printf("golden %-16s PSNR %.1f dB, whole picture %.1f dB, worst 8x8 block %.1f at (%d, %d)\n",
-                    name.c_str(), db, whole, block.meanAbs, block.x, block.y);
-        EXPECT_GE(db, kGoldenPsnrDb) << name << ": face differs from " << golden << ", see " << outDir;
-        EXPECT_GE(whole, kWholePsnrDb) << name << ": picture differs from " << golden << ", see " << outDir;
-        EXPECT_LE(block.meanAbs, kMaxBlockDiff) << name << ": the 8x8 block at (" << block.x << ", " << block.y
-                                               << ") differs from " << golden << ", see " << outDir;
+        std::printf(
+            "golden %-16s PSNR %.1f dB, whole picture %.1f dB, worst 8x8 block %.1f at (%d, %d)\n",
+            name.c_str(), db, whole, block.meanAbs, block.x, block.y);
+        EXPECT_GE(db, kGoldenPsnrDb)
+            << name << ": face differs from " << golden << ", see " << outDir;
+        EXPECT_GE(whole, kWholePsnrDb)
+            << name << ": picture differs from " << golden << ", see " << outDir;
+        EXPECT_LE(block.meanAbs, kMaxBlockDiff)
+            << name << ": the 8x8 block at (" << block.x << ", " << block.y << ") differs from "
+            << golden << ", see " << outDir;
     }
 }
 
@@ -253,7 +261,8 @@ double coverage(const RgbImage& img, const Rgb& bg) {
     for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x) {
             const uint8_t* p = img.row(y) + 3 * x;
-            const double d = std::abs(p[0] - bg.r * 255) + std::abs(p[1] - bg.g * 255) + std::abs(p[2] - bg.b * 255);
+            const double d = std::abs(p[0] - bg.r * 255) + std::abs(p[1] - bg.g * 255) +
+                             std::abs(p[2] - bg.b * 255);
             covered += d > 12;
         }
     return static_cast<double>(covered) / (img.width * img.height);

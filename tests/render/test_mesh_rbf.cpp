@@ -53,7 +53,8 @@ TEST(AvatarMesh, LoadsObjCountsAndAxes) {
     EXPECT_NEAR(p[263].x(), 44.459f, 1e-3);
     EXPECT_LT(p[10].y(), p[152].y());
     // Mirror symmetry of the listed pairs.
-    for (auto [r, l] : {std::pair{33, 263}, {133, 362}, {159, 386}, {145, 374}, {61, 291}, {70, 300}}) {
+    for (auto [r, l] :
+         {std::pair{33, 263}, {133, 362}, {159, 386}, {145, 374}, {61, 291}, {70, 300}}) {
         EXPECT_NEAR(p[r].x(), -p[l].x(), 1e-4);
         EXPECT_NEAR(p[r].y(), p[l].y(), 1e-4);
         EXPECT_NEAR(p[r].z(), p[l].z(), 1e-4);
@@ -98,7 +99,8 @@ TEST(KMeans, SeparatesClustersAndIsSeededDeterministically) {
     std::normal_distribution<float> noise(0.f, 1.f);
     const std::vector<Vec3f> centres = {{0, 0, 0}, {20, 0, 0}, {0, 20, 0}};
     std::vector<Vec3f> pts;
-    for (int i = 0; i < 300; ++i) pts.push_back(centres[i % 3] + Vec3f(noise(rng), noise(rng), noise(rng)));
+    for (int i = 0; i < 300; ++i)
+        pts.push_back(centres[i % 3] + Vec3f(noise(rng), noise(rng), noise(rng)));
     const std::vector<Vec3f> seeds = {{5, 5, 0}, {15, 0, 0}, {0, 15, 0}};
     KMeansResult r = kmeans(pts, seeds);
     for (int i = 0; i < 300; ++i) EXPECT_EQ(r.labels[i], i % 3);
@@ -169,7 +171,8 @@ TEST(Rbf, GeodesicDistancesSeparateTheLips) {
     EXPECT_GT(fx.rbf.weights()(14, lipBottom), 0.6f);
     EXPECT_LT(std::abs(fx.rbf.weights()(13, lipBottom)), 0.25f);
     Fixture straight = make(RbfParams{.sigmaWeight = 0.5f, .blendMm = 12.f, .geodesic = false});
-    EXPECT_NEAR(straight.rbf.weights()(13, lipBottom), straight.rbf.weights()(14, lipBottom), 0.05f);
+    EXPECT_NEAR(straight.rbf.weights()(13, lipBottom), straight.rbf.weights()(14, lipBottom),
+                0.05f);
 }
 
 TEST(Rbf, ZeroDvGivesRestMeshExactly) {
@@ -196,9 +199,10 @@ TEST(Rbf, FarVerticesStayPut) {
             float nearest = 1e9f;
             for (int g = 0; g < kFeatureCount; ++g)
                 if (kFeatureGroup[g] == kFeatureGroup[f])
-                    nearest = std::min(nearest, (fx.mesh.positions[v] -
-                                                 fx.mesh.positions[fx.map.vertex[g]]).norm() /
-                                                    fx.rbf.sigma(g));
+                    nearest = std::min(
+                        nearest,
+                        (fx.mesh.positions[v] - fx.mesh.positions[fx.map.vertex[g]]).norm() /
+                            fx.rbf.sigma(g));
             if (nearest > 3.f) {
                 worstFar = std::max(worstFar, d[v].norm());
                 ++farCount;
@@ -237,7 +241,8 @@ std::pair<float, float> edgeStrains(const Fixture& fx, const FeatureDisplacement
     fx.rbf.displacements(dv, d);
     float across = 0, within = 0;
     for (auto [a, b] : uniqueEdges(fx.mesh.indices)) {
-        const float strain = (d[a] - d[b]).norm() / (fx.mesh.positions[a] - fx.mesh.positions[b]).norm();
+        const float strain =
+            (d[a] - d[b]).norm() / (fx.mesh.positions[a] - fx.mesh.positions[b]).norm();
         if (fx.regions.labels[a] != fx.regions.labels[b])
             across = std::max(across, strain);
         else
@@ -264,8 +269,10 @@ TEST(Rbf, RegionBordersAreContinuous) {
             hardAcross = std::max(hardAcross, hAcross);
             hardWithin = std::max(hardWithin, hWithin);
         }
-    std::printf("RBF border strain (8 mm dv): across borders %.3f, within regions %.3f; without "
-                "blending across %.3f, within %.3f\n", worstAcross, worstWithin, hardAcross, hardWithin);
+    std::printf(
+        "RBF border strain (8 mm dv): across borders %.3f, within regions %.3f; without "
+        "blending across %.3f, within %.3f\n",
+        worstAcross, worstWithin, hardAcross, hardWithin);
     const float bound = 0.7f;  // mm of jump per mm of edge for 8 mm of dv
     EXPECT_LT(worstAcross, bound);
     EXPECT_LT(worstAcross, worstWithin);
@@ -276,7 +283,7 @@ TEST(Retarget, ScalesByEyeDistanceAndMouthWidthThenGainAndLimit) {
     Fixture fx = make();
     const float eye = eyeDistance(fx.mesh.positions, fx.map);
     const float mouth = mouthWidth(fx.mesh.positions, fx.map);
-    EXPECT_NEAR(eye, 63.0f, 1.0f);   // the canonical model is life size
+    EXPECT_NEAR(eye, 63.0f, 1.0f);  // the canonical model is life size
     EXPECT_NEAR(mouth, 49.1f, 0.5f);
     RetargetParams p;
     p.visitorEyeDistanceMm = eye / 2;  // a visitor with half the avatar's eye distance
@@ -302,7 +309,8 @@ TEST(Retarget, ScalesByEyeDistanceAndMouthWidthThenGainAndLimit) {
     dv[static_cast<int>(Feature::LipBottom)] = Vec3(0, 0, 0);
     dv[static_cast<int>(Feature::LipTop)] = Vec3(0, 3, 0);
     rt.apply(dv, out);
-    EXPECT_NEAR(out(static_cast<int>(Feature::LipTop), 1), out(static_cast<int>(Feature::LipBottom), 1), 1e-5);
+    EXPECT_NEAR(out(static_cast<int>(Feature::LipTop), 1),
+                out(static_cast<int>(Feature::LipBottom), 1), 1e-5);
     EXPECT_NEAR(out(static_cast<int>(Feature::LipTop), 1), 0.75f, 1e-5);  // 3 mm * 0.5, halved
     // NaN from a broken tracker never reaches the mesh.
     dv[0] = Vec3(std::nan(""), 0, 0);
@@ -351,17 +359,23 @@ TEST(Rbf, NoInvertedTrianglesAtTheLimits) {
         dv.row(F(f)) = (dir.normalized() * limits.limitMm[F(f)]).transpose();
     };
     FeatureDisplacements smile = FeatureDisplacements::Zero(), open = FeatureDisplacements::Zero(),
-                         brows = FeatureDisplacements::Zero(), closed = FeatureDisplacements::Zero();
+                         brows = FeatureDisplacements::Zero(),
+                         closed = FeatureDisplacements::Zero();
     atLimit(smile, Feature::MouthRight, {-1, -1, 0.3f});
     atLimit(smile, Feature::MouthLeft, {1, -1, 0.3f});
     atLimit(open, Feature::LipBottom, {0, 1, 0.2f});
     atLimit(open, Feature::LipTop, {0, -1, 0});
-    for (Feature f : {Feature::RBrowInner, Feature::RBrowOuter, Feature::LBrowInner, Feature::LBrowOuter})
+    for (Feature f :
+         {Feature::RBrowInner, Feature::RBrowOuter, Feature::LBrowInner, Feature::LBrowOuter})
         atLimit(brows, f, {0, -1, 0});
     atLimit(closed, Feature::REyeTop, {0, 1, 0});
     atLimit(closed, Feature::LEyeTop, {0, 1, 0});
     const std::array<FeatureDisplacements, 6> expressions = {
-        smile, open, brows, closed, FeatureDisplacements(smile + open + brows + closed),
+        smile,
+        open,
+        brows,
+        closed,
+        FeatureDisplacements(smile + open + brows + closed),
         FeatureDisplacements(-smile - brows)};
     for (size_t e = 0; e < expressions.size(); ++e) {
         fx.rbf.deform(expressions[e], out);

@@ -10,9 +10,9 @@
 #include <fstream>
 #include <sstream>
 
+#include "alloc_counter.h"
 #include "core/image_io.h"
 #include "hal/camera.h"
-#include "alloc_counter.h"
 #include "process.h"
 #include "render/synthetic_head.h"
 #include "test_data.h"
@@ -52,14 +52,15 @@ std::string writeScenario(const std::string& dir, int w, int h, double fps, doub
     const std::string path = dir + "/scenario.toml";
     std::ofstream out(path);
     out << "texture = \"" << kPhoto << "\"\nlandmarks = \"" << kPts << "\"\nwidth = " << w
-        << "\nheight = " << h << "\nfps = " << fps << "\nfocal_px = " << focal << "\n" << keys;
+        << "\nheight = " << h << "\nfps = " << fps << "\nfocal_px = " << focal << "\n"
+        << keys;
     return path;
 }
 
 struct Clip {
     std::vector<RgbImage> frames;
     std::vector<std::vector<std::string>> truth;  // rows, split at commas, header first
-    long delivered = 0;  // frames captured, kept or not
+    long delivered = 0;                           // frames captured, kept or not
 };
 
 std::vector<std::string> splitCsv(const std::string& line) {
@@ -174,8 +175,8 @@ TEST(SyntheticHead, ExpressionsMoveTheirFeaturesByMillimetres) {
     EXPECT_GT(lip.y(), 8.0);
     EXPECT_LT(lip.y(), 20.0);
     EXPECT_LT(std::abs(delta({.mouthOpen = 1}, Feature::LipTop).y()), 4.0);
-    EXPECT_LT(delta({.smile = 1}, Feature::MouthLeft).y(), -2.0);   // corners up
-    EXPECT_GT(delta({.smile = 1}, Feature::MouthLeft).x(), 2.0);    // and out
+    EXPECT_LT(delta({.smile = 1}, Feature::MouthLeft).y(), -2.0);  // corners up
+    EXPECT_GT(delta({.smile = 1}, Feature::MouthLeft).x(), 2.0);   // and out
     EXPECT_LT(delta({.browsUp = 1}, Feature::RBrowInner).y(), -5.0);
     // Closed: the lids meet (the photo's eyes may be narrow, so the motion is what is left).
     for (auto [top, bottom] : {std::pair{Feature::REyeTop, Feature::REyeBottom},
@@ -190,8 +191,8 @@ TEST(SyntheticHead, ExpressionsMoveTheirFeaturesByMillimetres) {
     EXPECT_LT(delta({.eyesClosed = 1}, Feature::MouthLeft).norm(), 0.5);  // only the eyes
 }
 
-// A frame at the photo's pose: its face, mapped onto the photo through the similarity that takes the
-// truth's 17 points to the photo's, matches the photo (correlation of grey levels over the
+// A frame at the photo's pose: its face, mapped onto the photo through the similarity that takes
+// the truth's 17 points to the photo's, matches the photo (correlation of grey levels over the
 // landmarks' box). Checks the texture and that the truth lands on the drawn features.
 TEST(SyntheticCamera, FrameAtThePhotosPoseLooksLikeThePhoto) {
     const Fixture& f = fixture();
@@ -205,10 +206,11 @@ TEST(SyntheticCamera, FrameAtThePhotosPoseLooksLikeThePhoto) {
     const EulerDeg e = photoPose.euler();
     std::printf("photo head pose: yaw %.1f pitch %.1f roll %.1f deg\n", e.yaw, e.pitch, e.roll);
     char keys[256];
-    std::snprintf(keys, sizeof keys,
-                  "[[key]]\nt_s = 0\ntz_mm = %.1f\nyaw_deg = %.2f\npitch_deg = %.2f\nroll_deg = %.2f\n"
-                  "[[key]]\nt_s = 0.2\n",
-                  z, e.yaw, e.pitch, e.roll);
+    std::snprintf(
+        keys, sizeof keys,
+        "[[key]]\nt_s = 0\ntz_mm = %.1f\nyaw_deg = %.2f\npitch_deg = %.2f\nroll_deg = %.2f\n"
+        "[[key]]\nt_s = 0.2\n",
+        z, e.yaw, e.pitch, e.roll);
     Clip clip;
     ASSERT_EQ(runClip(writeScenario(dir, 640, 480, 10, focal, keys), dir + "/truth.csv", clip), "");
     ASSERT_EQ(clip.frames.size(), 2u);
@@ -223,7 +225,8 @@ TEST(SyntheticCamera, FrameAtThePhotosPoseLooksLikeThePhoto) {
     for (int i = 0; i < kFeatureCount; ++i) {
         const Eigen::Vector2d q = truthPoint(row, static_cast<Feature>(i));
         const Ibug68Source s = kFeatureFromIbug68[static_cast<size_t>(i)];
-        const Eigen::Vector2d p = 0.5 * (f.pts[static_cast<size_t>(s.a)] + f.pts[static_cast<size_t>(s.b)]);
+        const Eigen::Vector2d p =
+            0.5 * (f.pts[static_cast<size_t>(s.a)] + f.pts[static_cast<size_t>(s.b)]);
         A.row(2 * i) << q.x(), -q.y(), 1, 0;
         A.row(2 * i + 1) << q.y(), q.x(), 0, 1;
         bvec(2 * i) = p.x();
@@ -237,8 +240,10 @@ TEST(SyntheticCamera, FrameAtThePhotosPoseLooksLikeThePhoto) {
 
     // Correlation over the inner face (inner corner of the right eye to the left eye's outer
     // corner, brows to lower lip): the part the photo shows at its pose.
-    const double minX = truthPoint(row, Feature::REyeInner).x(), maxX = truthPoint(row, Feature::LEyeOuter).x();
-    const double minY = std::min(truthPoint(row, Feature::LBrowInner).y(), truthPoint(row, Feature::LBrowOuter).y());
+    const double minX = truthPoint(row, Feature::REyeInner).x(),
+                 maxX = truthPoint(row, Feature::LEyeOuter).x();
+    const double minY = std::min(truthPoint(row, Feature::LBrowInner).y(),
+                                 truthPoint(row, Feature::LBrowOuter).y());
     const double maxY = truthPoint(row, Feature::LipBottom).y();
     const RgbImage& img = clip.frames[0];
     std::vector<double> a, b;
@@ -261,7 +266,8 @@ TEST(SyntheticCamera, FrameAtThePhotosPoseLooksLikeThePhoto) {
     }
     const double corr = sab / std::sqrt(saa * sbb);
     const double psnr = 10 * std::log10(255.0 * 255.0 / (se / n));
-    std::printf("frontal face crop (%zu px) vs photo: correlation %.3f, PSNR %.1f dB\n", a.size(), corr, psnr);
+    std::printf("frontal face crop (%zu px) vs photo: correlation %.3f, PSNR %.1f dB\n", a.size(),
+                corr, psnr);
     // Measured 0.70 / 15.7 dB with llvmpipe (the weak-perspective texture seen in perspective
     // and shaded leaves a few pixels of misalignment); an unaligned texture gives ~0.
     EXPECT_GT(corr, 0.6);
@@ -292,7 +298,8 @@ TEST(SyntheticCamera, TruthMovesWithTheDrawnHead) {
         return px[0] > px[2] + 15;  // skin is redder than the blue-grey backdrop
     };
     for (size_t i = 0; i < 8; ++i)
-        for (Feature ft : {Feature::NoseTip, Feature::LipBottom, Feature::MouthLeft, Feature::MouthRight})
+        for (Feature ft :
+             {Feature::NoseTip, Feature::LipBottom, Feature::MouthLeft, Feature::MouthRight})
             EXPECT_TRUE(skinAt(clip.frames[i], truthPoint(clip.truth[i + 1], ft)))
                 << "frame " << i << " " << featureName(ft);
 }
@@ -317,14 +324,17 @@ TEST(SyntheticCamera, ExtremePosesKeepTruthOnTheFace) {
         ASSERT_TRUE(savePng(dir + "/" + names[i] + ".png", clip.frames[i]));
         for (Feature ft : {Feature::NoseTip, Feature::LipBottom, Feature::LipTop}) {
             const Eigen::Vector2d p = truthPoint(clip.truth[i + 1], ft);
-            const uint8_t* px = clip.frames[i].row(static_cast<int>(std::lround(p.y()))) + 3 * std::lround(p.x());
+            const uint8_t* px =
+                clip.frames[i].row(static_cast<int>(std::lround(p.y()))) + 3 * std::lround(p.x());
             EXPECT_GT(px[0], px[2] + 15) << names[i] << " " << featureName(ft);
         }
     }
     // pitch > 0 tilts the face down: the nose tip comes below the frontal position.
-    EXPECT_GT(truthPoint(clip.truth[3], Feature::NoseTip).y(), truthPoint(clip.truth[4], Feature::NoseTip).y() + 20);
+    EXPECT_GT(truthPoint(clip.truth[3], Feature::NoseTip).y(),
+              truthPoint(clip.truth[4], Feature::NoseTip).y() + 20);
     // roll > 0 turns the head clockwise in the image: the left eye (image right) goes down.
-    EXPECT_GT(truthPoint(clip.truth[5], Feature::LEyeOuter).y(), truthPoint(clip.truth[5], Feature::REyeOuter).y() + 10);
+    EXPECT_GT(truthPoint(clip.truth[5], Feature::LEyeOuter).y(),
+              truthPoint(clip.truth[5], Feature::REyeOuter).y() + 10);
 }
 
 TEST(SyntheticCamera, LightGainScalesBrightness) {
@@ -376,7 +386,8 @@ TEST(SyntheticCamera, DeliversEveryFrameAtBothSizes) {
         const std::string dir = test::scratchDir("synthetic_time_" + std::to_string(w));
         Clip clip;
         ASSERT_EQ(runClip(writeScenario(dir, w, h, 30, w * 0.95,
-                                        "[[key]]\nt_s = 0\ntz_mm = 600\n[[key]]\nt_s = 1\nyaw_deg = 40\nmouth_open = 1\n"),
+                                        "[[key]]\nt_s = 0\ntz_mm = 600\n[[key]]\nt_s = 1\nyaw_deg "
+                                        "= 40\nmouth_open = 1\n"),
                           dir + "/truth.csv", clip, false),
                   "");
         EXPECT_EQ(clip.delivered, 30) << w << "x" << h;
@@ -389,19 +400,23 @@ TEST(SyntheticCamera, DeliversEveryFrameAtBothSizes) {
 TEST(SyntheticCamera, ExpressionsShowWhereTheyShould) {
     const std::string dir = test::scratchDir("synthetic_expressions");
     Clip clip;
-    ASSERT_EQ(runClip(writeScenario(dir, 320, 240, 1, 300,
-                                    "[[key]]\nt_s = 0\ntz_mm = 450\n"
-                                    "[[key]]\nt_s = 1\nmouth_open = 1\n"
-                                    "[[key]]\nt_s = 2\nmouth_open = 0\nsmile = 1\n"
-                                    "[[key]]\nt_s = 3\nsmile = 0\nbrows_up = 1\n"
-                                    "[[key]]\nt_s = 4\nbrows_up = 0\neyes_closed = 1\n"
-                                    "[[key]]\nt_s = 5\nyaw_deg = 30\neyes_closed = 0\nmouth_open = 1\nsmile = 0.5\n"
-                                    "[[key]]\nt_s = 6\n"),
-                      dir + "/truth.csv", clip),
-              "");
+    ASSERT_EQ(
+        runClip(writeScenario(
+                    dir, 320, 240, 1, 300,
+                    "[[key]]\nt_s = 0\ntz_mm = 450\n"
+                    "[[key]]\nt_s = 1\nmouth_open = 1\n"
+                    "[[key]]\nt_s = 2\nmouth_open = 0\nsmile = 1\n"
+                    "[[key]]\nt_s = 3\nsmile = 0\nbrows_up = 1\n"
+                    "[[key]]\nt_s = 4\nbrows_up = 0\neyes_closed = 1\n"
+                    "[[key]]\nt_s = 5\nyaw_deg = 30\neyes_closed = 0\nmouth_open = 1\nsmile = 0.5\n"
+                    "[[key]]\nt_s = 6\n"),
+                dir + "/truth.csv", clip),
+        "");
     ASSERT_EQ(clip.frames.size(), 6u);
-    const char* names[] = {"neutral", "mouth_open", "smile", "brows_up", "eyes_closed", "turn30_mouth_smile"};
-    for (size_t i = 0; i < 6; ++i) ASSERT_TRUE(savePng(dir + "/" + names[i] + ".png", clip.frames[i]));
+    const char* names[] = {"neutral",  "mouth_open",  "smile",
+                           "brows_up", "eyes_closed", "turn30_mouth_smile"};
+    for (size_t i = 0; i < 6; ++i)
+        ASSERT_TRUE(savePng(dir + "/" + names[i] + ".png", clip.frames[i]));
     // Mean absolute grey difference to neutral in a box around a feature of the rest frame.
     auto diff = [&](size_t frame, Feature f, int r) {
         const Eigen::Vector2d c = truthPoint(clip.truth[1], f);
@@ -435,8 +450,9 @@ TEST(SyntheticCamera, CaptureAllocatesNothingPerFrame) {
     hal::CameraConfig config;
     config.truthCsv = dir + "/truth.csv";
     auto cam = hal::openCamera(
-        "synthetic:" + writeScenario(dir, 320, 240, 10, 300,
-                                     "[[key]]\nt_s = 0\n[[key]]\nt_s = 2\nyaw_deg = 30\nsmile = 1\n"),
+        "synthetic:" +
+            writeScenario(dir, 320, 240, 10, 300,
+                          "[[key]]\nt_s = 0\n[[key]]\nt_s = 2\nyaw_deg = 30\nsmile = 1\n"),
         config);
     ASSERT_TRUE(cam.ok()) << cam.error();
     ASSERT_TRUE((*cam)->start().ok());
@@ -465,10 +481,10 @@ TEST(SyntheticCamera, ProgramWritesTruthWithTheTrackColumns) {
     const std::string dir = test::scratchDir("synthetic_program");
     const std::string scenario = writeScenario(
         dir, 320, 240, 15, 300, "[[key]]\nt_s = 0\ntz_mm = 600\n[[key]]\nt_s = 1\nyaw_deg = 20\n");
-    const test::ProcessResult r = test::runProcess(
-        {AM_MIRROR_EXE, "--camera", "synthetic:" + scenario, "--display", "none", "--truth-csv",
-         dir + "/truth.csv", "--track-csv", dir + "/track.csv"},
-        120);
+    const test::ProcessResult r =
+        test::runProcess({AM_MIRROR_EXE, "--camera", "synthetic:" + scenario, "--display", "none",
+                          "--truth-csv", dir + "/truth.csv", "--track-csv", dir + "/track.csv"},
+                         120);
     ASSERT_EQ(r.exitCode, 0) << r.err;
     std::ifstream truth(dir + "/truth.csv"), track(dir + "/track.csv");
     std::string th, kh, line;
@@ -478,10 +494,10 @@ TEST(SyntheticCamera, ProgramWritesTruthWithTheTrackColumns) {
     long rows = 0;
     while (std::getline(truth, line)) ++rows;
     EXPECT_EQ(rows, 15);
-    const test::ProcessResult bad = test::runProcess(
-        {AM_MIRROR_EXE, "--camera", "file:" + test::dataPath("faces/einstein.jpg"), "--display",
-         "none", "--truth-csv", dir + "/x.csv"},
-        60);
+    const test::ProcessResult bad =
+        test::runProcess({AM_MIRROR_EXE, "--camera", "file:" + test::dataPath("faces/einstein.jpg"),
+                          "--display", "none", "--truth-csv", dir + "/x.csv"},
+                         60);
     EXPECT_NE(bad.exitCode, 0);
     EXPECT_NE(bad.err.find("--truth-csv"), std::string::npos) << bad.err;
 }

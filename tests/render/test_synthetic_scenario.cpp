@@ -11,9 +11,12 @@ namespace am::hal {
 namespace {
 
 const char* kHeader =
-    "texture = \"a.jpg\"\nlandmarks = \"a.pts\"\nwidth = 320\nheight = 240\nfps = 10\nfocal_px = 300\n";
+    "texture = \"a.jpg\"\nlandmarks = \"a.pts\"\nwidth = 320\nheight = 240\nfps = 10\nfocal_px = "
+    "300\n";
 
-std::string withKeys(const std::string& keys) { return std::string(kHeader) + keys; }
+std::string withKeys(const std::string& keys) {
+    return std::string(kHeader) + keys;
+}
 
 TEST(SyntheticScenario, ParsesAndResolvesPaths) {
     auto sc = parseScenario(withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 2.5\nyaw_deg = 30\n"),
@@ -50,13 +53,19 @@ TEST(SyntheticScenario, ErrorsAreOneLineWithFileLineAndKey) {
         std::string expect;  // a part of the message
     };
     const std::vector<Case> cases = {
-        {withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 1\nyawdeg = 3\n"), "s.toml:11: key 'yawdeg': unknown"},
-        {withKeys("colour = 3\n[[key]]\nt_s = 0\n[[key]]\nt_s = 1\n"), "s.toml:7: key 'colour': unknown"},
-        {withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 1\nyaw_deg = \"left\"\n"), "s.toml:11: key 'yaw_deg': expected a number"},
-        {withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 1\nmouth_open = 1.5\n"), "s.toml:11: key 'mouth_open' = 1.5 is out of range [0, 1]"},
-        {withKeys("[[key]]\nt_s = 1\n[[key]]\nt_s = 1\n"), "s.toml:9: key 't_s' = 1: keys must be in increasing time"},
+        {withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 1\nyawdeg = 3\n"),
+         "s.toml:11: key 'yawdeg': unknown"},
+        {withKeys("colour = 3\n[[key]]\nt_s = 0\n[[key]]\nt_s = 1\n"),
+         "s.toml:7: key 'colour': unknown"},
+        {withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 1\nyaw_deg = \"left\"\n"),
+         "s.toml:11: key 'yaw_deg': expected a number"},
+        {withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 1\nmouth_open = 1.5\n"),
+         "s.toml:11: key 'mouth_open' = 1.5 is out of range [0, 1]"},
+        {withKeys("[[key]]\nt_s = 1\n[[key]]\nt_s = 1\n"),
+         "s.toml:9: key 't_s' = 1: keys must be in increasing time"},
         {withKeys("[[key]]\nt_s = 0\n[[key]]\nyaw_deg = 1\n"), "s.toml:9: key 't_s': missing"},
-        {std::string(kHeader).replace(0, 18, "") + "[[key]]\nt_s = 0\n[[key]]\nt_s = 1\n", "s.toml: key 'texture': missing"},
+        {std::string(kHeader).replace(0, 18, "") + "[[key]]\nt_s = 0\n[[key]]\nt_s = 1\n",
+         "s.toml: key 'texture': missing"},
         {"texture = 3\n", "s.toml:1: key 'texture': expected a string"},
         {withKeys("[[key]]\nt_s = 0\n").replace(0, 0, ""), "at least two [[key]]"},
         {std::string(kHeader).replace(std::string(kHeader).find("320"), 3, "321") +

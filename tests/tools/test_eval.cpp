@@ -20,7 +20,8 @@ namespace {
 
 std::string header() {
     std::string h = "frame,t_us,state,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm";
-    for (std::string_view n : kFeatureNames) h += "," + std::string(n) + "_x," + std::string(n) + "_y";
+    for (std::string_view n : kFeatureNames)
+        h += "," + std::string(n) + "_x," + std::string(n) + "_y";
     return h;
 }
 
@@ -66,18 +67,20 @@ TEST(ToolEval, PoolsAbsoluteErrorsAfterZeroingTheFirstFrame) {
     const std::string dir = scratchDir("tool-eval-pool");
     // Truth turns 0..30 deg; the estimate starts 5 deg off (zeroed away), overshoots by 2
     // on one frame, misses one (LOST) and has every point 3 px to the right.
-    const std::string truth = write(dir, "truth.csv", csv({{0, "TRACK", 0, 0, 0, 600},
-                                                          {1, "TRACK", 10, 0, 0, 600},
-                                                          {2, "TRACK", 20, 0, 0, 600},
-                                                          {3, "TRACK", 30, 0, 0, 610},
-                                                          {4, "TRACK", 30, 0, 0, 610},
-                                                          {5, "SEARCH", 0, 0, 0, 0}}));
-    const std::string track = write(dir, "track.csv", csv({{0, "TRACK", 5, 0, 0, 500, 3},
-                                                          {1, "TRACK", 15, 0, 0, 500, 3},
-                                                          {2, "TRACK", 27, 0, 0, 500, 3},
-                                                          {3, "LOST", 0, 0, 0, 0},
-                                                          {4, "TRACK", 35, 0, 0, 504, 3},
-                                                          {5, "SEARCH", 0, 0, 0, 0}}));
+    const std::string truth = write(dir, "truth.csv",
+                                    csv({{0, "TRACK", 0, 0, 0, 600},
+                                         {1, "TRACK", 10, 0, 0, 600},
+                                         {2, "TRACK", 20, 0, 0, 600},
+                                         {3, "TRACK", 30, 0, 0, 610},
+                                         {4, "TRACK", 30, 0, 0, 610},
+                                         {5, "SEARCH", 0, 0, 0, 0}}));
+    const std::string track = write(dir, "track.csv",
+                                    csv({{0, "TRACK", 5, 0, 0, 500, 3},
+                                         {1, "TRACK", 15, 0, 0, 500, 3},
+                                         {2, "TRACK", 27, 0, 0, 500, 3},
+                                         {3, "LOST", 0, 0, 0, 0},
+                                         {4, "TRACK", 35, 0, 0, 504, 3},
+                                         {5, "SEARCH", 0, 0, 0, 0}}));
     const std::string plot = dir + "/plot.png";
     const ProcessResult r = runProcess({AM_TOOL_EXE, "eval", track, truth, "--plot", plot});
     ASSERT_EQ(r.exitCode, 0) << r.err;
@@ -115,15 +118,18 @@ TEST(ToolEval, PoolsAbsoluteErrorsAfterZeroingTheFirstFrame) {
 // scores that offset on every frame instead of having it zeroed away.
 TEST(ToolEval, AbsoluteModeCountsAStartingOffset) {
     const std::string dir = scratchDir("tool-eval-absolute");
-    const std::string truth = write(dir, "truth.csv", csv({{0, "TRACK", 20, 0, 0, 600},
-                                                          {1, "TRACK", 25, 0, 0, 600},
-                                                          {2, "TRACK", 30, 4, 0, 600}}));
-    const std::string track = write(dir, "track.csv", csv({{0, "TRACK", 15, 0, 0, 600},
-                                                          {1, "TRACK", 20, 0, 0, 600},
-                                                          {2, "TRACK", 25, 4, 0, 600}}));
+    const std::string truth = write(dir, "truth.csv",
+                                    csv({{0, "TRACK", 20, 0, 0, 600},
+                                         {1, "TRACK", 25, 0, 0, 600},
+                                         {2, "TRACK", 30, 4, 0, 600}}));
+    const std::string track = write(dir, "track.csv",
+                                    csv({{0, "TRACK", 15, 0, 0, 600},
+                                         {1, "TRACK", 20, 0, 0, 600},
+                                         {2, "TRACK", 25, 4, 0, 600}}));
     const ProcessResult rel = runProcess({AM_TOOL_EXE, "eval", track, truth});
     ASSERT_EQ(rel.exitCode, 0) << rel.err;
-    EXPECT_NEAR(parseEvalOutput(rel.out)["yaw_mae_deg"], 0.0, 0.01);  // relative rotations, not angle sums
+    EXPECT_NEAR(parseEvalOutput(rel.out)["yaw_mae_deg"], 0.0,
+                0.01);  // relative rotations, not angle sums
     const ProcessResult abs = runProcess({AM_TOOL_EXE, "eval", track, truth, "--absolute"});
     ASSERT_EQ(abs.exitCode, 0) << abs.err;
     auto v = parseEvalOutput(abs.out);
@@ -136,8 +142,10 @@ TEST(ToolEval, AbsoluteModeCountsAStartingOffset) {
 // everywhere would read as a perfect one.
 TEST(ToolEval, NothingToCompareIsAnErrorNotAPerfectScore) {
     const std::string dir = scratchDir("tool-eval-nothing");
-    const std::string truth = write(dir, "truth.csv", csv({{0, "TRACK", 0, 0, 0, 600}, {1, "TRACK", 5, 0, 0, 600}}));
-    const std::string track = write(dir, "track.csv", csv({{0, "SEARCH", 0, 0, 0, 0}, {1, "LOST", 0, 0, 0, 0}}));
+    const std::string truth =
+        write(dir, "truth.csv", csv({{0, "TRACK", 0, 0, 0, 600}, {1, "TRACK", 5, 0, 0, 600}}));
+    const std::string track =
+        write(dir, "track.csv", csv({{0, "SEARCH", 0, 0, 0, 0}, {1, "LOST", 0, 0, 0, 0}}));
     const std::string empty = write(dir, "empty.csv", header() + "\n");
     const std::string disjoint =
         write(dir, "disjoint.csv", csv({{7, "TRACK", 0, 0, 0, 600}, {8, "TRACK", 5, 0, 0, 600}}));
@@ -211,9 +219,9 @@ TEST(ToolEval, BadFilesGiveOneLineNamingTheFileAndLine) {
     std::string text = csv({{0, "TRACK", 0, 0, 0, 600}});
     const std::string badHeader =
         write(dir, "header.csv", "frame,t_us,state,yaw" + text.substr(text.find(',', 20)));
-    const std::string badState = write(dir, "state.csv", header() + "\n0,0,TRAKC" +
-                                                             std::string(6 + 2 * kFeatureCount, ',') +
-                                                             "\n");
+    const std::string badState =
+        write(dir, "state.csv",
+              header() + "\n0,0,TRAKC" + std::string(6 + 2 * kFeatureCount, ',') + "\n");
     const std::string shortRow = write(dir, "short.csv", header() + "\n0,0,SEARCH,,\n");
     struct Case {
         std::vector<std::string> args;
@@ -222,14 +230,16 @@ TEST(ToolEval, BadFilesGiveOneLineNamingTheFileAndLine) {
         {{"eval", dir + "/missing.csv", good},
          "avatar-tool eval: " + dir + "/missing.csv: cannot open: No such file or directory\n"},
         {{"eval", badHeader, good},
-         "avatar-tool eval: " + badHeader + ":1: column 4 is 'yaw', expected 'yaw_deg' (the "
-                                            "--track-csv columns)\n"},
+         "avatar-tool eval: " + badHeader +
+             ":1: column 4 is 'yaw', expected 'yaw_deg' (the "
+             "--track-csv columns)\n"},
         {{"eval", badState, good},
          "avatar-tool eval: " + badState + ":2: state 'TRAKC' is not SEARCH, TRACK or LOST\n"},
         {{"eval", shortRow, good},
          "avatar-tool eval: " + shortRow + ":2: 5 columns, expected " +
              std::to_string(9 + 2 * kFeatureCount) + "\n"},
-        {{"eval", good}, "avatar-tool eval: usage: eval TRACK.csv TRUTH.csv [--absolute] [--plot FILE.png]\n"},
+        {{"eval", good},
+         "avatar-tool eval: usage: eval TRACK.csv TRUTH.csv [--absolute] [--plot FILE.png]\n"},
     };
     for (const Case& c : cases) {
         std::vector<std::string> argv{AM_TOOL_EXE};

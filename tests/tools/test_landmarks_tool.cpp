@@ -79,9 +79,12 @@ TEST(ToolLandmarks, FeaturePointsOfTheDetectedFaceAreNearTheLabels) {
         sum += e;
         worst = std::max(worst, e);
     }
-    const double iod = std::hypot(face->points[36][0] - face->points[45][0], face->points[36][1] - face->points[45][1]);
-    std::printf("2008_001009: 17 feature points, mean error %.2f px, worst %.2f px (eye distance %.1f px)\n",
-                sum / kFeatureCount, worst, iod);
+    const double iod = std::hypot(face->points[36][0] - face->points[45][0],
+                                  face->points[36][1] - face->points[45][1]);
+    std::printf(
+        "2008_001009: 17 feature points, mean error %.2f px, worst %.2f px (eye distance %.1f "
+        "px)\n",
+        sum / kFeatureCount, worst, iod);
     // Measured mean 0.32 px, worst 0.76 px on this 71 px wide face (eye distance 41 px), a
     // face the asset was trained on; held out, faces this size are about 0.05 x 41 = 2 px off.
     EXPECT_LT(sum / kFeatureCount, 1.0);
@@ -102,9 +105,11 @@ TEST(ToolLandmarks, NoFaceAndBadFilesAreOneLineAndTheExitCodeSaysSo) {
     ASSERT_NE(f, nullptr);
     std::fputs("this is not a JPEG", f);
     std::fclose(f);
-    r = runProcess({AM_TOOL_EXE, "landmarks", "--assets", kAssetDir, bad, dataPath("faces/2008_001009.jpg")});
+    r = runProcess(
+        {AM_TOOL_EXE, "landmarks", "--assets", kAssetDir, bad, dataPath("faces/2008_001009.jpg")});
     EXPECT_EQ(r.exitCode, 1);
-    EXPECT_EQ(parse(r.out).size(), static_cast<size_t>(kFeatureCount));  // the good file still printed
+    EXPECT_EQ(parse(r.out).size(),
+              static_cast<size_t>(kFeatureCount));  // the good file still printed
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_NE(r.err.find(bad), std::string::npos) << r.err;
 

@@ -36,7 +36,8 @@ TEST(AssetFile, MismatchedKindVersionAndMagicNameTheProblem) {
     auto file = packAsset(fourcc('S', 'K', 'H', 'T'), 1, payload);
     auto wrongKind = unpackAsset(file, fourcc('E', 'I', 'G', 'F'), 1, "x.bin");
     ASSERT_FALSE(wrongKind.ok());
-    EXPECT_NE(wrongKind.error().find("x.bin: wrong asset kind 'SKHT', expected 'EIGF'"), std::string::npos)
+    EXPECT_NE(wrongKind.error().find("x.bin: wrong asset kind 'SKHT', expected 'EIGF'"),
+              std::string::npos)
         << wrongKind.error();
     auto wrongVersion = unpackAsset(file, fourcc('S', 'K', 'H', 'T'), 2, "x.bin");
     ASSERT_FALSE(wrongVersion.ok());
@@ -105,7 +106,8 @@ TEST(AssetFile, ShippedEigenfacesRoundTripAndRejectTruncationAndCorruption) {
     const std::vector<uint8_t> file = fileBytes(path);
     ASSERT_GT(file.size(), 100000u);
     for (size_t n = 0; n < file.size(); n += (n < 64 ? 1 : 997)) {
-        auto r = unpackAsset(std::span(file).first(n), Eigenfaces::kKind, Eigenfaces::kVersion, "t");
+        auto r =
+            unpackAsset(std::span(file).first(n), Eigenfaces::kKind, Eigenfaces::kVersion, "t");
         ASSERT_FALSE(r.ok()) << "truncated to " << n;
     }
     std::mt19937 rng(7);

@@ -21,8 +21,14 @@ TEST(Eigenface, IntegralImageAndPatchSamplingAverageExactly) {
         for (int x = 0; x < 8; ++x) img(x, y) = static_cast<uint8_t>(10 * x + y);
     IntegralImage ii;
     ii.compute(img.view());
-    EXPECT_EQ(ii.sum(0, 0, 8, 6), [&] { uint32_t s = 0; for (int y = 0; y < 6; ++y) for (int x = 0; x < 8; ++x) s += img(x, y); return s; }());
-    EXPECT_EQ(ii.sum(2, 1, 4, 3), static_cast<uint32_t>(img(2, 1) + img(3, 1) + img(2, 2) + img(3, 2)));
+    EXPECT_EQ(ii.sum(0, 0, 8, 6), [&] {
+        uint32_t s = 0;
+        for (int y = 0; y < 6; ++y)
+            for (int x = 0; x < 8; ++x) s += img(x, y);
+        return s;
+    }());
+    EXPECT_EQ(ii.sum(2, 1, 4, 3),
+              static_cast<uint32_t>(img(2, 1) + img(3, 1) + img(2, 2) + img(3, 2)));
     std::vector<float> patch(4);
     samplePatch(ii, BoxF{0, 0, 8, 6}, 2, patch);  // four 4x3 cells
     EXPECT_FLOAT_EQ(patch[0], 10 * 1.5f + 1.0f);
@@ -45,7 +51,8 @@ TEST(Eigenface, PlaneFlagRemovesALightingRamp) {
     ASSERT_GT(preparePatch(onRamp, n, kPatchPlane), 0.0f);
     ASSERT_GT(preparePatch(alone, n, 0), 0.0f);
     double maxErr = 0;
-    for (int i = 0; i < n * n; ++i) maxErr = std::max(maxErr, std::fabs(static_cast<double>(onRamp[i] - alone[i])));
+    for (int i = 0; i < n * n; ++i)
+        maxErr = std::max(maxErr, std::fabs(static_cast<double>(onRamp[i] - alone[i])));
     // The checkerboard has a tiny plane component itself (n even), hence not exactly 0.
     EXPECT_LT(maxErr, 0.05);
     EXPECT_EQ(preparePatch(ramp, n, kPatchPlane), 0.0f);
@@ -67,13 +74,15 @@ TEST(Eigenface, CovarianceAndGramPcaAgree) {
         for (int j = 0; j < m; ++j) {
             std::vector<float> f(n, 0.0f);
             const float a = 3 * c(r2), b = 2 * c(r2), e = c(r2);
-            for (int i = 0; i < n; ++i) f[i] = a * dirs[0][i] + b * dirs[1][i] + e * dirs[2][i] + 0.01f * c(r2);
+            for (int i = 0; i < n; ++i)
+                f[i] = a * dirs[0][i] + b * dirs[1][i] + e * dirs[2][i] + 0.01f * c(r2);
             faces.push_back(f);
         }
         return faces;
     };
-    auto few = Eigenfaces::train(make(40), size, 3, 2, 0, BoxF{0, 0, 1, 1});     // 40 < 64: Gram
-    auto many = Eigenfaces::train(make(400), size, 3, 2, 0, BoxF{0, 0, 1, 1});  // 400 > 64: covariance
+    auto few = Eigenfaces::train(make(40), size, 3, 2, 0, BoxF{0, 0, 1, 1});  // 40 < 64: Gram
+    auto many =
+        Eigenfaces::train(make(400), size, 3, 2, 0, BoxF{0, 0, 1, 1});  // 400 > 64: covariance
     ASSERT_TRUE(few.ok()) << few.error();
     ASSERT_TRUE(many.ok()) << many.error();
     // Every basis vector of one lies in the span of the other.
@@ -116,7 +125,9 @@ TEST(Eigenface, PcaRecoversAKnownSubspace) {
     auto sample = [&] {
         std::vector<float> s(n, 0.0f);
         const float a = g(rng), b = g(rng), c = g(rng);
-        for (int i = 0; i < n; ++i) s[i] = 0.5f * std::sin(0.1f * i) + a * basis[0][i] + b * basis[1][i] + 0.5f * c * basis[2][i];
+        for (int i = 0; i < n; ++i)
+            s[i] = 0.5f * std::sin(0.1f * i) + a * basis[0][i] + b * basis[1][i] +
+                   0.5f * c * basis[2][i];
         return s;
     };
     std::vector<std::vector<float>> faces;

@@ -62,7 +62,8 @@ std::vector<TestImage> loadTestImages() {
     // The second man in breakingbad has no landmarks; his face box was marked by hand
     // (README) so that finding him is not counted as a false detection, for either detector.
     for (TestImage& t : out)
-        if (t.path.find("breakingbad_half") != std::string::npos) t.unlabelled.push_back(Box{318, 110, 97, 105});
+        if (t.path.find("breakingbad_half") != std::string::npos)
+            t.unlabelled.push_back(Box{318, 110, 97, 105});
     LabelledImage dogs;
     dogs.path = test::dataPath("faces/dogs.jpg");
     add(dogs);
@@ -72,7 +73,8 @@ std::vector<TestImage> loadTestImages() {
 float iou(const Box& a, const Box& b) {
     const int x0 = std::max(a.x, b.x), y0 = std::max(a.y, b.y);
     const int x1 = std::min(a.x + a.w, b.x + b.w), y1 = std::min(a.y + a.h, b.y + b.h);
-    const float inter = static_cast<float>(std::max(0, x1 - x0)) * static_cast<float>(std::max(0, y1 - y0));
+    const float inter =
+        static_cast<float>(std::max(0, x1 - x0)) * static_cast<float>(std::max(0, y1 - y0));
     const float uni = static_cast<float>(a.w * a.h + b.w * b.h) - inter;
     return uni > 0 ? inter / uni : 0.0f;
 }
@@ -87,7 +89,8 @@ struct Score {
 };
 
 // Adds one image's result to s; with a name, also prints the image's own numbers.
-void accumulate(Score& s, const TestImage& img, const std::vector<Box>& found, const char* name = nullptr) {
+void accumulate(Score& s, const TestImage& img, const std::vector<Box>& found,
+                const char* name = nullptr) {
     ++s.images;
     int faces = 0, hits = 0, faces60 = 0, hits60 = 0, falses = 0;
     for (const LabelledFace& f : img.faces) {
@@ -115,17 +118,18 @@ void accumulate(Score& s, const TestImage& img, const std::vector<Box>& found, c
     if (img.faces.empty()) s.dogFalses += falses;
     if (name) {
         const size_t slash = img.path.rfind('/');
-        std::printf("[%s]   %-22s recall %d/%d (faces >= 60 px: %d/%d), false detections %d\n", name,
-                    img.path.c_str() + (slash == std::string::npos ? 0 : slash + 1), hits, faces, hits60,
-                    faces60, falses);
+        std::printf("[%s]   %-22s recall %d/%d (faces >= 60 px: %d/%d), false detections %d\n",
+                    name, img.path.c_str() + (slash == std::string::npos ? 0 : slash + 1), hits,
+                    faces, hits60, faces60, falses);
     }
 }
 
 void print(const char* name, const Score& s) {
-    std::printf("[%s] recall %d/%d = %.2f (faces >= 60 px: %d/%d = %.2f), false detections %d in %d "
-                "images = %.2f per image (dogs.jpg: %d)\n",
-                name, s.found, s.faces, s.recall(), s.found60, s.faces60, s.recall60(), s.falses,
-                s.images, s.falsesPerImage(), s.dogFalses);
+    std::printf(
+        "[%s] recall %d/%d = %.2f (faces >= 60 px: %d/%d = %.2f), false detections %d in %d "
+        "images = %.2f per image (dogs.jpg: %d)\n",
+        name, s.found, s.faces, s.recall(), s.found60, s.faces60, s.recall60(), s.falses, s.images,
+        s.falsesPerImage(), s.dogFalses);
 }
 
 std::vector<Box> runDetector(FaceDetector& det, const TestImage& img, LandmarkDetector* verifier) {
@@ -170,17 +174,19 @@ TEST_F(FaceDetect, FixturesArePresent) {
 // recall >= 90% at IoU >= 0.5 on the annotated faces >= 60 px wide, with fewer false
 // detections than the cascade (ComparedWithTheOpenCvCascade).
 TEST_F(FaceDetect, ShippedAssetsOnAnnotatedPhotos) {
-    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    auto det =
+        FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     Score s;
-    for (const TestImage& img : *images_) accumulate(s, img, runDetector(*det, img, landmarks_), "ours");
+    for (const TestImage& img : *images_)
+        accumulate(s, img, runDetector(*det, img, landmarks_), "ours");
     print("ours, shipped skin table", s);
     RecordProperty("recall60", std::to_string(s.recall60()));
     RecordProperty("falsesPerImage", std::to_string(s.falsesPerImage()));
     EXPECT_EQ(s.faces60, 7);
-    EXPECT_GE(s.recall60(), 0.9);         // measured 7 of 7 (einstein.jpg through the grey path)
-    EXPECT_LE(s.falses, 9);               // measured 9 in 7 images (the cascade: 11)
-    EXPECT_LE(s.dogFalses, 1);            // measured 1
+    EXPECT_GE(s.recall60(), 0.9);  // measured 7 of 7 (einstein.jpg through the grey path)
+    EXPECT_LE(s.falses, 9);        // measured 9 in 7 images (the cascade: 11)
+    EXPECT_LE(s.dogFalses, 1);     // measured 1
 }
 
 // The skin table trained on every annotated photo except the one tested (leave one image
@@ -204,7 +210,8 @@ TEST_F(FaceDetect, LeaveOneImageOutSkinTable) {
         ASSERT_TRUE(skin.ok()) << skin.error();
         auto det = FaceDetector::create(std::move(*skin), *eigen, DetectorParams{});
         ASSERT_TRUE(det.ok()) << det.error();
-        accumulate(s, (*images_)[test], runDetector(*det, (*images_)[test], landmarks_), "ours, leave-one-out");
+        accumulate(s, (*images_)[test], runDetector(*det, (*images_)[test], landmarks_),
+                   "ours, leave-one-out");
     }
     print("ours, leave-one-image-out skin table", s);
     RecordProperty("recall60", std::to_string(s.recall60()));
@@ -214,7 +221,8 @@ TEST_F(FaceDetect, LeaveOneImageOutSkinTable) {
 
 // Faces score closer to face space than windows on a face-free photo.
 TEST_F(FaceDetect, EigenScoresFacesBetterThanDogWindows) {
-    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    auto det =
+        FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     double faceDffs = 0, dogDffs = 0;
     int nf = 0, nd = 0;
@@ -255,7 +263,8 @@ TEST_F(FaceDetect, SaturationGateRejectsAPaleWallWithASkinHue) {
 }
 
 TEST_F(FaceDetect, UniformAndGreyFramesGiveNothing) {
-    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    auto det =
+        FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     GrayImage grey(640, 480);
     grey.fill(120);
@@ -268,7 +277,8 @@ TEST_F(FaceDetect, UniformAndGreyFramesGiveNothing) {
 
 // Odd and tiny frame sizes, and a frame decimated for verification, must be safe and agree.
 TEST_F(FaceDetect, OddTinyAndLargeFramesAreSafe) {
-    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    auto det =
+        FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     std::array<Detection, 8> out;
     for (int size : {1, 2, 3, 7, 33, 161}) {
@@ -308,7 +318,8 @@ TEST_F(FaceDetect, OddTinyAndLargeFramesAreSafe) {
 // rank background windows above a grey face); with the landmark verifier Einstein is found
 // and nothing else.
 TEST_F(FaceDetect, GreyPhotoNeedsTheLandmarkVerifier) {
-    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    auto det =
+        FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     const auto it = std::find_if(images_->begin(), images_->end(), [](const TestImage& t) {
         return t.path.find("einstein") != std::string::npos;
@@ -318,15 +329,17 @@ TEST_F(FaceDetect, GreyPhotoNeedsTheLandmarkVerifier) {
     const std::vector<Box> found = runDetector(*det, *it, landmarks_);
     ASSERT_EQ(found.size(), 1u);
     const Box gt = it->faces.at(0).landmarkBox();
-    std::printf("[grey] einstein.jpg: %d,%d %dx%d, IoU %.2f with the landmark box, %d windows scored\n",
-                found[0].x, found[0].y, found[0].w, found[0].h, iou(found[0], gt), det->windowsScored());
+    std::printf(
+        "[grey] einstein.jpg: %d,%d %dx%d, IoU %.2f with the landmark box, %d windows scored\n",
+        found[0].x, found[0].y, found[0].w, found[0].h, iou(found[0], gt), det->windowsScored());
     EXPECT_GE(iou(found[0], gt), 0.8f);  // measured 0.97: the box is the fitted landmarks'
 }
 
 // After a first call on each frame size, detect() allocates nothing: colour frames (skin blobs,
 // window search) and a grey frame (the whole-frame scan and the landmark verification).
 TEST_F(FaceDetect, DetectAllocatesNothingAfterTheFirstFrame) {
-    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    auto det =
+        FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     std::array<Detection, 8> out;
     for (const TestImage& img : *images_) det->detect(img.yuv.view(), out, landmarks_);  // warm-up
@@ -340,7 +353,8 @@ TEST_F(FaceDetect, DetectAllocatesNothingAfterTheFirstFrame) {
 // The grey path on grey copies of every photo (chroma set to 128): what it finds, and that
 // it is not fooled by the dogs and the backgrounds.
 TEST_F(FaceDetect, GreyCopiesOfThePhotos) {
-    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    auto det =
+        FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     Score s;
     for (const TestImage& img : *images_) {
@@ -352,16 +366,18 @@ TEST_F(FaceDetect, GreyCopiesOfThePhotos) {
         accumulate(s, grey, runDetector(*det, grey, landmarks_), "grey");
     }
     print("ours, grey copies", s);
-    EXPECT_GE(s.found, 5);     // measured 6 of 20
-    EXPECT_GE(s.found60, 2);   // measured 2 of 7
-    EXPECT_LE(s.falses, 1);    // measured 0
+    EXPECT_GE(s.found, 5);    // measured 6 of 20
+    EXPECT_GE(s.found60, 2);  // measured 2 of 7
+    EXPECT_LE(s.falses, 1);   // measured 0
     EXPECT_EQ(s.dogFalses, 0);
 }
 
 TEST_F(FaceDetect, LoadNamesTheBadFile) {
-    auto det = FaceDetector::load(kAssets + "/eigenfaces.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    auto det = FaceDetector::load(kAssets + "/eigenfaces.bin", kAssets + "/eigenfaces.bin",
+                                  DetectorParams{});
     ASSERT_FALSE(det.ok());
-    EXPECT_NE(det.error().find("eigenfaces.bin: wrong asset kind 'EIGF', expected 'SKHT'"), std::string::npos)
+    EXPECT_NE(det.error().find("eigenfaces.bin: wrong asset kind 'EIGF', expected 'SKHT'"),
+              std::string::npos)
         << det.error();
     DetectorParams p;
     EXPECT_TRUE(setDetectorParam(p, "maxDffs", "0.4").ok());
@@ -375,12 +391,14 @@ TEST_F(FaceDetect, LoadNamesTheBadFile) {
 TEST_F(FaceDetect, ComparedWithTheOpenCvCascade) {
     cv::CascadeClassifier cascade;
     if (!cascade.load(AM_HAAR_CASCADE_PATH)) AM_SKIP_UNLESS_CI("no " << AM_HAAR_CASCADE_PATH);
-    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    auto det =
+        FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     Score ours, haar, haar40;
     for (const TestImage& img : *images_) {
         accumulate(ours, img, runDetector(*det, img, landmarks_), "ours");
-        const cv::Mat y(img.yuv.y.height(), img.yuv.y.width(), CV_8U, const_cast<uint8_t*>(img.yuv.y.data()),
+        const cv::Mat y(img.yuv.y.height(), img.yuv.y.width(), CV_8U,
+                        const_cast<uint8_t*>(img.yuv.y.data()),
                         static_cast<size_t>(img.yuv.y.stride()));
         for (int minSize : {0, 40}) {
             std::vector<cv::Rect> rects;
@@ -413,8 +431,10 @@ struct BuFrame {
     int index;
     Box face;
 };
-constexpr BuFrame kBuFrames[] = {
-    {0, Box{130, 110, 62, 72}}, {30, Box{108, 112, 75, 75}}, {60, Box{79, 115, 74, 75}}, {90, Box{115, 115, 77, 72}}};
+constexpr BuFrame kBuFrames[] = {{0, Box{130, 110, 62, 72}},
+                                 {30, Box{108, 112, 75, 75}},
+                                 {60, Box{79, 115, 74, 75}},
+                                 {90, Box{115, 115, 77, 72}}};
 
 // Decodes the clip and runs detectBest on each of kBuFrames; ious receives the IoU of the best
 // box with the hand-measured face (0 without a detection). False when ffmpeg is missing.
@@ -431,7 +451,8 @@ bool runOnBuClip(FaceDetector& det, std::vector<float>& ious) {
     yuv.v.resize(cw, ch);
     ious.clear();
     size_t next = 0;
-    for (int frame = 0; next < std::size(kBuFrames) && std::fread(buf.data(), 1, buf.size(), pipe) == buf.size();
+    for (int frame = 0;
+         next < std::size(kBuFrames) && std::fread(buf.data(), 1, buf.size(), pipe) == buf.size();
          ++frame) {
         if (frame != kBuFrames[next].index) continue;
         for (int y = 0; y < h; ++y) std::copy_n(buf.data() + y * w, w, yuv.y.row(y));
@@ -441,8 +462,8 @@ bool runOnBuClip(FaceDetector& det, std::vector<float>& ious) {
         }
         const auto best = det.detectBest(yuv.view());
         const float overlap = best ? iou(best->box, kBuFrames[next].face) : 0.0f;
-        std::printf("[BU ssm9] frame %d: best box %d,%d,%d,%d score %.3f, IoU with the face %.2f\n", frame,
-                    best ? best->box.x : 0, best ? best->box.y : 0, best ? best->box.w : 0,
+        std::printf("[BU ssm9] frame %d: best box %d,%d,%d,%d score %.3f, IoU with the face %.2f\n",
+                    frame, best ? best->box.x : 0, best ? best->box.y : 0, best ? best->box.w : 0,
                     best ? best->box.h : 0, best ? best->score : 0.0f, overlap);
         ious.push_back(overlap);
         ++next;
@@ -455,16 +476,19 @@ bool runOnBuClip(FaceDetector& det, std::vector<float>& ious) {
 // (before the saturation gate, DetectorParams::skinMinSaturation, the face's skin blob merged
 // with the warm white wall and the best boxes lay on the bookshelf).
 TEST_F(FaceDetect, BuClipBestBoxIsTheFace) {
-    auto det = FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    auto det =
+        FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
     ASSERT_TRUE(det.ok()) << det.error();
     std::vector<float> ious;
     if (!runOnBuClip(*det, ious)) FAIL() << "cannot decode ssm9.mpg with the ffmpeg program";
     int onFace = 0;
     for (float v : ious) onFace += v >= 0.5f;
-    std::printf("[BU ssm9] best box on the face (IoU >= 0.5) in %d of %zu frames\n", onFace, ious.size());
+    std::printf("[BU ssm9] best box on the face (IoU >= 0.5) in %d of %zu frames\n", onFace,
+                ious.size());
     // Measured IoU 0.53, 0.66, 0.73, 0.66 (frame 0 is the closest: the box takes in the hair
     // and the left ear).
-    for (size_t i = 0; i < ious.size(); ++i) EXPECT_GE(ious[i], 0.5f) << "frame " << kBuFrames[i].index;
+    for (size_t i = 0; i < ious.size(); ++i)
+        EXPECT_GE(ious[i], 0.5f) << "frame " << kBuFrames[i].index;
 }
 
 }  // namespace

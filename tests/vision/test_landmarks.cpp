@@ -71,23 +71,30 @@ Shape68 toShape(const LabelledFace& f) {
 
 // The detector-like boxes every held-out face is fitted from: (dx, dy, scale) as shares of
 // its landmark box. Centred, four 10% shifts, 10% smaller and larger, two diagonal mixes.
+// clang-format off
 constexpr float kOffsets[][3] = {{0, 0, 1},     {0.1f, 0, 1}, {-0.1f, 0, 1},         {0, 0.1f, 1},
                                  {0, -0.1f, 1}, {0, 0, 0.9f}, {0, 0, 1.1f},          {0.07f, 0.07f, 1.1f},
                                  {-0.07f, 0.07f, 0.9f}};
+// clang-format on
 
 Box offsetBox(const Box& lb, const float o[3]) {
     Box b;
     b.w = static_cast<int>(std::lround(static_cast<float>(lb.w) * o[2]));
     b.h = static_cast<int>(std::lround(static_cast<float>(lb.h) * o[2]));
-    b.x = static_cast<int>(std::lround(static_cast<float>(lb.x) + 0.5f * static_cast<float>(lb.w - b.w) + o[0] * static_cast<float>(lb.w)));
-    b.y = static_cast<int>(std::lround(static_cast<float>(lb.y) + 0.5f * static_cast<float>(lb.h - b.h) + o[1] * static_cast<float>(lb.h)));
+    b.x = static_cast<int>(std::lround(static_cast<float>(lb.x) +
+                                       0.5f * static_cast<float>(lb.w - b.w) +
+                                       o[0] * static_cast<float>(lb.w)));
+    b.y = static_cast<int>(std::lround(static_cast<float>(lb.y) +
+                                       0.5f * static_cast<float>(lb.h - b.h) +
+                                       o[1] * static_cast<float>(lb.h)));
     return b;
 }
 
 float iou(const Box& a, const Box& b) {
     const int x0 = std::max(a.x, b.x), y0 = std::max(a.y, b.y);
     const int x1 = std::min(a.x + a.w, b.x + b.w), y1 = std::min(a.y + a.h, b.y + b.h);
-    const float inter = static_cast<float>(std::max(0, x1 - x0)) * static_cast<float>(std::max(0, y1 - y0));
+    const float inter =
+        static_cast<float>(std::max(0, x1 - x0)) * static_cast<float>(std::max(0, y1 - y0));
     const float uni = static_cast<float>(a.w * a.h + b.w * b.h) - inter;
     return uni > 0 ? inter / uni : 0.0f;
 }
@@ -95,7 +102,8 @@ float iou(const Box& a, const Box& b) {
 // NME per point group, accumulated over fits.
 struct Groups {
     static constexpr int kCount = 7;
-    static constexpr const char* kNames[kCount] = {"all", "eyes", "brows", "nose", "mouth", "jaw", "features"};
+    static constexpr const char* kNames[kCount] = {"all",   "eyes", "brows",   "nose",
+                                                   "mouth", "jaw",  "features"};
     double sum[kCount] = {};
     int fits = 0;
 
@@ -178,17 +186,20 @@ void checkFromDetectorBoxes() {
             const Box lb = f.landmarkBox();
             int best = -1;
             for (int i = 0; i < n; ++i)
-                if (iou(dets[i].box, lb) >= 0.5f && (best < 0 || iou(dets[i].box, lb) > iou(dets[best].box, lb))) best = i;
+                if (iou(dets[i].box, lb) >= 0.5f &&
+                    (best < 0 || iou(dets[i].box, lb) > iou(dets[best].box, lb)))
+                    best = i;
             if (best < 0) continue;
             ++found;
             Shape68 est;
-            ASSERT_TRUE(folds()[held].model.fit(photos()[held].grey.view(), dets[best].box, est).ok());
+            ASSERT_TRUE(
+                folds()[held].model.fit(photos()[held].grey.view(), dets[best].box, est).ok());
             total.add(est, toShape(f));
             good += landmarkNme(est, toShape(f)) < 0.12f;
             std::printf("  %s face %d,%d %dx%d: detector box %d,%d %dx%d (IoU %.2f), NME %.4f\n",
-                        shortName(photos()[held].labels.path).c_str(), lb.x, lb.y, lb.w, lb.h, dets[best].box.x,
-                        dets[best].box.y, dets[best].box.w, dets[best].box.h, iou(dets[best].box, lb),
-                        landmarkNme(est, toShape(f)));
+                        shortName(photos()[held].labels.path).c_str(), lb.x, lb.y, lb.w, lb.h,
+                        dets[best].box.x, dets[best].box.y, dets[best].box.w, dets[best].box.h,
+                        iou(dets[best].box, lb), landmarkNme(est, toShape(f)));
         }
     }
     std::printf("detector found %d of %d labelled faces\n", found, faces);
@@ -219,7 +230,8 @@ TEST(Landmarks, LeaveOneImageOutFromPerturbedAndDetectorBoxes) {
             const Shape68 truth = toShape(f);
             for (const auto& o : kOffsets) {
                 Shape68 est;
-                ASSERT_TRUE(model.fit(photos()[held].grey.view(), offsetBox(f.landmarkBox(), o), est).ok());
+                ASSERT_TRUE(
+                    model.fit(photos()[held].grey.view(), offsetBox(f.landmarkBox(), o), est).ok());
                 g.add(est, truth);
             }
         }
@@ -234,7 +246,9 @@ TEST(Landmarks, LeaveOneImageOutFromPerturbedAndDetectorBoxes) {
     Groups start;
     for (size_t held = 0; held < photos().size(); ++held)
         for (const LabelledFace& f : photos()[held].labels.faces)
-            for (const auto& o : kOffsets) start.add(folds()[held].model.meanShapeIn(offsetBox(f.landmarkBox(), o)), toShape(f));
+            for (const auto& o : kOffsets)
+                start.add(folds()[held].model.meanShapeIn(offsetBox(f.landmarkBox(), o)),
+                          toShape(f));
     report("(mean shape in the same boxes)", start);
 
     // Bounds a little above what was measured (2026-12-12, these 16-box folds: all 0.083,
@@ -252,8 +266,10 @@ TEST(Landmarks, LeaveOneImageOutFromPerturbedAndDetectorBoxes) {
     // The PASCAL photos (18 of the 20 faces) each stay near the overall figure; breakingbad
     // (a strongly turned, tilted face with glasses, unlike the 19 others) is the worst case.
     for (const auto& [name, g] : perImage) {
-        if (name == "breakingbad_half.jpg") EXPECT_LT(g.nme(0), 0.25) << name;
-        else EXPECT_LT(g.nme(0), 0.12) << name;
+        if (name == "breakingbad_half.jpg")
+            EXPECT_LT(g.nme(0), 0.25) << name;
+        else
+            EXPECT_LT(g.nme(0), 0.12) << name;
     }
     checkFromDetectorBoxes();
 }
@@ -277,21 +293,25 @@ TEST(Landmarks, ShippedModelFitsItsTrainingPhotos) {
 
 TEST(Landmarks, LoadErrorsAreOneLineNamingTheFile) {
     const std::string dir = test::scratchDir("landmarks-load");
-    auto expectOneLine = [](const Result<LandmarkDetector>& r, const std::string& path, const std::string& why) {
+    auto expectOneLine = [](const Result<LandmarkDetector>& r, const std::string& path,
+                            const std::string& why) {
         ASSERT_FALSE(r.ok());
         EXPECT_EQ(r.error().find('\n'), std::string::npos) << r.error();
         EXPECT_EQ(r.error().rfind(path, 0), 0u) << r.error();
         EXPECT_NE(r.error().find(why), std::string::npos) << r.error();
     };
-    expectOneLine(LandmarkDetector::load(dir + "/missing.bin"), dir + "/missing.bin", "cannot open");
+    expectOneLine(LandmarkDetector::load(dir + "/missing.bin"), dir + "/missing.bin",
+                  "cannot open");
 
     std::ifstream in(kAssets + "/landmarks.bin", std::ios::binary);
-    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                     std::istreambuf_iterator<char>());
     ASSERT_GT(bytes.size(), 1000u);
     auto write = [&](const std::string& name, std::span<const uint8_t> data) {
         const std::string path = dir + "/" + name;
-        std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(data.data()),
-                                                    static_cast<std::streamsize>(data.size()));
+        std::ofstream(path, std::ios::binary)
+            .write(reinterpret_cast<const char*>(data.data()),
+                   static_cast<std::streamsize>(data.size()));
         return path;
     };
     const std::string truncated = write("truncated.bin", std::span(bytes).first(bytes.size() / 2));
@@ -302,7 +322,8 @@ TEST(Landmarks, LoadErrorsAreOneLineNamingTheFile) {
     expectOneLine(LandmarkDetector::load(corrupt), corrupt, "checksum");
     // A valid container around a payload that is not a model: the payload parser names it.
     const std::vector<uint8_t> junk(100, 0x7f);
-    const std::string garbage = write("garbage.bin", packAsset(LandmarkDetector::kKind, LandmarkDetector::kVersion, junk));
+    const std::string garbage =
+        write("garbage.bin", packAsset(LandmarkDetector::kKind, LandmarkDetector::kVersion, junk));
     expectOneLine(LandmarkDetector::load(garbage), garbage, "landmark model");
     const std::string skin = kAssets + "/skin_ht.bin";  // another asset kind
     expectOneLine(LandmarkDetector::load(skin), skin, "wrong asset kind");
@@ -333,8 +354,9 @@ TEST(Landmarks, BoxesOutsideTheImageOrTooSmallFail) {
     ASSERT_TRUE(model.ok()) << model.error();
     const GrayView grey = photos()[0].grey.view();  // 500 x 375
     Shape68 s;
-    for (const Box& b : {Box{600, 100, 80, 80}, Box{-200, -200, 80, 80}, Box{-50, 100, 80, 80},
-                         Box{100, 340, 80, 80}, Box{10, 10, 0, 40}, Box{10, 10, 5, 5}, Box{470, 100, 80, 80}}) {
+    for (const Box& b :
+         {Box{600, 100, 80, 80}, Box{-200, -200, 80, 80}, Box{-50, 100, 80, 80},
+          Box{100, 340, 80, 80}, Box{10, 10, 0, 40}, Box{10, 10, 5, 5}, Box{470, 100, 80, 80}}) {
         const Status st = model->fit(grey, b, s);
         EXPECT_FALSE(st.ok()) << b.x << "," << b.y << " " << b.w << "x" << b.h;
         EXPECT_EQ(st.error().find('\n'), std::string::npos);
@@ -391,7 +413,8 @@ TEST(Landmarks, MirroredImageGivesTheMirroredShape) {
             ++n;
         }
     }
-    std::printf("mirror consistency over %d faces: mean %.4f, worst %.4f (of the eye distance)\n", n, sum / n, worst);
+    std::printf("mirror consistency over %d faces: mean %.4f, worst %.4f (of the eye distance)\n",
+                n, sum / n, worst);
     // Not exact: the cascade is trained on mirrored copies, not made symmetric, and the
     // crop of a mirrored image is resampled at mirrored, not identical, positions.
     // Measured mean 0.0074, worst 0.0164.

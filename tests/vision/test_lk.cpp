@@ -2,6 +2,7 @@
 // cases, and against OpenCV's calcOpticalFlowPyrLK on a real face clip.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -12,11 +13,9 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Dense>
-
+#include "alloc_counter.h"
 #include "core/image_io.h"
 #include "test_data.h"
-#include "alloc_counter.h"
 #include "vision/lk.h"
 #include "vision/pyramid.h"
 
@@ -24,7 +23,6 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 #endif
-
 
 namespace am::vision {
 namespace {
@@ -66,7 +64,8 @@ GrayImage warpedTexture(int w, int h, const Eigen::Matrix2d& A, const Eigen::Vec
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const Eigen::Vector2d s = Ai * (Eigen::Vector2d(x, y) - c - t) + c;
-            img(x, y) = static_cast<uint8_t>(std::clamp(std::lround(texture(s.x(), s.y())), 0L, 255L));
+            img(x, y) =
+                static_cast<uint8_t>(std::clamp(std::lround(texture(s.x(), s.y())), 0L, 255L));
         }
     return img;
 }
@@ -91,8 +90,8 @@ struct Outcome {
     int total = 0;
 };
 
-Outcome trackAndMeasure(const LkParams& params, const Eigen::Matrix2d& A, const Eigen::Vector2d& t, int margin = 40,
-                        int w = 320, int h = 240) {
+Outcome trackAndMeasure(const LkParams& params, const Eigen::Matrix2d& A, const Eigen::Vector2d& t,
+                        int margin = 40, int w = 320, int h = 240) {
     const GrayImage a = warpedTexture(w, h, Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero());
     const GrayImage b = warpedTexture(w, h, A, t);
     Pyramid pa, pb;
@@ -124,20 +123,21 @@ Eigen::Matrix2d rotation(double deg) {
 }
 
 TEST(LkTest, RecoversSubPixelTranslation) {
-    for (const Eigen::Vector2d& t : {Eigen::Vector2d(0.3, -0.7), Eigen::Vector2d(1.45, 0.55), Eigen::Vector2d(-2.2, 3.3)}) {
+    for (const Eigen::Vector2d& t :
+         {Eigen::Vector2d(0.3, -0.7), Eigen::Vector2d(1.45, 0.55), Eigen::Vector2d(-2.2, 3.3)}) {
         const Outcome o = trackAndMeasure({}, Eigen::Matrix2d::Identity(), t);
         EXPECT_EQ(o.ok, o.total) << t.transpose();
         EXPECT_LT(o.maxError, 0.05) << t.transpose();
-        std::printf("translation %5.2f %5.2f: %d/%d ok, mean %.4f max %.4f px\n", t.x(), t.y(), o.ok, o.total,
-                    o.meanError, o.maxError);
+        std::printf("translation %5.2f %5.2f: %d/%d ok, mean %.4f max %.4f px\n", t.x(), t.y(),
+                    o.ok, o.total, o.meanError, o.maxError);
     }
 }
 
 #ifdef AM_HAVE_OPENCV
 // OpenCV's calcOpticalFlowPyrLK on the same images and points (its defaults: 3 levels, 30
 // iterations, 0.01 px).
-Outcome opencvMeasure(const Eigen::Matrix2d& A, const Eigen::Vector2d& t, int margin = 40, int w = 320, int h = 240,
-                      int window = 21) {
+Outcome opencvMeasure(const Eigen::Matrix2d& A, const Eigen::Vector2d& t, int margin = 40,
+                      int w = 320, int h = 240, int window = 21) {
     const GrayImage a = warpedTexture(w, h, Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero());
     const GrayImage b = warpedTexture(w, h, A, t);
     cv::Mat ma(h, w, CV_8U, const_cast<uint8_t*>(a.data()), static_cast<size_t>(a.stride()));
@@ -169,7 +169,8 @@ Outcome opencvMeasure(const Eigen::Matrix2d& A, const Eigen::Vector2d& t, int ma
 TEST(LkTest, EveryWindowSizeRecoversTranslation) {
     const Eigen::Vector2d t(1.7, -0.6);
     for (const int window : {5, 7, 9, 13, 15, 17, 21, 23, 31, 33, 41, 47, 55, 63}) {
-        const Outcome o = trackAndMeasure({.windowSize = window}, Eigen::Matrix2d::Identity(), t, 40);
+        const Outcome o =
+            trackAndMeasure({.windowSize = window}, Eigen::Matrix2d::Identity(), t, 40);
         EXPECT_GE(o.ok, o.total * 95 / 100) << window;
         if (window >= 15) {
             EXPECT_LT(o.meanError, 0.02) << window;
@@ -180,8 +181,10 @@ TEST(LkTest, EveryWindowSizeRecoversTranslation) {
 #ifdef AM_HAVE_OPENCV
         const Outcome cv = opencvMeasure(Eigen::Matrix2d::Identity(), t, 40, 320, 240, window);
         EXPECT_LE(o.meanError, cv.meanError * 1.1 + 0.002) << window;
-        std::printf("window %2d: ours %d/%d ok mean %.4f max %.4f px; OpenCV %d/%d mean %.4f max %.4f px\n", window,
-                    o.ok, o.total, o.meanError, o.maxError, cv.ok, cv.total, cv.meanError, cv.maxError);
+        std::printf(
+            "window %2d: ours %d/%d ok mean %.4f max %.4f px; OpenCV %d/%d mean %.4f max %.4f px\n",
+            window, o.ok, o.total, o.meanError, o.maxError, cv.ok, cv.total, cv.meanError,
+            cv.maxError);
 #endif
     }
 }
@@ -191,14 +194,15 @@ TEST(LkTest, RecoversSmallRotation) {
     EXPECT_EQ(o.ok, o.total);
     EXPECT_LT(o.meanError, 0.05);
     EXPECT_LT(o.maxError, 0.1);
-    std::printf("rotation 0.5 deg: %d/%d ok, mean %.4f max %.4f px\n", o.ok, o.total, o.meanError, o.maxError);
+    std::printf("rotation 0.5 deg: %d/%d ok, mean %.4f max %.4f px\n", o.ok, o.total, o.meanError,
+                o.maxError);
 #ifdef AM_HAVE_OPENCV
     for (const double deg : {1.0, 3.0}) {
         const Outcome ours = trackAndMeasure({}, rotation(deg), Eigen::Vector2d(0.8, -0.4));
         const Outcome cv = opencvMeasure(rotation(deg), Eigen::Vector2d(0.8, -0.4));
         EXPECT_LE(ours.meanError, cv.meanError * 1.05 + 0.001) << deg;
-        std::printf("rotation %.0f deg: ours mean %.4f max %.4f, OpenCV mean %.4f max %.4f px\n", deg, ours.meanError,
-                    ours.maxError, cv.meanError, cv.maxError);
+        std::printf("rotation %.0f deg: ours mean %.4f max %.4f, OpenCV mean %.4f max %.4f px\n",
+                    deg, ours.meanError, ours.maxError, cv.meanError, cv.maxError);
     }
 #endif
 }
@@ -210,8 +214,8 @@ TEST(LkTest, RecoversAffineMotion) {
     EXPECT_EQ(o.ok, o.total);
     EXPECT_LT(o.meanError, 0.05);
     EXPECT_LT(o.maxError, 0.1);
-    std::printf("affine (1%% scale, 0.5%% shear): %d/%d ok, mean %.4f max %.4f px\n", o.ok, o.total, o.meanError,
-                o.maxError);
+    std::printf("affine (1%% scale, 0.5%% shear): %d/%d ok, mean %.4f max %.4f px\n", o.ok, o.total,
+                o.meanError, o.maxError);
 #ifdef AM_HAVE_OPENCV
     const Outcome cv = opencvMeasure(A, Eigen::Vector2d(-1.3, 2.1));
     EXPECT_LE(o.meanError, cv.meanError * 1.05 + 0.001);
@@ -223,25 +227,29 @@ TEST(LkTest, RecoversAffineMotion) {
 TEST(LkTest, AffineWindowRecoversRotationAndAffineMotion) {
     Eigen::Matrix2d A;
     A << 1.03, 0.02, -0.015, 0.97;
-    for (const auto& [name, M] : {std::pair{"rotation 3 deg", rotation(3.0)}, std::pair{"affine 3 %", A},
-                                  std::pair{"rotation 8 deg", rotation(8.0)}}) {
+    for (const auto& [name, M] :
+         {std::pair{"rotation 3 deg", rotation(3.0)}, std::pair{"affine 3 %", A},
+          std::pair{"rotation 8 deg", rotation(8.0)}}) {
         const Outcome plain = trackAndMeasure({}, M, Eigen::Vector2d(0.8, -0.4));
         const Outcome affine = trackAndMeasure({.affine = true}, M, Eigen::Vector2d(0.8, -0.4));
         EXPECT_EQ(affine.ok, affine.total) << name;
         EXPECT_LT(affine.maxError, 0.05) << name;
         EXPECT_GT(plain.meanError, 3 * affine.meanError) << name;
-        std::printf("%s: translation model mean %.4f max %.4f px; affine window mean %.4f max %.4f px\n", name,
-                    plain.meanError, plain.maxError, affine.meanError, affine.maxError);
+        std::printf(
+            "%s: translation model mean %.4f max %.4f px; affine window mean %.4f max %.4f px\n",
+            name, plain.meanError, plain.maxError, affine.meanError, affine.maxError);
     }
     // Pure translation: the extra parameters change nothing measurable.
-    const Outcome t = trackAndMeasure({.affine = true}, Eigen::Matrix2d::Identity(), Eigen::Vector2d(1.45, 0.55));
+    const Outcome t =
+        trackAndMeasure({.affine = true}, Eigen::Matrix2d::Identity(), Eigen::Vector2d(1.45, 0.55));
     EXPECT_EQ(t.ok, t.total);
     EXPECT_LT(t.maxError, 0.05);
 }
 
 TEST(LkTest, LargeMotionNeedsThePyramid) {
     const Eigen::Vector2d t(14.3, -9.6);
-    const Outcome withPyramid = trackAndMeasure({.maxLevel = 3}, Eigen::Matrix2d::Identity(), t, 50);
+    const Outcome withPyramid =
+        trackAndMeasure({.maxLevel = 3}, Eigen::Matrix2d::Identity(), t, 50);
     EXPECT_EQ(withPyramid.ok, withPyramid.total);
     EXPECT_LT(withPyramid.maxError, 0.05);
     const Outcome flat = trackAndMeasure({.maxLevel = 0}, Eigen::Matrix2d::Identity(), t, 50);
@@ -269,7 +277,8 @@ TEST(LkTest, InitialGuessReachesMotionBeyondThePyramid) {
     ASSERT_TRUE(lk.track(pa, pb, pts, out, st).ok());
     int wrongWithout = 0;
     for (size_t i = 0; i < pts.size(); ++i)
-        wrongWithout += st[i] != LkStatus::Ok || (out[i] - moved(pts[i], Eigen::Matrix2d::Identity(), t, w, h)).norm() > 1;
+        wrongWithout += st[i] != LkStatus::Ok ||
+                        (out[i] - moved(pts[i], Eigen::Matrix2d::Identity(), t, w, h)).norm() > 1;
     EXPECT_GT(wrongWithout, static_cast<int>(pts.size()) * 8 / 10);
     // A prediction 2.5 px off (as head motion would give): all recovered.
     for (size_t i = 0; i < pts.size(); ++i) guessed[i] = pts[i] + Vec2f(35.f, 23.f);
@@ -277,10 +286,13 @@ TEST(LkTest, InitialGuessReachesMotionBeyondThePyramid) {
     double worst = 0;
     for (size_t i = 0; i < pts.size(); ++i) {
         ASSERT_EQ(st[i], LkStatus::Ok);
-        worst = std::max(worst, double((guessed[i] - moved(pts[i], Eigen::Matrix2d::Identity(), t, w, h)).norm()));
+        worst = std::max(
+            worst,
+            double((guessed[i] - moved(pts[i], Eigen::Matrix2d::Identity(), t, w, h)).norm()));
     }
     EXPECT_LT(worst, 0.05);
-    std::printf("initial guess: %d/%zu wrong without, max error %.4f px with\n", wrongWithout, pts.size(), worst);
+    std::printf("initial guess: %d/%zu wrong without, max error %.4f px with\n", wrongWithout,
+                pts.size(), worst);
 }
 
 TEST(LkTest, PointsLeavingTheImageAreFlagged) {
@@ -368,8 +380,8 @@ TEST(LkTest, ForwardBackwardRejectsOccludedPoints) {
     EXPECT_LE(occludedOk, static_cast<int>(occluded.size()) / 10);
     EXPECT_GE(cleanOk, static_cast<int>(clean.size()) * 98 / 100);
     EXPECT_GT(occludedOkPlain, occludedOk);  // the check is what rejects them
-    std::printf("forward-backward: occluded %d/%zu kept (without check %d), clean %d/%zu kept\n", occludedOk,
-                occluded.size(), occludedOkPlain, cleanOk, clean.size());
+    std::printf("forward-backward: occluded %d/%zu kept (without check %d), clean %d/%zu kept\n",
+                occludedOk, occluded.size(), occludedOkPlain, cleanOk, clean.size());
 }
 
 TEST(LkTest, ResidualIsTheMeanAbsoluteDifference) {
@@ -414,7 +426,9 @@ TEST(LkTest, DoesNotAllocateAfterWarmUp) {
     for (int i = 0; i < 3; ++i) {
         ASSERT_TRUE(pa.build(i % 2 ? a.view() : b.view()).ok());
         ASSERT_TRUE(lk.track(pb, pa, pts, out, st, res).ok());
-        ASSERT_TRUE(lk.track(pb, pa, std::span(pts).first(10), std::span(out).first(10), std::span(st).first(10)).ok());
+        ASSERT_TRUE(lk.track(pb, pa, std::span(pts).first(10), std::span(out).first(10),
+                             std::span(st).first(10))
+                        .ok());
     }
     EXPECT_EQ(test::allocations() - before, 0);
     EXPECT_GT(std::count(st.begin(), st.end(), LkStatus::Ok), 5);
@@ -424,8 +438,10 @@ TEST(LkTest, NonFiniteOrHugeInputIsOutOfImage) {
     const GrayImage a = warpedTexture(64, 48, Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero());
     Pyramid pa;
     ASSERT_TRUE(pa.build(a.view()).ok());
-    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
-    const std::vector<Vec2f> pts = {Vec2f(nan, 3), Vec2f(inf, 3), Vec2f(1e30f, -1e30f), Vec2f(30, 20)};
+    const float inf = std::numeric_limits<float>::infinity(),
+                nan = std::numeric_limits<float>::quiet_NaN();
+    const std::vector<Vec2f> pts = {Vec2f(nan, 3), Vec2f(inf, 3), Vec2f(1e30f, -1e30f),
+                                    Vec2f(30, 20)};
     std::vector<Vec2f> out = {Vec2f(0, 0), Vec2f(0, 0), Vec2f(0, 0), Vec2f(nan, 0)};
     std::vector<LkStatus> st(pts.size());
     LkTracker lk;
@@ -469,22 +485,29 @@ TEST(LkTest, AgreesWithOpenCVOnARealFaceClip) {
         frames.push_back(std::move(img.value()));
     }
     for (const int window : {15, 21}) {
-        LkTracker lk({.windowSize = window, .maxLevel = 3, .maxIterations = 30, .epsilon = 0.01f, .minEigen = 0.1024f});
+        LkTracker lk({.windowSize = window,
+                      .maxLevel = 3,
+                      .maxIterations = 30,
+                      .epsilon = 0.01f,
+                      .minEigen = 0.1024f});
         std::vector<double> epe;
         int both = 0, oursOnly = 0, theirsOnly = 0, total = 0;
         Pyramid pa, pb;
         for (size_t f = 0; f + 1 < frames.size(); ++f) {
             const GrayImage& a = frames[f];
             const GrayImage& b = frames[f + 1];
-            cv::Mat ma(a.height(), a.width(), CV_8U, const_cast<uint8_t*>(a.data()), static_cast<size_t>(a.stride()));
-            cv::Mat mb(b.height(), b.width(), CV_8U, const_cast<uint8_t*>(b.data()), static_cast<size_t>(b.stride()));
+            cv::Mat ma(a.height(), a.width(), CV_8U, const_cast<uint8_t*>(a.data()),
+                       static_cast<size_t>(a.stride()));
+            cv::Mat mb(b.height(), b.width(), CV_8U, const_cast<uint8_t*>(b.data()),
+                       static_cast<size_t>(b.stride()));
             std::vector<cv::Point2f> corners;
             cv::goodFeaturesToTrack(ma, corners, 300, 0.01, 5);
             std::vector<cv::Point2f> cvNext;
             std::vector<uint8_t> cvStatus;
             std::vector<float> cvErr;
-            cv::calcOpticalFlowPyrLK(ma, mb, corners, cvNext, cvStatus, cvErr, cv::Size(window, window), 3,
-                                     cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01));
+            cv::calcOpticalFlowPyrLK(
+                ma, mb, corners, cvNext, cvStatus, cvErr, cv::Size(window, window), 3,
+                cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01));
             std::vector<Vec2f> pts(corners.size()), out(corners.size());
             for (size_t i = 0; i < corners.size(); ++i) pts[i] = Vec2f(corners[i].x, corners[i].y);
             std::vector<LkStatus> st(pts.size());
@@ -509,13 +532,16 @@ TEST(LkTest, AgreesWithOpenCVOnARealFaceClip) {
         const double median = epe[epe.size() / 2];
         const double p90 = epe[epe.size() * 9 / 10];
         const double within01 =
-            double(std::lower_bound(epe.begin(), epe.end(), 0.1) - epe.begin()) / double(epe.size());
+            double(std::lower_bound(epe.begin(), epe.end(), 0.1) - epe.begin()) /
+            double(epe.size());
         EXPECT_LT(median, 0.1);
         EXPECT_GE(both, total * 95 / 100);
         EXPECT_LE(theirsOnly, total / 100);
-        std::printf("window %d: %d points, both ok %d, ours only %d, OpenCV only %d; end-point difference median "
-                    "%.4f px, 90%% %.4f px, %.1f%% below 0.1 px\n",
-                    window, total, both, oursOnly, theirsOnly, median, p90, 100 * within01);
+        std::printf(
+            "window %d: %d points, both ok %d, ours only %d, OpenCV only %d; end-point difference "
+            "median "
+            "%.4f px, 90%% %.4f px, %.1f%% below 0.1 px\n",
+            window, total, both, oursOnly, theirsOnly, median, p90, 100 * within01);
     }
 }
 #endif

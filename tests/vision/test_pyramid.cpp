@@ -41,7 +41,8 @@ GrayImage referencePyrDown(const GrayImage& src) {
             for (int j = -2; j <= 2; ++j)
                 for (int i = -2; i <= 2; ++i)
                     s += k[j + 2] * k[i + 2] *
-                         src(reflect101(2 * x + i, src.width()), reflect101(2 * y + j, src.height()));
+                         src(reflect101(2 * x + i, src.width()),
+                             reflect101(2 * y + j, src.height()));
             dst(x, y) = static_cast<uint8_t>((s + 128) >> 8);
         }
     return dst;
@@ -111,7 +112,8 @@ TEST(PyramidTest, LowPassSuppressesFrequenciesAboveTheNewNyquist) {
 #ifdef AM_HAVE_OPENCV
 TEST(PyramidTest, MatchesOpenCVPyrDown) {
     const GrayImage img = randomImage(160, 121, 7);
-    cv::Mat src(img.height(), img.width(), CV_8U, const_cast<uint8_t*>(img.data()), static_cast<size_t>(img.stride()));
+    cv::Mat src(img.height(), img.width(), CV_8U, const_cast<uint8_t*>(img.data()),
+                static_cast<size_t>(img.stride()));
     cv::Mat ref;
     cv::pyrDown(src, ref);
     GrayImage out;
@@ -127,7 +129,8 @@ TEST(PyramidTest, MatchesOpenCVPyrDown) {
 
 TEST(ScharrTest, MatchesOpenCVScharrInside) {
     const GrayImage img = randomImage(50, 40, 9);
-    cv::Mat src(img.height(), img.width(), CV_8U, const_cast<uint8_t*>(img.data()), static_cast<size_t>(img.stride()));
+    cv::Mat src(img.height(), img.width(), CV_8U, const_cast<uint8_t*>(img.data()),
+                static_cast<size_t>(img.stride()));
     cv::Mat rx, ry;
     cv::Scharr(src, rx, CV_16S, 1, 0);
     cv::Scharr(src, ry, CV_16S, 0, 1);
@@ -182,7 +185,8 @@ TEST(SampleTest, IntensityAndGradientsMatchExactBilinear) {
     pts.push_back(Vec2f(63.5f, 10.f));
     std::vector<int16_t> I(pts.size()), gx(pts.size()), gy(pts.size());
     std::vector<uint8_t> valid(pts.size());
-    const int n = sampleIntensityGradients(pyr.level(0), pyr.gradX(0), pyr.gradY(0), pts, I, gx, gy, valid);
+    const int n =
+        sampleIntensityGradients(pyr.level(0), pyr.gradX(0), pyr.gradY(0), pts, I, gx, gy, valid);
     EXPECT_EQ(n, 500);
     EXPECT_EQ(valid[500], 0);
     EXPECT_EQ(valid[501], 0);
@@ -192,8 +196,8 @@ TEST(SampleTest, IntensityAndGradientsMatchExactBilinear) {
         const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
         const double a = x - x0, b = y - y0;
         auto bil = [&](auto&& f) {
-            return (1 - a) * (1 - b) * f(x0, y0) + a * (1 - b) * f(x0 + 1, y0) + (1 - a) * b * f(x0, y0 + 1) +
-                   a * b * f(x0 + 1, y0 + 1);
+            return (1 - a) * (1 - b) * f(x0, y0) + a * (1 - b) * f(x0 + 1, y0) +
+                   (1 - a) * b * f(x0, y0 + 1) + a * b * f(x0 + 1, y0 + 1);
         };
         const double refI = bil([&](int u, int v) { return double(img(u, v)); });
         const double refGx = bil([&](int u, int v) { return double(pyr.gradX(0)(u, v)); });
@@ -213,7 +217,8 @@ TEST(SampleTest, IntensityAndGradientsMatchExactBilinear) {
 TEST(SampleTest, PatchEqualsPointSamplesIncludingTheBorder) {
     const GrayImage img = randomImage(30, 20, 13);
     const int w = 12, h = 9;
-    for (const auto& [x0, y0] : {std::pair{5.3, 4.7}, std::pair{-2.6, 15.2}, std::pair{24.9, -1.1}}) {
+    for (const auto& [x0, y0] :
+         {std::pair{5.3, 4.7}, std::pair{-2.6, 15.2}, std::pair{24.9, -1.1}}) {
         std::vector<int16_t> patch(w * h);
         ASSERT_TRUE(samplePatch(img.view(), x0, y0, w, h, patch.data(), w));
         std::vector<Vec2f> pts;
@@ -223,7 +228,8 @@ TEST(SampleTest, PatchEqualsPointSamplesIncludingTheBorder) {
         std::vector<uint8_t> valid(pts.size());
         (void)sampleIntensity(img.view(), pts, I, valid);
         int mismatches = 0;
-        for (size_t i = 0; i < pts.size(); ++i) mismatches += std::abs(I[i] - patch[i]) > 1;  // float rounding of pts
+        for (size_t i = 0; i < pts.size(); ++i)
+            mismatches += std::abs(I[i] - patch[i]) > 1;  // float rounding of pts
         EXPECT_EQ(mismatches, 0) << x0 << "," << y0;
     }
     std::vector<int16_t> patch(w * h);

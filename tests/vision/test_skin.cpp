@@ -24,6 +24,7 @@ void toYuv(double r, double g, double b, double& y, double& u, double& v) {
 struct Case {
     double r, g, b, hue, tint;
 };
+// clang-format off
 const Case kCases[] = {
     {255, 0, 0, 0.0, 0.5737918},          // red: r' = 2/3, g' = -1/3: atan(-2)/2pi + 3/4
     {0, 255, 0, 120.0, 0.1762082},        // green: atan(-1/2)/2pi + 1/4
@@ -31,10 +32,12 @@ const Case kCases[] = {
     {255, 255, 0, 60.0, 0.375},           // yellow: r' = g' = 1/6: atan(1)/2pi + 1/4
     {200, 150, 120, 21.7867893, 0.5242949},  // a skin tone: atan2(30 sqrt 3, 130); atan(-6.5)/2pi + 3/4
 };
+// clang-format on
 
 TEST(Skin, HueTintFromRgbMatchesHandValues) {
     for (const Case& c : kCases) {
-        const HueTint ht = hueTintFromRgb(static_cast<float>(c.r), static_cast<float>(c.g), static_cast<float>(c.b));
+        const HueTint ht = hueTintFromRgb(static_cast<float>(c.r), static_cast<float>(c.g),
+                                          static_cast<float>(c.b));
         EXPECT_NEAR(ht.hue, c.hue, 1e-3) << c.r << "," << c.g << "," << c.b;
         EXPECT_NEAR(ht.tint, c.tint, 1e-5) << c.r << "," << c.g << "," << c.b;
     }
@@ -43,7 +46,8 @@ TEST(Skin, HueTintFromRgbMatchesHandValues) {
     EXPECT_EQ(grey.hue, 0.0f);
     EXPECT_EQ(grey.tint, 0.0f);
     // Only channel differences matter: scaling and offsets keep H and T.
-    const HueTint a = hueTintFromRgb(200, 150, 120), b = hueTintFromRgb(100, 75, 60), c = hueTintFromRgb(230, 180, 150);
+    const HueTint a = hueTintFromRgb(200, 150, 120), b = hueTintFromRgb(100, 75, 60),
+                  c = hueTintFromRgb(230, 180, 150);
     EXPECT_NEAR(a.hue, b.hue, 1e-3);
     EXPECT_NEAR(a.tint, b.tint, 1e-5);
     EXPECT_NEAR(a.hue, c.hue, 1e-3);
@@ -92,20 +96,28 @@ TEST(Skin, TrainerLearnsTheLabelledColourAndTheGate) {
     // Skin: one tone; background: a blue and a green, many more pixels.
     toYuv(200, 150, 120, y, u, v);
     for (int i = 0; i < 2000; ++i)
-        trainer.addPixel(static_cast<uint8_t>(y), static_cast<uint8_t>(u), static_cast<uint8_t>(v), true);
+        trainer.addPixel(static_cast<uint8_t>(y), static_cast<uint8_t>(u), static_cast<uint8_t>(v),
+                         true);
     double by, bu, bv, gy, gu, gv;
     toYuv(60, 90, 200, by, bu, bv);
     toYuv(60, 160, 60, gy, gu, gv);
     for (int i = 0; i < 20000; ++i) {
-        trainer.addPixel(static_cast<uint8_t>(by), static_cast<uint8_t>(bu), static_cast<uint8_t>(bv), false);
-        trainer.addPixel(static_cast<uint8_t>(gy), static_cast<uint8_t>(gu), static_cast<uint8_t>(gv), false);
+        trainer.addPixel(static_cast<uint8_t>(by), static_cast<uint8_t>(bu),
+                         static_cast<uint8_t>(bv), false);
+        trainer.addPixel(static_cast<uint8_t>(gy), static_cast<uint8_t>(gu),
+                         static_cast<uint8_t>(gv), false);
     }
     auto model = trainer.build();
     ASSERT_TRUE(model.ok()) << model.error();
-    const auto py = static_cast<uint8_t>(y), pu = static_cast<uint8_t>(u), pv = static_cast<uint8_t>(v);
+    const auto py = static_cast<uint8_t>(y), pu = static_cast<uint8_t>(u),
+               pv = static_cast<uint8_t>(v);
     EXPECT_EQ(model->probability(py, pu, pv), 255);
-    EXPECT_EQ(model->probability(static_cast<uint8_t>(by), static_cast<uint8_t>(bu), static_cast<uint8_t>(bv)), 0);
-    EXPECT_EQ(model->probability(static_cast<uint8_t>(gy), static_cast<uint8_t>(gu), static_cast<uint8_t>(gv)), 0);
+    EXPECT_EQ(model->probability(static_cast<uint8_t>(by), static_cast<uint8_t>(bu),
+                                 static_cast<uint8_t>(bv)),
+              0);
+    EXPECT_EQ(model->probability(static_cast<uint8_t>(gy), static_cast<uint8_t>(gu),
+                                 static_cast<uint8_t>(gv)),
+              0);
     // Grey and too dark pixels are gated out whatever their hue.
     EXPECT_EQ(model->probability(py, 128, 129), 0);
     EXPECT_EQ(model->probability(10, pu, pv), 0);

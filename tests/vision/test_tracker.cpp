@@ -22,7 +22,8 @@ Shape68 shapeOf(const LabelledFace& face) {
 
 TEST(Tracker, EyeContrastTellsFacesFromEvenSurfaces) {
     std::vector<LabelledImage> images;
-    for (const char* f : {"faces/training_with_face_landmarks.xml", "faces/breakingbad_half.pts", "faces/einstein.pts"}) {
+    for (const char* f : {"faces/training_with_face_landmarks.xml", "faces/breakingbad_half.pts",
+                          "faces/einstein.pts"}) {
         auto l = loadLabels(test::dataPath(f));
         ASSERT_TRUE(l) << l.error();
         images.insert(images.end(), l->begin(), l->end());
@@ -48,8 +49,10 @@ TEST(Tracker, EyeContrastTellsFacesFromEvenSurfaces) {
             }
         }
     }
-    std::printf("eye contrast: lowest of %d faces >= 48 px %.3f, of %d smaller ones %.3f (threshold %.3f)\n",
-                faces, lowest, small, lowestSmall, TrackerParams{}.minEyeContrast);
+    std::printf(
+        "eye contrast: lowest of %d faces >= 48 px %.3f, of %d smaller ones %.3f (threshold "
+        "%.3f)\n",
+        faces, lowest, small, lowestSmall, TrackerParams{}.minEyeContrast);
     EXPECT_EQ(faces + small, 20);
     EXPECT_EQ(faces, 8);
     // Measured 0.071 (einstein, an old grey photo) at the labelled points; the non-faces the

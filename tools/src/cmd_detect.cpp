@@ -44,24 +44,30 @@ int runDetect(std::span<char*> args) {
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string a = args[i];
         auto next = [&]() -> const char* { return i + 1 < args.size() ? args[++i] : nullptr; };
-        if (a == "--assets" || a == "--skin" || a == "--eigen" || a == "--landmarks" || a == "--set" ||
-            a == "--debug") {
+        if (a == "--assets" || a == "--skin" || a == "--eigen" || a == "--landmarks" ||
+            a == "--set" || a == "--debug") {
             const char* v = next();
             if (!v) {
                 std::fprintf(stderr, "avatar-tool detect: %s needs a value\n", a.c_str());
                 return 2;
             }
-            if (a == "--assets") assets = v;
-            else if (a == "--skin") skinPath = v;
-            else if (a == "--eigen") eigenPath = v;
-            else if (a == "--landmarks") landmarksPath = v;
-            else if (a == "--debug") debugDir = v;
+            if (a == "--assets")
+                assets = v;
+            else if (a == "--skin")
+                skinPath = v;
+            else if (a == "--eigen")
+                eigenPath = v;
+            else if (a == "--landmarks")
+                landmarksPath = v;
+            else if (a == "--debug")
+                debugDir = v;
             else {
                 const std::string kv = v;
                 const size_t eq = kv.find('=');
-                const Status st = eq == std::string::npos
-                                      ? Status(fail("--set " + kv + ": expected KEY=VALUE"))
-                                      : vision::setDetectorParam(params, kv.substr(0, eq), kv.substr(eq + 1));
+                const Status st =
+                    eq == std::string::npos
+                        ? Status(fail("--set " + kv + ": expected KEY=VALUE"))
+                        : vision::setDetectorParam(params, kv.substr(0, eq), kv.substr(eq + 1));
                 if (!st) {
                     std::fprintf(stderr, "avatar-tool detect: %s\n", st.error().c_str());
                     return 2;
@@ -76,7 +82,8 @@ int runDetect(std::span<char*> args) {
     }
     if (images.empty()) {
         std::fprintf(stderr,
-                     "usage: avatar-tool detect [--assets DIR] [--skin FILE] [--eigen FILE] [--landmarks FILE] "
+                     "usage: avatar-tool detect [--assets DIR] [--skin FILE] [--eigen FILE] "
+                     "[--landmarks FILE] "
                      "[--set KEY=VALUE]... [--debug DIR] IMAGE...\n");
         return 2;
     }
@@ -121,8 +128,8 @@ int runDetect(std::span<char*> args) {
             for (int y = 0; y < mask.height(); ++y)
                 for (int x = 0; x < mask.width(); ++x) mask(x, y) = mask(x, y) ? 255 : 0;
             (void)savePng(stem + "_mask.png", mask.view());
-            std::fprintf(stderr, "%s: %zu blobs, %d windows\n", path.c_str(), detector->blobs().size(),
-                         detector->windowsScored());
+            std::fprintf(stderr, "%s: %zu blobs, %d windows\n", path.c_str(),
+                         detector->blobs().size(), detector->windowsScored());
         }
     }
     return failures ? 1 : 0;

@@ -1,6 +1,7 @@
 // avatar-tool eval TRACK.csv TRUTH.csv [--absolute] [--plot FILE.png]: how far a --track-csv
-// is from a --truth-csv (the synthetic camera's, or a clip's). Prints "name value" lines (track_eval.h says what each
-// figure pools); --plot draws yaw, pitch and roll of both against time.
+// is from a --truth-csv (the synthetic camera's, or a clip's). Prints "name value" lines
+// (track_eval.h says what each figure pools); --plot draws yaw, pitch and roll of both against
+// time.
 #include <cstdio>
 #include <string>
 
@@ -38,7 +39,9 @@ int runEval(std::span<char*> args) {
         }
     }
     if (truthPath.empty()) {
-        std::fprintf(stderr, "avatar-tool eval: usage: eval TRACK.csv TRUTH.csv [--absolute] [--plot FILE.png]\n");
+        std::fprintf(
+            stderr,
+            "avatar-tool eval: usage: eval TRACK.csv TRUTH.csv [--absolute] [--plot FILE.png]\n");
         return 2;
     }
     auto track = readTrackCsv(trackPath);
@@ -70,6 +73,7 @@ int runEval(std::span<char*> args) {
 
 AM_TOOL_COMMAND(eval, "eval TRACK.csv TRUTH.csv [--absolute] [--plot FILE.png]",
                 "pose and feature-point error of a track against the truth (--absolute: no "
-                "first-frame alignment)", runEval);
+                "first-frame alignment)",
+                runEval);
 
 }  // namespace am::tool

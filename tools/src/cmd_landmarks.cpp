@@ -69,9 +69,12 @@ int runLandmarks(std::span<char*> args) {
                 return 2;
             }
             const char* v = args[++i];
-            if (a == "--assets") assets = v;
-            else if (a == "--model") modelPath = v;
-            else if (a == "--debug") debugDir = v;
+            if (a == "--assets")
+                assets = v;
+            else if (a == "--model")
+                modelPath = v;
+            else if (a == "--debug")
+                debugDir = v;
             else if (!parseBox(v, box)) {
                 std::fprintf(stderr,
                              "avatar-tool landmarks: --box '%s': expected x,y,w,h (four integers, "
@@ -135,14 +138,16 @@ int runLandmarks(std::span<char*> args) {
         }
         vision::Shape68 shape;
         if (const Status st = model->fit(yuv.view().y, face, shape); !st) {
-            std::fprintf(stderr, "avatar-tool landmarks: %s: %s\n", path.c_str(), st.error().c_str());
+            std::fprintf(stderr, "avatar-tool landmarks: %s: %s\n", path.c_str(),
+                         st.error().c_str());
             ++noFace;
             continue;
         }
         const auto features = vision::featurePoints(shape);
         for (int k = 0; k < kFeatureCount; ++k)
-            std::printf("%s,%.*s,%.1f,%.1f\n", path.c_str(), static_cast<int>(kFeatureNames[k].size()),
-                        kFeatureNames[k].data(), features[k].x(), features[k].y());
+            std::printf("%s,%.*s,%.1f,%.1f\n", path.c_str(),
+                        static_cast<int>(kFeatureNames[k].size()), kFeatureNames[k].data(),
+                        features[k].x(), features[k].y());
         if (!debugDir.empty()) {
             std::filesystem::create_directories(debugDir);
             RgbImage out = *rgb;
@@ -158,9 +163,9 @@ int runLandmarks(std::span<char*> args) {
     return noFace ? 3 : 0;
 }
 
-[[maybe_unused]] const bool registeredLandmarks = registerCommand(
-    {"landmarks", "landmarks [--box x,y,w,h] IMAGE...",
-     "print file,name,x,y per feature point of the best face", runLandmarks});
+[[maybe_unused]] const bool registeredLandmarks =
+    registerCommand({"landmarks", "landmarks [--box x,y,w,h] IMAGE...",
+                     "print file,name,x,y per feature point of the best face", runLandmarks});
 
 }  // namespace
 }  // namespace am::tool

@@ -50,16 +50,19 @@ int runTrainEigenfaces(std::span<char*> args) {
                 std::fprintf(stderr, "avatar-tool train-eigenfaces: %s needs a value\n", a.c_str());
                 return 2;
             }
-            if (a == "--out") out = v;
-            else if (a == "--k") k = std::atoi(v);
-            else if (a == "--size") size = std::atoi(v);
+            if (a == "--out")
+                out = v;
+            else if (a == "--k")
+                k = std::atoi(v);
+            else if (a == "--size")
+                size = std::atoi(v);
             else if (a == "--inner") {
                 if (std::sscanf(v, "%f,%f,%f,%f", &inner.x, &inner.y, &inner.w, &inner.h) != 4) {
                     std::fprintf(stderr, "avatar-tool train-eigenfaces: --inner expects x,y,w,h\n");
                     return 2;
                 }
-            }
-            else templates = std::atoi(v);
+            } else
+                templates = std::atoi(v);
         } else if (a == "--no-mirror") {
             mirror = false;
         } else if (a == "--ellipse") {
@@ -74,7 +77,8 @@ int runTrainEigenfaces(std::span<char*> args) {
         } else {
             Source s;
             if (!parseSource(a, s)) {
-                std::fprintf(stderr, "avatar-tool train-eigenfaces: %s: expected DIR[:x,y,w,h]\n", a.c_str());
+                std::fprintf(stderr, "avatar-tool train-eigenfaces: %s: expected DIR[:x,y,w,h]\n",
+                             a.c_str());
                 return 2;
             }
             sources.push_back(s);
@@ -98,8 +102,8 @@ int runTrainEigenfaces(std::span<char*> args) {
              !ec && it != std::filesystem::recursive_directory_iterator(); it.increment(ec))
             if (it->is_regular_file() && isImage(it->path())) files.push_back(it->path());
         if (ec || files.empty()) {
-            std::fprintf(stderr, "avatar-tool train-eigenfaces: %s: no images (%s)\n", s.dir.c_str(),
-                         ec ? ec.message().c_str() : "empty");
+            std::fprintf(stderr, "avatar-tool train-eigenfaces: %s: no images (%s)\n",
+                         s.dir.c_str(), ec ? ec.message().c_str() : "empty");
             return 1;
         }
         std::sort(files.begin(), files.end());
@@ -148,16 +152,17 @@ int runTrainEigenfaces(std::span<char*> args) {
     double energy = 0, kept = 0;
     for (float l : eigen->eigenvalues()) kept += l;
     (void)energy;
-    std::printf("%s: %zu faces (%s), %dx%d, K=%d, %d templates; training DFFS median %.3f p95 %.3f, "
-                "template distance median %.3f p95 %.3f\n",
-                out.c_str(), n, mirror ? "with mirrors" : "no mirrors", size, size, eigen->count(),
-                eigen->templateCount(), dffs[n / 2], dffs[n * 95 / 100], dist[n / 2], dist[n * 95 / 100]);
+    std::printf(
+        "%s: %zu faces (%s), %dx%d, K=%d, %d templates; training DFFS median %.3f p95 %.3f, "
+        "template distance median %.3f p95 %.3f\n",
+        out.c_str(), n, mirror ? "with mirrors" : "no mirrors", size, size, eigen->count(),
+        eigen->templateCount(), dffs[n / 2], dffs[n * 95 / 100], dist[n / 2], dist[n * 95 / 100]);
     return 0;
 }
 
-[[maybe_unused]] const bool registeredTrainEigenfaces = registerCommand(
-    {"train-eigenfaces", "train-eigenfaces [--out FILE] [--k K] DIR[:x,y,w,h]...",
-     "build the eigenface basis from folders of face crops", runTrainEigenfaces});
+[[maybe_unused]] const bool registeredTrainEigenfaces =
+    registerCommand({"train-eigenfaces", "train-eigenfaces [--out FILE] [--k K] DIR[:x,y,w,h]...",
+                     "build the eigenface basis from folders of face crops", runTrainEigenfaces});
 
 }  // namespace
 }  // namespace am::tool

@@ -22,24 +22,42 @@ using vision::LandmarkTrainParams;
 bool setParam(LandmarkTrainParams& p, const std::string& name, const char* v) {
     const float f = static_cast<float>(std::atof(v));
     const int i = std::atoi(v);
-    if (name == "--stages") p.stages = i;
-    else if (name == "--perturbations") p.perturbations = i;
-    else if (name == "--shift") p.shift = f;
-    else if (name == "--scale") p.scale = f;
-    else if (name == "--aspect") p.aspect = f;
-    else if (name == "--rotate") p.rotateDeg = f;
-    else if (name == "--modes") p.modes = i;
-    else if (name == "--ridge") p.ridge = f;
-    else if (name == "--canonical") p.canonical = i;
-    else if (name == "--margin") p.margin = i;
-    else if (name == "--cells") p.cells = i;
-    else if (name == "--bins") p.bins = i;
-    else if (name == "--cell-first") p.cellFirst = f;
-    else if (name == "--cell-last") p.cellLast = f;
-    else if (name == "--passes") p.passes = i;
-    else if (name == "--weight-bits") p.weightBits = i;
-    else if (name == "--seed") p.seed = static_cast<uint32_t>(std::strtoul(v, nullptr, 10));
-    else return false;
+    if (name == "--stages")
+        p.stages = i;
+    else if (name == "--perturbations")
+        p.perturbations = i;
+    else if (name == "--shift")
+        p.shift = f;
+    else if (name == "--scale")
+        p.scale = f;
+    else if (name == "--aspect")
+        p.aspect = f;
+    else if (name == "--rotate")
+        p.rotateDeg = f;
+    else if (name == "--modes")
+        p.modes = i;
+    else if (name == "--ridge")
+        p.ridge = f;
+    else if (name == "--canonical")
+        p.canonical = i;
+    else if (name == "--margin")
+        p.margin = i;
+    else if (name == "--cells")
+        p.cells = i;
+    else if (name == "--bins")
+        p.bins = i;
+    else if (name == "--cell-first")
+        p.cellFirst = f;
+    else if (name == "--cell-last")
+        p.cellLast = f;
+    else if (name == "--passes")
+        p.passes = i;
+    else if (name == "--weight-bits")
+        p.weightBits = i;
+    else if (name == "--seed")
+        p.seed = static_cast<uint32_t>(std::strtoul(v, nullptr, 10));
+    else
+        return false;
     return true;
 }
 
@@ -51,11 +69,14 @@ vision::Shape68 toShape(const vision::LabelledFace& f) {
 
 // Leave-one-image-out: train on the other images, fit the held-out faces from their landmark
 // boxes moved by a fixed set of offsets, print the NME per image and overall.
-int leaveOneOut(const std::vector<vision::LabelledImage>& images, const LandmarkTrainParams& params) {
+int leaveOneOut(const std::vector<vision::LabelledImage>& images,
+                const LandmarkTrainParams& params) {
     // (dx, dy, scale) as shares of the box: centred, the four 10% shifts, 10% smaller and larger.
+    // clang-format off
     const float offsets[][3] = {{0, 0, 1},       {0.1f, 0, 1},   {-0.1f, 0, 1}, {0, 0.1f, 1},
                                 {0, -0.1f, 1},   {0, 0, 0.9f},   {0, 0, 1.1f},  {0.07f, 0.07f, 1.1f},
                                 {-0.07f, 0.07f, 0.9f}};
+    // clang-format on
     double total = 0;
     int count = 0;
     for (size_t held = 0; held < images.size(); ++held) {
@@ -126,12 +147,13 @@ int runTrainLandmarks(std::span<char*> args) {
         }
     }
     if ((out.empty() && !loo) || labels.empty()) {
-        std::fprintf(stderr,
-                     "usage: avatar-tool train-landmarks [--stages 5] [--perturbations 40] [--shift 0.15]\n"
-                     "         [--scale 0.15] [--aspect 0.05] [--rotate 20] [--modes 24] [--ridge 0.05]\n"
-                     "         [--canonical 64] [--margin 16] [--cells 3] [--bins 8] [--cell-first 14]\n"
-                     "         [--cell-last 4] [--passes 2] [--weight-bits 8] [--seed 1] [--no-mirror]\n"
-                     "         (OUT.bin | --loo) LABELS.xml|LABELS.pts...\n");
+        std::fprintf(
+            stderr,
+            "usage: avatar-tool train-landmarks [--stages 5] [--perturbations 40] [--shift 0.15]\n"
+            "         [--scale 0.15] [--aspect 0.05] [--rotate 20] [--modes 24] [--ridge 0.05]\n"
+            "         [--canonical 64] [--margin 16] [--cells 3] [--bins 8] [--cell-first 14]\n"
+            "         [--cell-last 4] [--passes 2] [--weight-bits 8] [--seed 1] [--no-mirror]\n"
+            "         (OUT.bin | --loo) LABELS.xml|LABELS.pts...\n");
         return 2;
     }
     std::vector<vision::LabelledImage> images;

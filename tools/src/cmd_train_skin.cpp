@@ -26,9 +26,12 @@ int runTrainSkin(std::span<char*> args) {
                 std::fprintf(stderr, "avatar-tool train-skin: %s needs a value\n", a.c_str());
                 return 2;
             }
-            if (a == "--out") out = v;
-            else if (a == "--exclude") excludes.emplace_back(v);
-            else options.smoothSigmaBins = std::atof(v);
+            if (a == "--out")
+                out = v;
+            else if (a == "--exclude")
+                excludes.emplace_back(v);
+            else
+                options.smoothSigmaBins = std::atof(v);
         } else if (a.starts_with("--")) {
             std::fprintf(stderr, "avatar-tool train-skin: unknown option %s\n", a.c_str());
             return 2;
@@ -88,18 +91,19 @@ int runTrainSkin(std::span<char*> args) {
         return 1;
     }
     const vision::SkinGate& g = model->gate();
-    std::printf("%s: %d images, %d faces, %llu skin of %llu pixels; gate chroma %d..%d luma %d..%d\n",
-                out.c_str(), images, faces, static_cast<unsigned long long>(trainer.skinCount()),
-                static_cast<unsigned long long>(trainer.allCount()), g.minChroma, g.maxChroma,
-                g.minLuma, g.maxLuma);
+    std::printf(
+        "%s: %d images, %d faces, %llu skin of %llu pixels; gate chroma %d..%d luma %d..%d\n",
+        out.c_str(), images, faces, static_cast<unsigned long long>(trainer.skinCount()),
+        static_cast<unsigned long long>(trainer.allCount()), g.minChroma, g.maxChroma, g.minLuma,
+        g.maxLuma);
     return 0;
 }
 
 // AM_TOOL_COMMAND names a command after a C++ identifier, which cannot hold the '-' of
 // "train-skin", so this registers the command directly.
-[[maybe_unused]] const bool registeredTrainSkin = registerCommand(
-    {"train-skin", "train-skin [--out FILE] LABELS...",
-     "build the HT skin table from landmark-labelled photos", runTrainSkin});
+[[maybe_unused]] const bool registeredTrainSkin =
+    registerCommand({"train-skin", "train-skin [--out FILE] LABELS...",
+                     "build the HT skin table from landmark-labelled photos", runTrainSkin});
 
 }  // namespace
 }  // namespace am::tool

@@ -81,7 +81,8 @@ Result<std::vector<TrackRow>> readTrackCsv(const std::string& path) {
         if (!parseNumber(cells[0], v) || v < 0 || v != std::floor(v))
             return fail(where + "frame '" + cells[0] + "' is not a frame number");
         row.frame = static_cast<long>(v);
-        if (!parseNumber(cells[1], v)) return fail(where + "t_us '" + cells[1] + "' is not a number");
+        if (!parseNumber(cells[1], v))
+            return fail(where + "t_us '" + cells[1] + "' is not a number");
         row.tUs = static_cast<long long>(v);
         row.state = cells[2];
         if (row.state != "SEARCH" && row.state != "TRACK" && row.state != "LOST")
@@ -98,8 +99,7 @@ Result<std::vector<TrackRow>> readTrackCsv(const std::string& path) {
         }
         if (filled != 0 && filled != 6) return fail(where + "pose columns partly empty");
         if (row.state == "TRACK" && filled != 6) return fail(where + "TRACK without a pose");
-        if (filled == 6)
-            row.pose = Pose::fromEuler({p[0], p[1], p[2]}, Vec3(p[3], p[4], p[5]));
+        if (filled == 6) row.pose = Pose::fromEuler({p[0], p[1], p[2]}, Vec3(p[3], p[4], p[5]));
         for (int k = 0; k < kFeatureCount; ++k) {
             const std::string& cx = cells[static_cast<size_t>(kPoseColumns + 2 * k)];
             const std::string& cy = cells[static_cast<size_t>(kPoseColumns + 2 * k + 1)];
@@ -148,7 +148,8 @@ Result<EvalReport> evaluate(const std::vector<TrackRow>& track, const std::vecto
     std::vector<AngleErrors> errors;
     Vec3 tSum = Vec3::Zero();
     double pxSum = 0, nmeSum = 0;
-    const int rEye = static_cast<int>(Feature::REyeOuter), lEye = static_cast<int>(Feature::LEyeOuter);
+    const int rEye = static_cast<int>(Feature::REyeOuter),
+              lEye = static_cast<int>(Feature::LEyeOuter);
     for (const Pair& p : inView) {
         SeriesPoint s;
         s.tS = static_cast<double>(p.truth->tUs) * 1e-6 - t0;
@@ -158,12 +159,14 @@ Result<EvalReport> evaluate(const std::vector<TrackRow>& track, const std::vecto
             const bool absolute = mode == EvalMode::Absolute;
             const Pose& truth0 = *ref->truth->pose;
             const Pose relTruth = absolute ? *p.truth->pose
-                                           : Pose{p.truth->pose->R * truth0.R.transpose(), p.truth->pose->T - truth0.T};
+                                           : Pose{p.truth->pose->R * truth0.R.transpose(),
+                                                  p.truth->pose->T - truth0.T};
             s.truth = relTruth.euler();
             if (tracked) {
                 const Pose& est0 = *ref->track->pose;
                 const Pose relEst = absolute ? *p.track->pose
-                                             : Pose{p.track->pose->R * est0.R.transpose(), p.track->pose->T - est0.T};
+                                             : Pose{p.track->pose->R * est0.R.transpose(),
+                                                    p.track->pose->T - est0.T};
                 s.estimate = relEst.euler();
                 s.tracked = true;
                 AngleErrors e{std::abs(wrapDeg(s.estimate.yaw - s.truth.yaw)),
@@ -238,8 +241,8 @@ std::string formatReport(const EvalReport& r) {
                   r.truthFrames, r.inViewFrames, r.trackFrames, r.compared, r.lostFrames, share,
                   r.mae.yaw, r.mae.pitch, r.mae.roll, r.mae.mean(), r.maxError.yaw,
                   r.maxError.pitch, r.maxError.roll, r.firstTenth.mean(), r.lastTenth.mean(),
-                  r.translationMae.x(), r.translationMae.y(), r.translationMae.z(),
-                  r.pointSamples, r.pointMeanPx, r.pointNme);
+                  r.translationMae.x(), r.translationMae.y(), r.translationMae.z(), r.pointSamples,
+                  r.pointMeanPx, r.pointNme);
     return buf;
 }
 
@@ -322,7 +325,8 @@ public:
             if (it != glyphs().end())
                 for (int row = 0; row < 7; ++row)
                     for (int col = 0; col < 5; ++col)
-                        if (it->second[static_cast<size_t>(row)] & (16 >> col)) put(x + col, y + row, c);
+                        if (it->second[static_cast<size_t>(row)] & (16 >> col))
+                            put(x + col, y + row, c);
             x += 6;
         }
     }

@@ -21,7 +21,7 @@ namespace am::tool {
 struct TrackRow {
     long frame = 0;
     long long tUs = 0;
-    std::string state;  // SEARCH, TRACK or LOST
+    std::string state;         // SEARCH, TRACK or LOST
     std::optional<Pose> pose;  // present when the pose columns are filled
     std::array<std::optional<std::array<double, 2>>, kFeatureCount> points{};
 };
@@ -36,23 +36,23 @@ struct AngleErrors {
 
 struct SeriesPoint {
     double tS = 0;
-    bool tracked = false;       // the estimate is in TRACK on this frame
-    EulerDeg truth, estimate;   // relative to the first compared frame, or absolute
+    bool tracked = false;      // the estimate is in TRACK on this frame
+    EulerDeg truth, estimate;  // relative to the first compared frame, or absolute
 };
 
 struct EvalReport {
     long truthFrames = 0;
-    long inViewFrames = 0;   // truth in TRACK: the face is in the picture
-    long trackFrames = 0;    // rows in the track file
-    long compared = 0;       // in view and tracked
-    long lostFrames = 0;     // in view but the estimate said LOST
-    AngleErrors mae;         // pooled over the compared frames, degrees
+    long inViewFrames = 0;  // truth in TRACK: the face is in the picture
+    long trackFrames = 0;   // rows in the track file
+    long compared = 0;      // in view and tracked
+    long lostFrames = 0;    // in view but the estimate said LOST
+    AngleErrors mae;        // pooled over the compared frames, degrees
     AngleErrors maxError;
-    AngleErrors firstTenth, lastTenth;  // MAE over the first and last tenth (drift)
+    AngleErrors firstTenth, lastTenth;   // MAE over the first and last tenth (drift)
     Vec3 translationMae = Vec3::Zero();  // mm, relative translation
     long pointSamples = 0;
-    double pointMeanPx = 0;  // mean distance over every point present in both
-    double pointNme = 0;     // the same, each normalised by the truth's outer-eye distance
+    double pointMeanPx = 0;           // mean distance over every point present in both
+    double pointNme = 0;              // the same, each normalised by the truth's outer-eye distance
     std::vector<SeriesPoint> series;  // one per frame in view, for the plot
 };
 

@@ -51,10 +51,10 @@ struct AvatarLook {
 
 // Config: [avatar.motion].
 struct AvatarMotion {
-    float blinkIntervalS = 4.0f;   // idle: mean time between blinks (0: no blinking); 1 .. 10
-    float breathPeriodS = 4.5f;    // idle: breathing period (0: none); 2 .. 10
-    float idleSwayDeg = 4.0f;      // idle: amplitude of the slow head sway; 0 .. 10
-    float presenceFadeS = 0.4f;    // cross-fade between idle and tracking; 0 .. 2
+    float blinkIntervalS = 4.0f;  // idle: mean time between blinks (0: no blinking); 1 .. 10
+    float breathPeriodS = 4.5f;   // idle: breathing period (0: none); 2 .. 10
+    float idleSwayDeg = 4.0f;     // idle: amplitude of the slow head sway; 0 .. 10
+    float presenceFadeS = 0.4f;   // cross-fade between idle and tracking; 0 .. 2
 };
 
 struct AvatarOptions {
@@ -68,8 +68,8 @@ struct AvatarInput {
     // centred in its viewport and turns about the top of its neck (T is ignored).
     Pose head;
     std::array<Vec3, kFeatureCount> dv = zeroDv();  // head frame, visitor mm
-    bool visitorPresent = false;  // false: idle (breathing, blinking, swaying)
-    double timeS = 0;             // monotonic seconds (drives idle motion and fades)
+    bool visitorPresent = false;                    // false: idle (breathing, blinking, swaying)
+    double timeS = 0;  // monotonic seconds (drives idle motion and fades)
 
     static std::array<Vec3, kFeatureCount> zeroDv() {
         std::array<Vec3, kFeatureCount> a;
@@ -80,8 +80,8 @@ struct AvatarInput {
 
 // What one frame shows after retargeting, idle motion and fades (animate()).
 struct AvatarFrame {
-    Mat3 R = Mat3::Identity();            // head rotation (camera frame of METHOD.md)
-    Vec3f offsetMm = Vec3f::Zero();       // small idle bob of the whole bust
+    Mat3 R = Mat3::Identity();       // head rotation (camera frame of METHOD.md)
+    Vec3f offsetMm = Vec3f::Zero();  // small idle bob of the whole bust
     FeatureDisplacements dv = FeatureDisplacements::Zero();  // avatar mm, head frame
 };
 
@@ -98,7 +98,8 @@ class Avatar {
 public:
     // Reads assetsDir/canonical_face_model.obj and assetsDir/features.csv, builds regions,
     // RBF weights and the head parts. No GL.
-    static Result<std::unique_ptr<Avatar>> load(const std::string& assetsDir, const AvatarLook& look,
+    static Result<std::unique_ptr<Avatar>> load(const std::string& assetsDir,
+                                                const AvatarLook& look,
                                                 const RetargetParams& retarget,
                                                 const AvatarOptions& options = {});
     ~Avatar();
@@ -158,7 +159,7 @@ private:
     Retargeter retargeter_;
     float eyeDistanceMm_ = 0, mouthWidthMm_ = 0;
     HeadParts parts_;
-    std::vector<Vec4f> faceMaterial_;   // per face + shell vertex
+    std::vector<Vec4f> faceMaterial_;    // per face + shell vertex
     std::vector<uint32_t> drawIndices_;  // face then shell triangles
     std::array<float, 2> restEyeOpening_{};
 

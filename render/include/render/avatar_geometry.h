@@ -5,11 +5,10 @@
 // interior. Internal to render; public for the tests.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "render/mesh.h"
 
@@ -33,10 +32,10 @@ struct Part {
 
 struct HeadParts {
     Part ears;
-    Part hair;    // a full shell; the fragment shader cuts it at hairPlane
-    Part neck;    // not turned with the head
-    Part eyes;    // both eyeballs (the shader colours sclera, iris, pupil and the lid)
-    Part mouth;   // the inside of the mouth, facing inward
+    Part hair;   // a full shell; the fragment shader cuts it at hairPlane
+    Part neck;   // not turned with the head
+    Part eyes;   // both eyeballs (the shader colours sclera, iris, pupil and the lid)
+    Part mouth;  // the inside of the mouth, facing inward
 
     // The back-of-head shell: extra vertices drawn with the face (smooth normals across the
     // seam); each follows its parent outer-edge vertex's displacement times its follow
@@ -50,11 +49,11 @@ struct HeadParts {
     Vec3f eyeRadii;
     std::array<float, 2> lidOpenY;    // lid edge (head y relative to the eye centre), open
     std::array<float, 2> lidClosedY;  // ... closed
-    Vec4f hairPlane;                   // hair where n.p > w (n = xyz)
-    float hairGrow = 1;                // how much the hair shell had to grow to cover the skin
-    Vec3f skullCentre, skullRadii;  // the ellipsoid the shell blends into
-    Vec3f pivot;       // the head turns about this point (top of the neck)
-    Vec3f lookCentre;  // the point the view is centred on
+    Vec4f hairPlane;                  // hair where n.p > w (n = xyz)
+    float hairGrow = 1;               // how much the hair shell had to grow to cover the skin
+    Vec3f skullCentre, skullRadii;    // the ellipsoid the shell blends into
+    Vec3f pivot;                      // the head turns about this point (top of the neck)
+    Vec3f lookCentre;                 // the point the view is centred on
 };
 
 // `face` is the opened face mesh (eyes and mouth cut); `features` its control vertices.

@@ -7,14 +7,13 @@
 // keeps triangle winding (counter-clockwise seen from outside) and outward normals.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 #include "core/features.h"
 #include "core/result.h"
@@ -25,7 +24,9 @@ using Vec3f = Eigen::Vector3f;
 using Vec2f = Eigen::Vector2f;
 
 // The OBJ's (cm, +y up, +z toward the camera) to the head frame (mm, y down, z forward).
-inline Vec3f objCmToHeadMm(const Vec3f& p) { return {10.f * p.x(), -10.f * p.y(), -10.f * p.z()}; }
+inline Vec3f objCmToHeadMm(const Vec3f& p) {
+    return {10.f * p.x(), -10.f * p.y(), -10.f * p.z()};
+}
 
 struct Mesh {
     std::vector<Vec3f> positions;   // head frame, mm

@@ -26,11 +26,10 @@
 // (vertices x features) at build time; a frame is D = W * dv, out = rest + D.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/features.h"
 #include "core/result.h"
@@ -44,8 +43,8 @@ struct RbfParams {
     // kernel matrices worse; 0.5 (default), 0.3 and 0.55..0.6 build within maxAmplification
     // on the MediaPipe face with geodesic distances, others may be refused at build.
     float sigmaWeight = 0.5f;
-    float blendMm = 12.f;      // width of the blending band across region borders; 0: hard
-    int blendIterations = 200; // Jacobi iterations of the harmonic blend (load time only)
+    float blendMm = 12.f;       // width of the blending band across region borders; 0: hard
+    int blendIterations = 200;  // Jacobi iterations of the harmonic blend (load time only)
     // Distances along the mesh (shortest paths over its edges) instead of straight lines, so
     // that across an opening (lips, eyelids) points are far apart: lip_bottom then moves the
     // lower lip, not the upper one 0.3 mm above it. false: METHOD.md's Euclidean ||x - x_i||.
@@ -66,7 +65,8 @@ public:
 
     // `regions` is K-means over `rest` with one centroid per feature group (kFeatureGroup).
     // `triangles` gives the mesh edges for the border blending.
-    static Result<RbfDeformer> build(std::span<const Vec3f> rest, std::span<const uint32_t> triangles,
+    static Result<RbfDeformer> build(std::span<const Vec3f> rest,
+                                     std::span<const uint32_t> triangles,
                                      const FeatureMap& controls, const KMeansResult& regions,
                                      const RbfParams& params);
 

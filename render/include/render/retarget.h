@@ -15,7 +15,7 @@ namespace am::render {
 // with s_group = avatar eye distance / visitorEyeDistanceMm for eyes, brows and nose, and
 // avatar mouth width / visitorMouthWidthMm for the mouth.
 struct RetargetParams {
-    std::array<float, kFeatureCount> gain = filled(1.0f);  // 0 .. 3
+    std::array<float, kFeatureCount> gain = filled(1.0f);        // 0 .. 3
     std::array<float, kFeatureCount> limitMm = defaultLimits();  // 0 .. 25, avatar mm
     float visitorEyeDistanceMm = 63.f;  // between the eye centres; 40 .. 90
     float visitorMouthWidthMm = 50.f;   // corner to corner at rest; 30 .. 80
@@ -29,7 +29,9 @@ struct RetargetParams {
         return a;
     }
     static constexpr std::array<float, kFeatureCount> defaultLimits() {
+        // clang-format off
         return {1.5f, 1.5f, 6, 4,  1.5f, 1.5f, 6, 4,  10, 10, 10, 10,  10, 10, 6, 16,  4};
+        // clang-format on
     }
 };
 

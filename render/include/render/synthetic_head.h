@@ -20,13 +20,12 @@
 // destructor run on the thread whose GLES 3 context is current, the same context each time.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/features.h"
 #include "core/image.h"
@@ -79,7 +78,7 @@ public:
 
     // Model frame -> head frame: p_head = p_model - origin().
     const Vec3f& origin() const { return origin_; }
-    const Mesh& face() const { return face_; }          // rest, model frame, uvs in [0,1]
+    const Mesh& face() const { return face_; }  // rest, model frame, uvs in [0,1]
     const HeadParts& parts() const { return parts_; }
     const std::array<float, 3>& skin() const { return skin_; }  // linear 0..1 RGB
     const std::array<float, 3>& hair() const { return hair_; }
