@@ -9,6 +9,12 @@ function(am_test_module name)
   endif()
   add_executable(test_${name} ${sources} common/alloc_counter.cpp)
   target_include_directories(test_${name} PRIVATE common)
+  # The module's internals, for the tests that reach them (instead of ../../<module>/src paths).
+  if(name STREQUAL "vision")
+    target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/vision/src)
+  elseif(name MATCHES "^(hal|render|integration)$")
+    target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/hal/src)
+  endif()
   target_link_libraries(test_${name} PRIVATE GTest::gtest_main GTest::gmock ${ARGN})
   target_compile_definitions(test_${name} PRIVATE
     AM_TEST_DATA_DIR="${AM_TEST_DATA_DIR}"

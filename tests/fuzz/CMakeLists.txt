@@ -18,6 +18,7 @@ foreach(target ${AM_FUZZ_TARGETS})
     set_tests_properties(fuzz_${target} PROPERTIES LABELS fuzz TIMEOUT 600)
   endif()
   target_link_libraries(fuzz_${target} PRIVATE ${AM_FUZZ_LIBS_${target}})
+  target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/hal/src)
 endforeach()
 # The status target writes a scratch file under TMPDIR: none may be left after a run.
 if(NOT AM_FUZZ)

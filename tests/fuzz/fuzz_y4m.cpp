@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "../../hal/src/file/clip_reader.h"
+#include "file/clip_reader.h"
 #include "fuzz.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

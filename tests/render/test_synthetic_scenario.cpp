@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "../../hal/src/synthetic/scenario.h"
+#include "synthetic/scenario.h"
 #include "test_data.h"
 
 namespace am::hal {

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "asset_file.h"
 #include "test_data.h"
-#include "vision/asset_file.h"
 #include "vision/eigenface.h"
 #include "vision/skin.h"
 

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <random>
 
+#include "landmark_pose.h"
 #include "vision/head_pose.h"
-#include "vision/landmark_pose.h"
 
 namespace am::vision {
 namespace {

@@ -20,9 +20,9 @@
 #include <vector>
 
 #include "alloc_counter.h"
+#include "asset_file.h"
 #include "core/image_io.h"
 #include "test_data.h"
-#include "vision/asset_file.h"
 #include "vision/face_detector.h"
 #include "vision/landmarks.h"
 #include "vision/skin_labels.h"

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <limits>
 
+#include "landmark_pose.h"
 #include "vision/face_detector.h"
 #include "vision/feature_tracker.h"
 #include "vision/head_pose.h"
-#include "vision/landmark_pose.h"
 #include "vision/landmarks.h"
 #include "vision/lk.h"
 #include "vision/pyramid.h"

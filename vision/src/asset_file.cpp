@@ -1,4 +1,4 @@
-#include "vision/asset_file.h"
+#include "asset_file.h"
 
 #include <array>
 #include <cerrno>

@@ -5,7 +5,12 @@
 #include <cmath>
 #include <limits>
 
+#include "asset_file.h"
+
 namespace am::vision {
+
+// The header spells the kind as a number so that it needs no asset_file.h.
+static_assert(Eigenfaces::kKind == fourcc('E', 'I', 'G', 'F'));
 
 void IntegralImage::compute(GrayView image) {
     width_ = image.width();

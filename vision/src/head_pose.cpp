@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "landmark_pose.h"
 #include "vision/flow_sample.h"
-#include "vision/landmark_pose.h"
 
 namespace am::vision {
 namespace {

@@ -1,4 +1,4 @@
-#include "vision/landmark_pose.h"
+#include "landmark_pose.h"
 
 #include <Eigen/Cholesky>
 #include <algorithm>

@@ -46,11 +46,14 @@
 #include <limits>
 #include <numbers>
 
+#include "asset_file.h"
 #include "core/image_io.h"
 #include "param_table.h"
-#include "vision/asset_file.h"
 
 namespace am::vision {
+
+// The header spells the kind as a number so that it needs no asset_file.h.
+static_assert(LandmarkDetector::kKind == fourcc('L', 'M', '6', '8'));
 namespace {
 
 constexpr int kPoints = 68;

@@ -4,7 +4,12 @@
 #include <cmath>
 #include <numbers>
 
+#include "asset_file.h"
+
 namespace am::vision {
+
+// The header spells the kind as a number so that it needs no asset_file.h.
+static_assert(SkinModel::kKind == fourcc('S', 'K', 'H', 'T'));
 namespace {
 
 // BT.601 colour differences from centred chroma (the 1.164 luma gain cancels).

@@ -4,7 +4,7 @@
 #include <array>
 #include <cmath>
 
-#include "vision/landmark_pose.h"
+#include "landmark_pose.h"
 
 namespace am::vision {
 namespace {

@@ -19,7 +19,6 @@
 
 #include "core/image.h"
 #include "core/result.h"
-#include "vision/asset_file.h"
 
 namespace am::vision {
 
@@ -68,7 +67,7 @@ struct EigenScore {
 
 class Eigenfaces {
 public:
-    static constexpr uint32_t kKind = fourcc('E', 'I', 'G', 'F');
+    static constexpr uint32_t kKind = 0x4647'4945;  // fourcc('E', 'I', 'G', 'F')
     static constexpr uint32_t kVersion = 1;
 
     Eigenfaces() = default;

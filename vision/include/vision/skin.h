@@ -22,7 +22,6 @@
 
 #include "core/image.h"
 #include "core/result.h"
-#include "vision/asset_file.h"
 #include "vision/yuv.h"
 
 namespace am::vision {
@@ -62,7 +61,7 @@ struct SkinGate {
 
 class SkinModel {
 public:
-    static constexpr uint32_t kKind = fourcc('S', 'K', 'H', 'T');
+    static constexpr uint32_t kKind = 0x5448'4B53;  // fourcc('S', 'K', 'H', 'T')
     static constexpr uint32_t kVersion = 1;
     static constexpr int kHueBins = 64;   // 5.625 degrees a bin
     static constexpr int kTintBins = 64;  // 1/64 a bin
