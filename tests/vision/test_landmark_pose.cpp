@@ -1,4 +1,4 @@
-// The landmark pose (vision/landmark_pose.h): the mean face's points projected at known
+// The landmark pose (vision/src/landmark_pose.h): the mean face's points projected at known
 // poses come back as those poses, noisy points within a bound, and bad shapes fail with a
 // reason instead of giving a pose.
 #include <gtest/gtest.h>
