@@ -9,6 +9,12 @@ function(am_test_module name)
   endif()
   add_executable(test_${name} ${sources} common/alloc_counter.cpp)
   target_include_directories(test_${name} PRIVATE common)
+  # The module's internals, for the tests that reach them (instead of ../../<module>/src paths).
+  if(name STREQUAL "vision")
+    target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/vision/src)
+  elseif(name MATCHES "^(hal|render|integration)$")
+    target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/hal/src)
+  endif()
   target_link_libraries(test_${name} PRIVATE GTest::gtest_main GTest::gmock ${ARGN})
   target_compile_definitions(test_${name} PRIVATE
     AM_TEST_DATA_DIR="${AM_TEST_DATA_DIR}"
@@ -24,12 +30,20 @@ function(am_test_module name)
   # not survive gtest_discover_tests): llvmpipe leaks 112 bytes in its shader JIT at the
   # first draw, so the ASan run checks them with leak detection off (ctest -L gl / -LE gl
   # match labels by regular expression).
-  if(name STREQUAL "render" OR name STREQUAL "integration")
+  if(name STREQUAL "integration")
     set(label "${name}-gl")
   else()
     set(label "${name}")
   endif()
-  if(name STREQUAL "app")
+  if(name STREQUAL "render")
+    # Per test: only these draw (the others load meshes, build the RBF and the synthetic
+    # head on the CPU, so they run with leak detection under ASan and need no GPU).
+    set(gl_tests "AvatarGolden.*:AvatarGl.*:AvatarDemo.RendersTheScriptHeadless:SyntheticCamera.*")
+    gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         TEST_FILTER "-${gl_tests}" PROPERTIES LABELS "render" TIMEOUT 600)
+    gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         TEST_FILTER "${gl_tests}" PROPERTIES LABELS "render-gl" TIMEOUT 600)
+  elseif(name STREQUAL "app")
     gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
                          TEST_FILTER "-MirrorProcess*" PROPERTIES LABELS "${label}" TIMEOUT 600)
     gtest_discover_tests(test_${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "param_table.h"
+
 namespace am::vision {
 namespace {
 
@@ -93,6 +95,12 @@ constexpr double kGainDeadBand = 0.04;
 
 // A lost point's last dv fades to neutral by this factor a frame.
 constexpr double kFade = 0.9;
+// Confidence of a point re-found from its neighbours: placed, not seen.
+constexpr float kRefoundConfidence = 0.25f;
+// A tracked point's confidence falls from 1 to kMinTrackedConfidence as its LK residual
+// rises to LkParams::maxResidual (this many grey levels when that is off): it was seen.
+constexpr float kConfidenceResidualGrey = 40.f;
+constexpr float kMinTrackedConfidence = 0.3f;
 
 double smoothingAlpha(double cutoffHz, double dtS) {
     const double tau = 1.0 / (2 * M_PI * cutoffHz);
@@ -104,7 +112,31 @@ double angleBetweenDeg(const Mat3& a, const Mat3& b) {
     return std::acos(c) / kDeg;
 }
 
+// The ranges of OneEuroParams and FeatureTrackerParams (feature_tracker.h).
+constexpr ParamRange<OneEuroParams> kOneEuroRanges[] = {
+    {"minCutoffHz", &OneEuroParams::minCutoffHz, 0.01, 30},
+    {"beta", &OneEuroParams::beta, 0, 10},
+    {"dCutoffHz", &OneEuroParams::dCutoffHz, 0.01, 30},
+};
+using FP = FeatureTrackerParams;
+constexpr ParamRange<FP> kFeatureRanges[] = {
+    {"windowShare", &FP::windowShare, 0.05, 1},        {"anchorNearDeg", &FP::anchorNearDeg, 0, 45},
+    {"anchorAgreePx", &FP::anchorAgreePx, 0.1, 20},    {"maxDvScale", &FP::maxDvScale, 0.2, 5},
+    {"maxViewAngleDeg", &FP::maxViewAngleDeg, 30, 90},
+};
+
 }  // namespace
+
+Status validate(const OneEuroParams& params) {
+    return checkRanges<OneEuroParams>("one euro filter", params, kOneEuroRanges);
+}
+
+Status validate(const FeatureTrackerParams& params) {
+    if (Status st = checkRanges<FP>("features", params, kFeatureRanges); !st) return st;
+    if (Status st = validate(params.lk); !st) return fail("features: " + st.error());
+    if (Status st = validate(params.smoothing); !st) return fail("features: " + st.error());
+    return {};
+}
 
 Vec3 OneEuroFilter3::filter(const Vec3& x, double dtS, const OneEuroParams& p) {
     if (!primed_ || !(dtS > 0)) {
@@ -126,6 +158,7 @@ FeatureTracker::FeatureTracker(const FeatureTrackerParams& params)
 Status FeatureTracker::init(const Pyramid& frame, const HeadPoseTracker& head,
                             const std::array<Eigen::Vector2f, kFeatureCount>& points) {
     initialised_ = false;
+    if (Status st = validate(params_); !st) return st;
     if (frame.empty() || !head.initialised()) return fail("features: no head pose to start from");
     const int w = frame.level(0).width(), h = frame.level(0).height();
     const Pose& pose = head.pose();
@@ -299,22 +332,17 @@ double FeatureTracker::estimateGain(GrayView next) const {
     return std::clamp(boxMean(next, nextPts_) / a, 0.25, 4.0);
 }
 
-void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadPoseTracker& head,
-                           double dtS, std::array<FeaturePoint, kFeatureCount>& out) {
-    if (!initialised_) {
-        for (FeaturePoint& o : out) o = FeaturePoint{};
-        return;
-    }
-    const int w = next.level(0).width(), h = next.level(0).height();
-    // 1. Prediction: each point's last displacement, placed by the new pose.
+void FeatureTracker::predict(const HeadPoseTracker& head, int w, int h) {
     for (int i = 0; i < kFeatureCount; ++i) {
         const Eigen::Vector2d q =
             head.projectHead(v0_[static_cast<size_t>(i)] + dv_[static_cast<size_t>(i)], w, h);
         nextPts_[static_cast<size_t>(i)] = q.cast<float>();
     }
-    // The frames LK compares: as they are, or brightness matched to the first frame.
-    const Pyramid* from = &prev;
-    const Pyramid* to = &next;
+}
+
+void FeatureTracker::matchBrightness(const Pyramid& next, const Pyramid*& from,
+                                     const Pyramid*& to) {
+    const int w = next.level(0).width(), h = next.level(0).height();
     if (params_.matchBrightness && !anchor_.empty() && next.level(0).width() == scaled_.width() &&
         next.level(0).height() == scaled_.height()) {
         // A gain near 1 is taken as 1: the estimate's own error (texture moving through the
@@ -347,23 +375,11 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
     } else {
         lastMatched_ = false;
     }
-    // 2. Frame to frame.
-    // (LK fails only on bad arguments, such as pyramids of two sizes: then nothing is found.)
-    if (!lk_.track(*from, *to, prevPts_, nextPts_, lkStatus_, residual_, /*useInitialGuess=*/true))
-        lkStatus_.fill(LkStatus::OutOfImage);
+}
 
-    // 3. From the first frame, while the view is near it: drift-free when it agrees.
-    const bool anchored = params_.anchorNearDeg > 0 && !anchor_.empty() &&
-                          angleBetweenDeg(anchorPose_.R, head.pose().R) < params_.anchorNearDeg;
-    if (anchored) {
-        anchorNext_ = nextPts_;
-        if (!lk_.track(anchor_, *to, anchorPts_, anchorNext_, anchorStatus_, anchorResidual_, true))
-            anchorStatus_.fill(LkStatus::OutOfImage);
-    }
-
-    // 4. Displacements of the points found, outliers out.
-    std::array<bool, kFeatureCount> ok{};
-    std::array<Vec3, kFeatureCount> dv{};
+void FeatureTracker::acceptPoints(const HeadPoseTracker& head, bool anchored, int w, int h,
+                                  std::array<bool, kFeatureCount>& ok,
+                                  std::array<Vec3, kFeatureCount>& dv) {
     for (int i = 0; i < kFeatureCount; ++i) {
         const size_t k = static_cast<size_t>(i);
         Eigen::Vector2f q = nextPts_[k];
@@ -386,11 +402,11 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
             nextPts_[k] = q;
         }
     }
-    // 5. What the head pose got wrong, out of every point found (see stabilise()).
-    if (params_.stabilise) stabilise(ok, dv);
+}
 
-    // 6. The others from their neighbours, else fading to neutral (values that already had
-    // the pose's error taken out: it is not taken out again).
+void FeatureTracker::refindFromNeighbours(const HeadPoseTracker& head, int w, int h,
+                                          const std::array<bool, kFeatureCount>& ok,
+                                          std::array<Vec3, kFeatureCount>& dv) {
     for (int i = 0; i < kFeatureCount; ++i) {
         const size_t k = static_cast<size_t>(i);
         if (ok[k]) continue;
@@ -405,8 +421,11 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
         nextPts_[k] = head.projectHead(v0_[k] + dv[k], w, h).cast<float>();
         flags_[k] = FeatureStatus::Refound;
     }
+}
 
-    // 7. Smoothing and the result.
+void FeatureTracker::smoothAndWrite(const HeadPoseTracker& head, int w, int h, double dtS,
+                                    const std::array<Vec3, kFeatureCount>& dv,
+                                    std::array<FeaturePoint, kFeatureCount>& out) {
     for (int i = 0; i < kFeatureCount; ++i) {
         const size_t k = static_cast<size_t>(i);
         dv_[k] = dv[k];
@@ -417,13 +436,54 @@ void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadP
         o.y = static_cast<float>(q.y());
         o.dv = dvSmooth_[k] * (kOuterEyeMm / eyeDistMm_);
         if (flags_[k] == FeatureStatus::Refound) {
-            o.confidence = 0.25f;
+            o.confidence = kRefoundConfidence;
         } else {
-            const float limit = params_.lk.maxResidual > 0 ? params_.lk.maxResidual : 40.f;
-            o.confidence = std::clamp(1.f - residual_[k] / limit, 0.3f, 1.f);
+            const float limit =
+                params_.lk.maxResidual > 0 ? params_.lk.maxResidual : kConfidenceResidualGrey;
+            o.confidence = std::clamp(1.f - residual_[k] / limit, kMinTrackedConfidence, 1.f);
         }
         prevPts_[k] = nextPts_[k];
     }
+}
+
+void FeatureTracker::track(const Pyramid& prev, const Pyramid& next, const HeadPoseTracker& head,
+                           double dtS, std::array<FeaturePoint, kFeatureCount>& out) {
+    if (!initialised_) {
+        for (FeaturePoint& o : out) o = FeaturePoint{};
+        return;
+    }
+    const int w = next.level(0).width(), h = next.level(0).height();
+    // 1. Prediction: each point's last displacement, placed by the new pose.
+    predict(head, w, h);
+    // The frames LK compares: as they are, or brightness matched to the first frame.
+    const Pyramid* from = &prev;
+    const Pyramid* to = &next;
+    matchBrightness(next, from, to);
+    // 2. Frame to frame.
+    // (LK fails only on bad arguments, such as pyramids of two sizes: then nothing is found.)
+    if (!lk_.track(*from, *to, prevPts_, nextPts_, lkStatus_, residual_, /*useInitialGuess=*/true))
+        lkStatus_.fill(LkStatus::OutOfImage);
+
+    // 3. From the first frame, while the view is near it: drift-free when it agrees.
+    const bool anchored = params_.anchorNearDeg > 0 && !anchor_.empty() &&
+                          angleBetweenDeg(anchorPose_.R, head.pose().R) < params_.anchorNearDeg;
+    if (anchored) {
+        anchorNext_ = nextPts_;
+        if (!lk_.track(anchor_, *to, anchorPts_, anchorNext_, anchorStatus_, anchorResidual_, true))
+            anchorStatus_.fill(LkStatus::OutOfImage);
+    }
+
+    // 4. Displacements of the points found, outliers out.
+    std::array<bool, kFeatureCount> ok{};
+    std::array<Vec3, kFeatureCount> dv{};
+    acceptPoints(head, anchored, w, h, ok, dv);
+    // 5. What the head pose got wrong, out of every point found (see stabilise()).
+    if (params_.stabilise) stabilise(ok, dv);
+    // 6. The others from their neighbours, else fading to neutral (values that already had
+    // the pose's error taken out: it is not taken out again).
+    refindFromNeighbours(head, w, h, ok, dv);
+    // 7. Smoothing and the result.
+    smoothAndWrite(head, w, h, dtS, dv, out);
 }
 
 }  // namespace am::vision

@@ -97,6 +97,11 @@ struct FeatureTrackerParams {
     }
 };
 
+// Fail naming the first field outside its range (in brackets above) and the range:
+// "features: windowShare 2 outside 0.05..1", "features: lk: windowSize 3 outside 5..63".
+Status validate(const OneEuroParams& params);
+Status validate(const FeatureTrackerParams& params);
+
 // A One Euro filter on a 3-vector: one cutoff for the three components, from the
 // vector's speed.
 class OneEuroFilter3 {
@@ -119,7 +124,8 @@ public:
 
     // Starts on the frame the head tracker was initialised on: `points` are the 17 feature
     // points in that frame (core/features.h order). Fails when a point's ray misses the
-    // head model or the points are degenerate (eyes on top of each other).
+    // head model or the points are degenerate (eyes on top of each other), and when the
+    // parameters do not validate().
     Status init(const Pyramid& frame, const HeadPoseTracker& head,
                 const std::array<Eigen::Vector2f, kFeatureCount>& points);
 
@@ -156,6 +162,24 @@ private:
     // dv of image point uv at the current pose: the ray against point i's plane.
     bool displacement(int i, const HeadPoseTracker& head, const Eigen::Vector2f& uv, int width,
                       int height, Vec3& dv) const;
+    // track()'s steps (feature_tracker.cpp), for a w x h frame.
+    // Each point's last displacement placed by the new pose, in nextPts_.
+    void predict(const HeadPoseTracker& head, int w, int h);
+    // The frames LK compares (from, to; the given ones on entry): the brightness-matched
+    // pyramids instead when the frame's gain to the first frame is not taken as 1.
+    void matchBrightness(const Pyramid& next, const Pyramid*& from, const Pyramid*& to);
+    // The points found (from the last frame or, when it agrees, the first), their dv and
+    // whether each is believed (visible, and within its range of motion).
+    void acceptPoints(const HeadPoseTracker& head, bool anchored, int w, int h,
+                      std::array<bool, kFeatureCount>& ok, std::array<Vec3, kFeatureCount>& dv);
+    // The points not believed: dv from their believed neighbours, else fading to neutral.
+    void refindFromNeighbours(const HeadPoseTracker& head, int w, int h,
+                              const std::array<bool, kFeatureCount>& ok,
+                              std::array<Vec3, kFeatureCount>& dv);
+    // dv smoothed, and the result with its confidences.
+    void smoothAndWrite(const HeadPoseTracker& head, int w, int h, double dtS,
+                        const std::array<Vec3, kFeatureCount>& dv,
+                        std::array<FeaturePoint, kFeatureCount>& out);
 
     FeatureTrackerParams params_;
     LkTracker lk_;

@@ -74,13 +74,17 @@ enum class LkStatus : uint8_t {
 
 const char* toString(LkStatus status);
 
+// Fails naming the first field outside its range and the range ("lk: windowSize 3 outside
+// 5..63").
+Status validate(const LkParams& params);
+
 class LkTracker {
 public:
     // Invalid parameters fall back to the defaults; call setParams() to see why they fail.
     explicit LkTracker(const LkParams& params = {});
 
-    // Validates and takes new parameters (resizes the window buffers, the only allocation
-    // besides the first track() call with a new largest point count).
+    // Validates (validate()) and takes new parameters (resizes the window buffers, the only
+    // allocation besides the first track() call with a new largest point count).
     Status setParams(const LkParams& params);
     const LkParams& params() const { return params_; }
 
@@ -97,6 +101,13 @@ public:
 private:
     LkStatus trackPoint(const Pyramid& prev, const Pyramid& next, int topLevel, Vec2f p, Vec2f& q,
                         bool guess, float* residual);
+
+    // trackPoint's steps (lk.cpp): the template window at tt (its top-left with the 1-pixel
+    // ring) sampled from one level of the previous frame into ival_ / gx_ / gy_, pixels
+    // outside the frame with zero gradient; and the mean absolute residual of the window
+    // at (qx, qy) in the next frame's level 0.
+    void sampleWindow(GrayView img, const BilinearTap& tt);
+    float windowResidual(GrayView base, double qx, double qy);
 
     // Affine refinement at level 0 around the converged window centre (cx, cy), in
     // lk_affine.cpp; uses the level-0 template in ival_ / gx_ / gy_. False (centre unchanged)
