@@ -12,7 +12,7 @@
 
 #include "hal/camera.h"
 #include "test_data.h"
-#include "vision/landmark_pose.h"
+#include "landmark_pose.h"
 #include "vision/landmarks.h"
 #include "vision/skin.h"
 #include "vision/tracker.h"

@@ -22,6 +22,8 @@ constexpr ParamRange<P> kTrackerRanges[] = {
     {"reregisterGain", &P::reregisterGain, 0, 1},
     {"reregisterMaxStepDeg", &P::reregisterMaxStepDeg, 0, 45},
     {"lostDisagreeDeg", &P::lostDisagreeDeg, 5, 180},
+    {"keyframeReleaseDeg", &P::keyframeReleaseDeg, 0, 45},
+    {"keyframeReleaseChecks", &P::keyframeReleaseChecks, 1, 100},
 };
 
 }  // namespace
