@@ -55,6 +55,7 @@ struct StageTime {
 struct Counters {
     std::atomic<long> captured{0}, dropped{0}, corrupt{0}, processed{0}, rendered{0};
     std::atomic<long> stalls{0}, reconnects{0};
+    std::atomic<long> displayLosses{0};   // presents that found the display gone
     std::atomic<long> cameraRestarts{0};  // successful camera starts after the first
     std::atomic<long> visitors{0};        // tracks started (see kSameVisitorUs)
     std::atomic<int> state{static_cast<int>(vision::TrackState::Search)};
@@ -68,6 +69,9 @@ constexpr int64_t kSameVisitorUs = 3'000'000;
 constexpr int64_t kWindowUs = 60'000'000;
 // Waiting for the frames of a replaced camera to come back before freeing it.
 constexpr int64_t kDrainTimeoutUs = 2'000'000;
+// A display that went away is tried again this often (opening a card that is not there
+// fails at once; one that is there but unplugged fails in the mode set, bounded).
+constexpr int kDisplayRetryMs = 1000;
 
 vision::TrackerParams trackerParams(const Config& config) {
     vision::TrackerParams p;
@@ -213,10 +217,10 @@ public:
                    dropped = counters_.dropped.load();
         log(LogLevel::Info,
             "done: captured %ld, processed %ld, rendered %ld, dropped %ld, unused %ld, "
-            "corrupt %ld, stalls %ld, reconnects %ld, camera restarts %ld",
+            "corrupt %ld, stalls %ld, reconnects %ld, display losses %ld, camera restarts %ld",
             captured, processed, counters_.rendered.load(), dropped, captured - processed - dropped,
             counters_.corrupt.load(), counters_.stalls.load(), counters_.reconnects.load(),
-            counters_.cameraRestarts.load());
+            counters_.displayLosses.load(), counters_.cameraRestarts.load());
         return code;
     }
 
@@ -582,6 +586,12 @@ private:
                     captureRing_.back().frame.reset();  // a dropped frame goes back at once
                     break;
                 }
+                case hal::CaptureStatus::Starved:
+                    // Every buffer is held downstream (a slow renderer under pace=consumer,
+                    // a stage busy for longer than timeout_ms): the camera has nothing to
+                    // fill, so this is no stall. Its clock starts again once a buffer is free.
+                    lastFrameUs = now;
+                    break;
                 case hal::CaptureStatus::Timeout:
                     if (now - lastFrameUs > captureCfg_.timeoutMs * 1000LL) {
                         counters_.stalls.fetch_add(1);
@@ -808,25 +818,69 @@ private:
             started.set_value(s);
             return;
         }
-        // GL objects live in this scope and are deleted while the context is current.
-        drawFrames(started);
-        display_->stop();
+        std::promise<Status>* first = &started;  // told once, by the first drawFrames()
+        for (;;) {
+            // GL objects live in drawFrames() and are deleted while the context is current.
+            const Status lost = drawFrames(first);
+            display_->stop();  // gives the CRTC back where the device still answers
+            if (lost || stop_ || renderRestart_ || !awaitDisplay(lost.error())) break;
+        }
         if (!renderRestart_) renderDone_ = true;
         renderActive_ = false;
     }
 
-    void drawFrames(std::promise<Status>& started) {
-        render::CameraQuad quad;
-        if (auto s = quad.initGl(); !s) {
-            started.set_value(s);
-            return;
-        }
-        if (avatar_)
-            if (auto s = avatar_->initGl(); !s) {
-                started.set_value(s);
-                return;
+    // The display went away (a screen unplugged, the DRM device gone): tracking goes on,
+    // the frames meant for the screen are dropped (a camera paced by its consumer must get
+    // them back), and the display is tried again every kDisplayRetryMs; one line says it
+    // went and one that it is back. False when the mirror stops meanwhile.
+    bool awaitDisplay(const std::string& why) {
+        counters_.displayLosses.fetch_add(1);
+        log(LogLevel::Warn, "%s; tracking goes on, trying the display again every %d ms",
+            why.c_str(), kDisplayRetryMs);
+        notifier_.status("display lost");
+        const int64_t lostUs = monotonicUs();
+        int64_t nextTryUs = lostUs + kDisplayRetryMs * 1000LL;
+        std::string lastError;
+        for (;;) {
+            renderSeenGen_.store(processFlushedGen_.load(std::memory_order_acquire),
+                                 std::memory_order_release);  // holds no frame here
+            if (stop_ || renderRestart_) return false;
+            if (resultRing_.waitConsume(50)) {
+                resultRing_.front().frame.reset();
+            } else if (processDone_ && !resultRing_.consume()) {
+                return false;  // the clip ended while the display was away
+            } else {
+                resultRing_.front().frame.reset();
             }
-        started.set_value(Status{});
+            if (monotonicUs() < nextTryUs) continue;
+            Status s = display_->start();
+            if (s) {
+                log(LogLevel::Info, "display %s: back after %.1f s", renderDisplay_.uri.c_str(),
+                    static_cast<double>(monotonicUs() - lostUs) / 1e6);
+                notifier_.status("running");
+                return true;
+            }
+            // Said once per new reason, not once per try.
+            if (s.error() != lastError) log(LogLevel::Warn, "%s", s.error().c_str());
+            lastError = s.error();
+            nextTryUs = monotonicUs() + kDisplayRetryMs * 1000LL;
+        }
+    }
+
+    // Draws until the mirror stops ({}) or the display fails (its error).
+    Status drawFrames(std::promise<Status>*& started) {
+        const auto setUp = [&](Status s) {
+            if (started) started->set_value(s);
+            const bool first = started != nullptr;
+            started = nullptr;
+            // A display back after a loss that cannot be set up is lost again.
+            return first || s ? Status{} : s;
+        };
+        render::CameraQuad quad;
+        if (auto s = quad.initGl(); !s) return setUp(s);
+        if (avatar_)
+            if (auto s = avatar_->initGl(); !s) return setUp(s);
+        (void)setUp(Status{});
         FrameAdapter adapter;
         // On a display with vsync the avatar keeps moving (breathing, blinking) between
         // camera frames; a headless display draws once per tracked frame.
@@ -862,6 +916,10 @@ private:
             counters_.draw.add(t1 - t0);
             windows_[kStageDraw].add(t1, t1 - t0);
             if (auto s = display_->present(); !s) {
+                if (display_->lost()) {  // unplugged or gone: renderLoop() waits for it
+                    if (avatar_) avatar_->releaseGl();
+                    return s;
+                }
                 log(LogLevel::Error, "%s", s.error().c_str());
                 fatal_ = true;
                 break;
@@ -876,6 +934,7 @@ private:
             }
         }
         if (avatar_) avatar_->releaseGl();
+        return {};
     }
 
     // The avatar fills the screen with the mirrored camera image as an inset in the lower

@@ -37,6 +37,7 @@ std::string_view toString(CaptureStatus status) {
     switch (status) {
         case CaptureStatus::Ok: return "ok";
         case CaptureStatus::Timeout: return "timeout";
+        case CaptureStatus::Starved: return "starved";
         case CaptureStatus::EndOfStream: return "end of stream";
         case CaptureStatus::Disconnected: return "disconnected";
         case CaptureStatus::Error: return "error";

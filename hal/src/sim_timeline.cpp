@@ -105,7 +105,7 @@ CaptureStatus SimTimeline::next(FramePool& pool, int timeoutMs, bool exhausted, 
     if (exhausted) return CaptureStatus::EndOfStream;
 
     if (consumerPace_) {
-        if (!pool.waitAllFree(timeoutMs)) return CaptureStatus::Timeout;
+        if (!pool.waitAllFree(timeoutMs)) return CaptureStatus::Starved;  // the consumer is slow
     } else if (nextDueUs_ > now) {
         if (nextDueUs_ > deadline) {
             sleepUntil(deadline);
@@ -114,7 +114,7 @@ CaptureStatus SimTimeline::next(FramePool& pool, int timeoutMs, bool exhausted, 
         sleepUntil(nextDueUs_);
     }
     frame = pool.acquire(std::max<int64_t>(0, (deadline - monotonicUs()) / 1000));
-    if (!frame) return CaptureStatus::Timeout;  // every buffer is held downstream
+    if (!frame) return CaptureStatus::Starved;  // every buffer is held downstream
     return CaptureStatus::Ok;
 }
 

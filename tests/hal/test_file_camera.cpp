@@ -154,7 +154,8 @@ TEST(FileCamera, ConsumerPaceWaitsForTheReleaseOfEveryFrame) {
     FrameRef held;
     ASSERT_EQ(camera->capture(held, 1000), CaptureStatus::Ok);
     FrameRef next;
-    EXPECT_EQ(camera->capture(next, 50), CaptureStatus::Timeout);  // nothing is dropped
+    // Nothing is dropped; waiting for the consumer is not a stall of the camera.
+    EXPECT_EQ(camera->capture(next, 50), CaptureStatus::Starved);
     held.reset();
     ASSERT_EQ(camera->capture(next, 1000), CaptureStatus::Ok);
     EXPECT_EQ(next->luma()(0, 0), 1);

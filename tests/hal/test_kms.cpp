@@ -511,6 +511,87 @@ TEST(KmsScanoutErrors, DeviceGone) {
     EXPECT_EQ(s.show(502, -1).error(), "/dev/dri/card0 went away");
 }
 
+// --- loss and return: what the mirror's render thread does with a display that went
+// away (stop, then open and start again every second, hal::Display::lost()) -----------
+
+// The screen unplugged: the failed commit is seen as a loss, the stop puts the console's
+// framebuffer back without blocking, opening the card while nothing is plugged in is one
+// line, and once the screen is back a new card and scanout set the mode and flip again.
+TEST(KmsLossAndReturn, UnpluggedScreenIsALossAndComesBack) {
+    Opened o(recorded::raspberryPi4());  // a console to restore: framebuffer 7
+    {
+        KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
+        ASSERT_TRUE(s.init().ok());
+        ASSERT_TRUE(s.show(501, -1).ok());
+        ASSERT_TRUE(s.show(502, -1).ok());
+        EXPECT_FALSE(s.gone());
+        o.io.commitError = EINVAL;  // a commit on an unplugged connector
+        o.io.connectorState = 0;
+        EXPECT_EQ(s.show(503, -1).error(), "HDMI-A-1 was disconnected");
+        EXPECT_TRUE(s.gone());
+        o.io.commitError = 0;
+        const int64_t before = o.io.clockMs;
+        s.restore();
+        EXPECT_LE(o.io.clockMs - before, KmsScanout::kFlipTimeoutMs);
+        EXPECT_EQ(o.io.commits.back().request.valueOf(400, FakeDrm::propId(400, "FB_ID")), 7u);
+        EXPECT_EQ(o.io.blockingCalls(), 0);
+    }
+    o.io.card(o.card.fd).resources.connectors[0].connected = false;
+    EXPECT_EQ(openCard(o.io, {}).error(), "no connected display on /dev/dri/card1");
+
+    o.io.card(o.card.fd).resources.connectors[0].connected = true;  // plugged in again
+    o.io.connectorState = 1;
+    auto again = openCard(o.io, {});
+    ASSERT_TRUE(again.ok()) << again.error();
+    KmsScanout s(o.io, again->fd, again->path, again->output, true);
+    ASSERT_TRUE(s.init().ok());
+    const size_t commits = o.io.commits.size();
+    ASSERT_TRUE(s.show(601, -1).ok());  // the mode set
+    ASSERT_TRUE(s.show(602, -1).ok());
+    EXPECT_EQ(o.io.commits.size(), commits + 2);
+    EXPECT_EQ(s.onScreen(), 602u);
+    EXPECT_FALSE(s.gone());
+}
+
+// The DRM device gone (a driver unbound, a USB display pulled): a loss; the stop neither
+// blocks nor waits (so SIGTERM now still ends the process within 1 s), opening the card
+// fails with one line naming it until it is back.
+TEST(KmsLossAndReturn, DeviceGoneIsALossAndItsStopDoesNotBlock) {
+    Opened o(recorded::virtualGpu());
+    KmsScanout s(o.io, o.card.fd, o.card.path, o.card.output, true);
+    ASSERT_TRUE(s.init().ok());
+    ASSERT_TRUE(s.show(501, -1).ok());
+    ASSERT_TRUE(s.show(502, -1).ok());
+    o.io.commitError = ENODEV;
+    o.io.waitError = ENODEV;
+    o.io.connectorState = -ENODEV;
+    EXPECT_EQ(s.show(503, -1).error(), "/dev/dri/card0 went away");
+    EXPECT_TRUE(s.gone());
+    const int64_t before = o.io.clockMs;
+    testing::internal::CaptureStderr();
+    s.restore();
+    testing::internal::GetCapturedStderr();
+    EXPECT_LT(o.io.clockMs - before, 1000);
+    EXPECT_EQ(o.io.blockingCalls(), 0);
+
+    o.io.openErrors["/dev/dri/card0"] = ENODEV;
+    auto gone = openCard(o.io, {});
+    ASSERT_FALSE(gone.ok());
+    EXPECT_NE(gone.error().find("/dev/dri/card0"), std::string::npos) << gone.error();
+    EXPECT_EQ(gone.error().find('\n'), std::string::npos) << gone.error();
+
+    o.io.openErrors.clear();  // back
+    o.io.commitError = o.io.waitError = 0;
+    o.io.connectorState = 1;
+    auto again = openCard(o.io, {});
+    ASSERT_TRUE(again.ok()) << again.error();
+    KmsScanout next(o.io, again->fd, again->path, again->output, true);
+    ASSERT_TRUE(next.init().ok());
+    ASSERT_TRUE(next.show(601, -1).ok());
+    ASSERT_TRUE(next.show(602, -1).ok());
+    EXPECT_EQ(next.onScreen(), 602u);
+}
+
 // --- a display whose flips never complete ------------------------------------------
 
 TEST(KmsScanoutStuck, FlipThatNeverCompletesIsReportedOnceAndFramesAreDropped) {

@@ -437,7 +437,8 @@ TEST(V4l2Streaming, HeldFramesStarveTheRingAndReleaseRequeuesThem) {
     EXPECT_TRUE(io.incoming.empty());
 
     FrameRef next;
-    EXPECT_EQ(cam.capture(next, 0), CaptureStatus::Timeout);  // every buffer is held
+    // Every buffer is held: the consumer is slow, the camera has not stalled.
+    EXPECT_EQ(cam.capture(next, 0), CaptureStatus::Starved);
 
     FrameRef copy = held[2];  // two holders of one frame
     held[2].reset();
@@ -482,7 +483,7 @@ TEST(V4l2Streaming, FramesReleasedOnAnotherThreadComeBackToTheRing) {
     while (got < 400) {
         FrameRef f;
         const CaptureStatus st = cam.capture(f, 0);
-        if (st == CaptureStatus::Timeout) {
+        if (st == CaptureStatus::Timeout || st == CaptureStatus::Starved) {
             std::this_thread::yield();
             continue;
         }
@@ -645,7 +646,7 @@ TEST(V4l2MjpegErrors, AllSlotsHeldDropsFramesButKeepsTheDeviceFed) {
     FrameRef a, b, c;
     ASSERT_EQ(cam.capture(a, 100), CaptureStatus::Ok);
     ASSERT_EQ(cam.capture(b, 100), CaptureStatus::Ok);
-    EXPECT_EQ(cam.capture(c, 0), CaptureStatus::Timeout);  // no free slot: frame dropped
+    EXPECT_EQ(cam.capture(c, 0), CaptureStatus::Starved);  // no free slot: frame dropped
     EXPECT_EQ(io.incoming.size(), 2u);                     // ...but its buffer was requeued
     a.reset();
     ASSERT_EQ(cam.capture(c, 100), CaptureStatus::Ok);

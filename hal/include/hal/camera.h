@@ -36,6 +36,8 @@ struct CameraInfo {
 enum class CaptureStatus {
     Ok,            // `frame` holds a new frame
     Timeout,       // nothing arrived in time (a stalled camera); try again
+    Starved,       // every buffer is held downstream (a slow consumer, not the camera):
+                   // nothing can arrive until one is released; try again
     EndOfStream,   // a clip ended (and does not loop)
     Disconnected,  // the device went away; stop() then start() again to recover
     Error,         // anything else; error() says what

@@ -37,6 +37,11 @@ public:
     virtual bool vsync() const { return false; }
     // False for `none`: nothing is drawn.
     virtual bool drawable() const { return true; }
+    // After a present() that failed: true when the display went away (the screen
+    // unplugged, the device removed) and may come back, so the caller stops it and tries
+    // start() again later; false for a failure that would only repeat (an output that
+    // cannot be written).
+    virtual bool lost() const { return false; }
 };
 
 // headless:DIR, kms[:CONNECTOR], none.

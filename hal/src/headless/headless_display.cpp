@@ -1,16 +1,25 @@
 // The headless display: GLES into an offscreen framebuffer (multisampled where offered),
 // read back each frame and written as DIR/out.y4m, with a PNG snapshot every N frames.
 //
-//   headless:DIR
+//   headless:DIR[?present_ms=N&lose_at=N&return_ms=N]
+//
+// Like the simulated cameras' faults, for tests: present_ms makes each present() take at
+// least that long (a slow display or renderer); lose_at makes that present() (counted
+// from 0 over the display's life) fail as a display that went away, and start() is then
+// refused for return_ms (default 1000) as a screen that is not there. A display started
+// again after a loss goes on writing the same out.y4m.
 #include <GLES3/gl3.h>
 #include <libyuv.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <thread>
 #include <vector>
 
 #include "backends.h"
+#include "core/clock.h"
 #include "core/handles.h"
 #include "core/image_io.h"
 #include "headless/egl_context.h"
@@ -18,23 +27,39 @@
 namespace am::hal {
 namespace {
 
+struct HeadlessFaults {
+    long presentMs = 0;
+    long loseAt = -1;
+    long returnMs = 1000;
+};
+
 class HeadlessDisplay final : public Display {
 public:
-    HeadlessDisplay(std::string uri, std::string dir, const DisplayConfig& config)
-        : uri_(std::move(uri)), dir_(std::move(dir)), config_(config) {}
+    HeadlessDisplay(std::string uri, std::string dir, const DisplayConfig& config,
+                    HeadlessFaults faults)
+        : uri_(std::move(uri)), dir_(std::move(dir)), config_(config), faults_(faults) {}
     ~HeadlessDisplay() override { stop(); }
 
     Status start() override {
+        if (lostAtUs_ != 0) {
+            if (monotonicUs() < lostAtUs_ + faults_.returnMs * 1000)
+                return fail("display " + uri_ + ": not present (simulated loss)");
+            lostAtUs_ = 0;
+        }
+        lost_ = false;
         std::error_code ec;
         std::filesystem::create_directories(dir_, ec);
         if (ec) return fail("display " + uri_ + ": cannot create " + dir_ + ": " + ec.message());
         const std::string videoPath = dir_ + "/out.y4m";
-        video_ = UniqueFile(videoPath.c_str(), "wb");
+        // The first start writes the header; one after a loss appends whole frames to it.
+        video_ = UniqueFile(videoPath.c_str(), startedOnce_ ? "ab" : "wb");
         if (!video_.isValid())
             return fail("display " + uri_ + ": cannot write " + videoPath + ": " +
                         errnoText(errno));
-        std::fprintf(video_.get(), "YUV4MPEG2 W%d H%d F%d:1 Ip A1:1 C420jpeg\n", config_.width,
-                     config_.height, config_.fps);
+        if (!startedOnce_)
+            std::fprintf(video_.get(), "YUV4MPEG2 W%d H%d F%d:1 Ip A1:1 C420jpeg\n",
+                         config_.width, config_.height, config_.fps);
+        startedOnce_ = true;
 
         if (auto s = egl_.create(); !s) return s;
         if (auto s = createFramebuffers(); !s) return s;
@@ -66,7 +91,16 @@ public:
     int height() const override { return config_.height; }
     unsigned framebuffer() const override { return drawFbo_; }
 
+    bool lost() const override { return lost_; }
+
     Status present() override {
+        if (presents_++ == faults_.loseAt) {
+            lost_ = true;
+            lostAtUs_ = monotonicUs();
+            return fail("display " + uri_ + ": gone (simulated loss)");
+        }
+        if (faults_.presentMs > 0)
+            std::this_thread::sleep_for(std::chrono::milliseconds(faults_.presentMs));
         const int w = config_.width, h = config_.height;
         if (resolveFbo_ != drawFbo_) {
             glBindFramebuffer(GL_READ_FRAMEBUFFER, drawFbo_);
@@ -162,6 +196,11 @@ private:
     std::vector<uint8_t> yuv_;
     RgbImage snapshot_;
     long frames_ = 0;
+    const HeadlessFaults faults_;
+    long presents_ = 0;
+    bool startedOnce_ = false;
+    bool lost_ = false;
+    int64_t lostAtUs_ = 0;
 };
 
 }  // namespace
@@ -169,11 +208,18 @@ private:
 Result<std::unique_ptr<Display>> openHeadlessDisplay(const Uri& uri, const DisplayConfig& config) {
     if (uri.path.empty())
         return fail("display '" + uri.text + "': missing output folder (headless:DIR)");
-    if (auto s = uri.onlyParams({}); !s) return fail("display " + s.error());
+    if (auto s = uri.onlyParams({"present_ms", "lose_at", "return_ms"}); !s)
+        return fail("display " + s.error());
     if (config.width < 16 || config.height < 16 || config.width > 4096 || config.height > 4096)
         return fail("display '" + uri.text + "': size " + std::to_string(config.width) + "x" +
                     std::to_string(config.height) + " is out of range [16, 4096]");
-    return std::unique_ptr<Display>(std::make_unique<HeadlessDisplay>(uri.text, uri.path, config));
+    auto presentMs = uri.intParam("present_ms", 0, 0, 60000);
+    auto loseAt = uri.intParam("lose_at", -1, 0, 1L << 40);
+    auto returnMs = uri.intParam("return_ms", 1000, 0, 600000);
+    for (const std::string* e : {&presentMs.error(), &loseAt.error(), &returnMs.error()})
+        if (!e->empty()) return fail("display " + *e);
+    return std::unique_ptr<Display>(std::make_unique<HeadlessDisplay>(
+        uri.text, uri.path, config, HeadlessFaults{*presentMs, *loseAt, *returnMs}));
 }
 
 }  // namespace am::hal

@@ -70,6 +70,8 @@ public:
     // present() waits for each flip (bounded; while the display is stuck, for at most one
     // refresh), so the renderer may redraw between camera frames at the display's rate.
     bool vsync() const override { return true; }
+    // The connector unplugged or the card gone, asked of the device after the failure.
+    bool lost() const override { return scanout_ && scanout_->gone(); }
 
 private:
     Error failure(const std::string& what) const {

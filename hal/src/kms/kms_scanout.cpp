@@ -97,6 +97,11 @@ bool KmsScanout::initAtomic() {
     return io_.createModeBlob(fd_, output_.mode, &modeBlob_) == 0;
 }
 
+bool KmsScanout::gone() const {
+    const int status = io_.connectorStatus(fd_, output_.connectorId);
+    return status == 0 || status == -ENODEV;
+}
+
 Error KmsScanout::failure(const std::string& what, int rc) const {
     if (rc == -ENODEV) return fail(card_ + " went away");
     const int status = io_.connectorStatus(fd_, output_.connectorId);

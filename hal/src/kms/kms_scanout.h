@@ -64,6 +64,9 @@ public:
     uint32_t inFlight() const { return inFlight_; }
     // A flip did not complete within kFlipTimeoutMs and has not completed since.
     bool stuck() const { return stuckSinceMs_ >= 0; }
+    // Asked of the device (after a failure): the connector is unplugged or the card is
+    // gone, so the display may come back later (a new card, output and scanout).
+    bool gone() const;
     // The CRTC as init() found it (console or another client's framebuffer), where the
     // device still answers: after a flip that never completed it is left alone (one line
     // in the log) rather than blocking on the device. Bounded like show().

@@ -392,7 +392,10 @@ CaptureStatus LibcameraCamera::capture(FrameRef& out, int timeoutMs) {
     completed_.wait_for(lock, std::chrono::milliseconds(timeoutMs),
                         [&] { return queueCount_ > 0 || disconnected_; });
     if (disconnected_) return CaptureStatus::Disconnected;
-    if (queueCount_ == 0) return CaptureStatus::Timeout;
+    if (queueCount_ == 0)  // with every buffer held downstream no request is queued to fill
+        return session_->outstanding >= static_cast<int>(session_->slots.size())
+                   ? CaptureStatus::Starved
+                   : CaptureStatus::Timeout;
     lc::Request* request = queue_[queueHead_];
     queueHead_ = (queueHead_ + 1) % static_cast<int>(queue_.size());
     --queueCount_;

@@ -490,6 +490,12 @@ int V4l2Camera::buffersInRing() const {
 
 CaptureStatus V4l2Camera::capture(FrameRef& out, int timeoutMs) {
     const int64_t deadline = monotonicUs() + int64_t{timeoutMs} * 1000;
+    // Nothing in time because the consumer holds every buffer (or, decoding MJPEG, every
+    // slot) is a slow consumer, not a stalled camera: Starved rather than Timeout.
+    bool allHeld = false, dropped = false;
+    const auto nothing = [&] {
+        return allHeld || dropped ? CaptureStatus::Starved : CaptureStatus::Timeout;
+    };
     for (;;) {
         int fd;
         {
@@ -499,12 +505,13 @@ CaptureStatus V4l2Camera::capture(FrameRef& out, int timeoutMs) {
                 return CaptureStatus::Error;
             }
             fd = ring_->fd.get();
+            allHeld = ring_->outstanding >= static_cast<int>(ring_->buffers.size());
         }
         const int64_t leftUs = deadline - monotonicUs();
         const int waitMs = leftUs <= 0 ? 0 : static_cast<int>((leftUs + 999) / 1000);
         short revents = 0;
         const int rc = io_.poll(fd, POLLIN, waitMs, &revents);
-        if (rc == 0 || rc == -EINTR) return CaptureStatus::Timeout;
+        if (rc == 0 || rc == -EINTR) return nothing();
         if (rc < 0) {
             error_ = "camera " + uriText_ + ": poll: " + errnoText(-rc);
             return CaptureStatus::Error;
@@ -520,7 +527,7 @@ CaptureStatus V4l2Camera::capture(FrameRef& out, int timeoutMs) {
         }
         const int dqrc = io_.ioctl(fd, VIDIOC_DQBUF, &dq);
         if (dqrc == -EAGAIN) {
-            if (monotonicUs() >= deadline) return CaptureStatus::Timeout;
+            if (monotonicUs() >= deadline) return nothing();
             continue;
         }
         if (dqrc == -ENODEV) {
@@ -553,8 +560,9 @@ CaptureStatus V4l2Camera::capture(FrameRef& out, int timeoutMs) {
                 out->timestampUs = stamp;
                 return st;
             }
-            if (st != CaptureStatus::Timeout) return st;
-            if (monotonicUs() >= deadline) return CaptureStatus::Timeout;
+            if (st != CaptureStatus::Starved) return st;
+            dropped = true;
+            if (monotonicUs() >= deadline) return CaptureStatus::Starved;
             continue;  // every slot held: the frame was dropped, wait for the next
         }
 
@@ -582,7 +590,7 @@ CaptureStatus V4l2Camera::decodeInto([[maybe_unused]] Buffer& b,
         // the tracker skips it and the next one is usually fine.
         slot->corrupt = !st || damaged || (dq.flags & V4L2_BUF_FLAG_ERROR);
     } else {
-        result = CaptureStatus::Timeout;
+        result = CaptureStatus::Starved;  // every slot is held downstream
     }
     {
         std::lock_guard lock(mutex_);
