@@ -43,10 +43,18 @@ Result<SimFaults> parseSimFaults(const Uri& uri) {
     auto reconnectMs = uri.intParam("reconnect_ms", 1000, 0, 600000);
     auto corruptAt = uri.intParam("corrupt_at", -1, 0, 1L << 40);
     auto corruptCount = uri.intParam("corrupt_count", 1, 1, 1L << 40);
+    auto every = uri.intParam("faults_every", 0, 0, 1L << 40);
     for (const std::string* e : {&stallAt.error(), &stallMs.error(), &disconnectAt.error(),
-                                 &reconnectMs.error(), &corruptAt.error(), &corruptCount.error()})
+                                 &reconnectMs.error(), &corruptAt.error(), &corruptCount.error(),
+                                 &every.error()})
         if (!e->empty()) return fail("camera " + *e);
-    return SimFaults{*stallAt, *stallMs, *disconnectAt, *reconnectMs, *corruptAt, *corruptCount};
+    if (*every > 0)
+        for (const long at : {*stallAt, *disconnectAt, *corruptAt + *corruptCount - 1})
+            if (at >= *every)
+                return fail("camera '" + uri.text + "': faults_every=" + std::to_string(*every) +
+                            " must be above every fault's frame (" + std::to_string(at) + ")");
+    return SimFaults{*stallAt,    *stallMs,      *disconnectAt, *reconnectMs,
+                     *corruptAt,  *corruptCount, *every};
 }
 
 SimTimeline::SimTimeline(std::string uri, bool consumerPace, SimFaults faults)
@@ -88,14 +96,14 @@ CaptureStatus SimTimeline::next(FramePool& pool, int timeoutMs, bool exhausted, 
         stallUntilUs_ = 0;
         nextDueUs_ = monotonicUs();
     }
-    if (delivered_ == faults_.stallAt && !stalled_) {
-        stalled_ = true;
+    if (offset() == faults_.stallAt && stalledPeriod_ != period()) {
+        stalledPeriod_ = period();
         stallUntilUs_ = now + faults_.stallMs * 1000;
         // The stall starts with this call, which waits it out up to its own timeout.
         return next(pool, timeoutMs, exhausted, frame, error);
     }
-    if (delivered_ == faults_.disconnectAt && !disconnected_) {
-        disconnected_ = true;
+    if (offset() == faults_.disconnectAt && disconnectedPeriod_ != period()) {
+        disconnectedPeriod_ = period();
         disconnectedAtUs_ = now;
         streaming_ = false;
         error = "camera " + uri_ + ": device disconnected (simulated)";
@@ -119,8 +127,8 @@ CaptureStatus SimTimeline::next(FramePool& pool, int timeoutMs, bool exhausted, 
 }
 
 void SimTimeline::deliver(Frame& frame, double fps) {
-    if (faults_.corruptAt >= 0 && delivered_ >= faults_.corruptAt &&
-        delivered_ - faults_.corruptAt < faults_.corruptCount)
+    if (faults_.corruptAt >= 0 && offset() >= faults_.corruptAt &&
+        offset() - faults_.corruptAt < faults_.corruptCount)
         damage(frame);
     frame.sequence = static_cast<uint64_t>(delivered_++);
     frame.timestampUs = monotonicUs();

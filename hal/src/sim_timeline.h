@@ -2,7 +2,8 @@
 // when the next one is due (pace=realtime|consumer) and the faults a real camera has (stall,
 // disconnect and reconnect, a damaged frame), with the URI parameters that ask for them.
 // The camera only makes the pixels. Fault frame numbers count delivered frames from 0;
-// each fault happens once (a damage lasts corrupt_count frames).
+// each fault happens once (a damage lasts corrupt_count frames), or with faults_every=N
+// once in every N delivered frames, at the same offsets (for soak runs).
 #pragma once
 
 #include <cstdint>
@@ -20,11 +21,12 @@ struct SimFaults {
     long stallAt = -1, stallMs = 0;
     long disconnectAt = -1, reconnectMs = 0;
     long corruptAt = -1, corruptCount = 1;
+    long every = 0;  // faults_every: 0 once, else the faults' period in delivered frames
 };
 
 // pace=realtime|consumer: true for consumer; absent, `consumerByDefault`.
 Result<bool> parseSimPace(const Uri& uri, bool consumerByDefault);
-// stall_at, stall_ms, disconnect_at, reconnect_ms, corrupt_at, corrupt_count.
+// stall_at, stall_ms, disconnect_at, reconnect_ms, corrupt_at, corrupt_count, faults_every.
 Result<SimFaults> parseSimFaults(const Uri& uri);
 
 class SimTimeline {
@@ -65,9 +67,13 @@ private:
     long delivered_ = 0;
     int64_t nextDueUs_ = 0;
     int64_t firstUs_ = -1;  // consumer pace: the first frame's delivery time
-    bool stalled_ = false;
+    // The fault period (faults_every) of delivered_, and the offset in it.
+    long period() const { return faults_.every > 0 ? delivered_ / faults_.every : 0; }
+    long offset() const { return faults_.every > 0 ? delivered_ % faults_.every : delivered_; }
+
+    long stalledPeriod_ = -1;  // the period whose stall has happened
     int64_t stallUntilUs_ = 0;
-    bool disconnected_ = false;
+    long disconnectedPeriod_ = -1;
     int64_t disconnectedAtUs_ = 0;
 };
 

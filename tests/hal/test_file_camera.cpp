@@ -266,6 +266,45 @@ TEST(FileCamera, CorruptCountDamagesThatManyFramesInARow) {
     }
 }
 
+// faults_every=N (for soak runs): every fault again once in every N delivered frames, at
+// the same offsets; a fault at or past N could never happen and is refused.
+TEST(FileCamera, FaultsEveryRepeatsEachFaultOncePerPeriod) {
+    const std::string clip = writeY4m("faults_every.y4m", 16, 16, 12);
+    auto camera = open("file:" + clip +
+                       "?pace=consumer&faults_every=4&corrupt_at=1&disconnect_at=3&reconnect_ms=0"
+                       "&stall_at=2&stall_ms=30");
+    ASSERT_TRUE(camera);
+    std::vector<uint64_t> damaged;
+    int disconnects = 0, stalls = 0;
+    uint64_t next = 0;
+    for (int calls = 0; calls < 200; ++calls) {
+        FrameRef f;
+        const CaptureStatus st = camera->capture(f, 10);
+        if (st == CaptureStatus::EndOfStream) break;
+        if (st == CaptureStatus::Timeout) {
+            ++stalls;
+            continue;
+        }
+        if (st == CaptureStatus::Disconnected) {
+            ++disconnects;
+            camera->stop();
+            ASSERT_TRUE(camera->start().ok());
+            continue;
+        }
+        ASSERT_EQ(st, CaptureStatus::Ok) << camera->error();
+        EXPECT_EQ(f->sequence, next++);
+        if (f->corrupt) damaged.push_back(f->sequence);
+    }
+    EXPECT_EQ(next, 12u);
+    EXPECT_EQ(damaged, (std::vector<uint64_t>{1, 5, 9}));
+    EXPECT_EQ(disconnects, 3);  // before frames 3, 7 and 11
+    EXPECT_GE(stalls, 3);       // 30 ms each, in 10 ms waits, before frames 2, 6 and 10
+    EXPECT_FALSE(openCamera("file:" + clip + "?faults_every=4&corrupt_at=4", CameraConfig{}).ok());
+    EXPECT_FALSE(openCamera("file:" + clip + "?faults_every=4&corrupt_at=2&corrupt_count=3",
+                            CameraConfig{}).ok());
+    EXPECT_FALSE(openCamera("file:" + clip + "?faults_every=-1", CameraConfig{}).ok());
+}
+
 TEST(FileCamera, TruncatedY4mIsAnErrorNamingTheFrame) {
     std::string clip = writeY4m("cut.y4m", 16, 16, 3);
     std::filesystem::resize_file(clip, std::filesystem::file_size(clip) - 100);

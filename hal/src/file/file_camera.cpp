@@ -125,7 +125,8 @@ private:
 Result<std::unique_ptr<Camera>> openFileCamera(const Uri& uri, const CameraConfig& config) {
     if (uri.path.empty()) return fail("camera '" + uri.text + "': missing path (file:PATH)");
     if (auto s = uri.onlyParams({"pace", "loop", "fps", "skip", "stall_at", "stall_ms",
-                                 "disconnect_at", "reconnect_ms", "corrupt_at", "corrupt_count"});
+                                 "disconnect_at", "reconnect_ms", "corrupt_at", "corrupt_count",
+                                 "faults_every"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, false);

@@ -251,7 +251,8 @@ Result<std::unique_ptr<Camera>> openSyntheticCamera(const Uri& uri, const Camera
     if (uri.path.empty())
         return fail("camera '" + uri.text + "': missing path (synthetic:SCENARIO.toml)");
     if (auto s = uri.onlyParams({"pace", "loop", "stall_at", "stall_ms", "disconnect_at",
-                                 "reconnect_ms", "corrupt_at", "corrupt_count", "assets"});
+                                 "reconnect_ms", "corrupt_at", "corrupt_count", "faults_every",
+                                 "assets"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, true);

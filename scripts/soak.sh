@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# Soak: FRAMES frames (default 1,000,000) through the release build's avatar-mirror in one
+# process, the file camera at full speed (pace=consumer, looping) with camera faults
+# injected every few thousand frames, and checks that
+#   - resident memory is flat after warm-up (growth under 1 MiB),
+#   - no file descriptor leaks (the count in /proc/PID/fd never grows after warm-up),
+#   - every fault is recovered (each stall restarts the camera, each unplug reconnects,
+#     each damaged frame is dropped; the run ends with exit 0 and FRAMES processed),
+#   - no heap allocation per frame in steady TRACK and SEARCH: a process-wide counter of
+#     every malloc/calloc/realloc/memalign (scripts/soak-alloc-shim.c, LD_PRELOADed, so
+#     the firmware binary is the one that ships), read at each status-file write; between
+#     two writes with no log line (no fault, no restart, no state change) and the same
+#     state at both, allocations must be zero.
+# Not a ctest: it runs for hours at 1,000,000 frames (docs/soak.md has the measured times).
+#
+#   scripts/soak.sh [FRAMES]     (env: SOAK_DIR, default build/soak; SOAK_FAULTS_EVERY, 4000)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+frames="${1:-1000000}"
+every="${SOAK_FAULTS_EVERY:-4000}"
+dir="${SOAK_DIR:-build/soak}"
+exe="build/release/app/avatar-mirror"
+[[ -x "$exe" ]] || { echo "soak: $exe is not built (scripts/build.sh release)" >&2; exit 1; }
+[[ "$frames" =~ ^[0-9]+$ && "$frames" -ge 2000 ]] || {
+  echo "soak: FRAMES must be a number of at least 2000, not '$frames'" >&2
+  exit 2
+}
+rm -rf "$dir"
+mkdir -p "$dir"
+
+# The allocation counter.
+cc -O2 -shared -fPIC -o "$dir/alloc_shim.so" scripts/soak-alloc-shim.c
+
+# The clip, looped: the BU visitor (199 frames, moving), who then stands still for 1200
+# frames (steady TRACK), then 1200 frames of an empty grey room (steady SEARCH).
+src=tests/data/bu_ssm9/ssm9.mpg
+ffmpeg -v error -i "$src" -vf "tpad=stop_mode=clone:stop=1200" -pix_fmt yuv420p \
+  -f yuv4mpegpipe "$dir/face.y4m"
+size=$(head -n 1 "$dir/face.y4m" | sed -E 's/.* W([0-9]+) H([0-9]+) .*/\1x\2/')
+ffmpeg -v error -f lavfi -i "color=c=0x7f7f7f:s=$size:r=30" -frames:v 1200 -pix_fmt yuv420p \
+  -f yuv4mpegpipe "$dir/empty.y4m"
+{ cat "$dir/face.y4m"; tail -n +2 "$dir/empty.y4m"; } >"$dir/soak.y4m"
+trap 'rm -f "$dir/soak.y4m"' EXIT  # 300 MB
+rm -f "$dir/face.y4m" "$dir/empty.y4m"
+
+# Faults at fixed offsets in every period of $every delivered frames: a 400 ms stall (over
+# timeout_ms: the camera is restarted), an unplug for 200 ms, three damaged frames.
+faults="faults_every=$every&stall_at=$((every / 4))&stall_ms=400&disconnect_at=$((every / 2))"
+faults+="&reconnect_ms=200&corrupt_at=$((every * 3 / 4))&corrupt_count=3"
+cat >"$dir/soak.toml" <<EOF
+[camera]
+timeout_ms = 300
+restart_delay_ms = 100
+[log]
+stats_every_s = 0
+status = "$PWD/$dir/status.json"
+EOF
+
+start=$SECONDS
+AM_ALLOC_COUNTER_FILE="$dir/allocs" LD_PRELOAD="$PWD/$dir/alloc_shim.so" \
+  "$exe" --config "$dir/soak.toml" --camera "file:$dir/soak.y4m?pace=consumer&loop=1&$faults" \
+  --display none --button none --frames "$frames" 2>"$dir/log.txt" &
+pid=$!
+rc=0
+python3 scripts/soak-sample.py "$pid" "$dir" >"$dir/samples.tsv" || rc=$?
+status=0
+wait "$pid" || status=$?
+elapsed=$((SECONDS - start))
+echo "soak: $frames frames in $elapsed s, exit $status (log: $dir/log.txt)"
+[[ $rc -eq 0 ]] || { echo "soak: the sampler failed" >&2; exit 1; }
+python3 scripts/soak-sample.py --check "$dir" "$frames" "$every" "$status"
