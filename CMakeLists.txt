@@ -65,20 +65,5 @@ if(AM_BUILD_BENCH AND benchmark_FOUND)
   add_subdirectory(bench)
 endif()
 
-install(FILES config/avatar-mirror.toml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/avatar-mirror)
-install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/avatar-mirror
-        PATTERN "*.md" EXCLUDE PATTERN "CMakeLists.txt" EXCLUDE)
-install(FILES systemd/avatar-mirror.service DESTINATION lib/systemd/system)
-install(FILES systemd/60-avatar-mirror.rules DESTINATION lib/udev/rules.d)
-install(FILES systemd/avatar-mirror.sysusers DESTINATION lib/sysusers.d RENAME avatar-mirror.conf)
-
-set(CPACK_GENERATOR DEB)
-set(CPACK_PACKAGE_CONTACT "avatar-mirror developers")
-set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
-# The package makes the service user (systemd-sysusers) and enables the unit itself.
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd")
-set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
-    ${PROJECT_SOURCE_DIR}/packaging/postinst ${PROJECT_SOURCE_DIR}/packaging/prerm)
-set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
-include(CPack)
+# What the .deb installs and how (packaging/package.cmake).
+include(packaging/package.cmake)

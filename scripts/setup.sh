@@ -17,8 +17,8 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-video-dev libopencv-objdetect-dev opencv-data
   libdlib-dev libdlib-data
   valgrind
-  # checks
-  clang-format
+  # checks (lintian: scripts/package-test.sh)
+  clang-format lintian
 )
 
 sudo=""
