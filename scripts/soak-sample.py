@@ -1,54 +1,73 @@
 #!/usr/bin/env python3
 """The sampler and the checks of scripts/soak.sh.
 
-  soak-sample.py PID DIR      samples the running mirror at each write of DIR/status.json
-                              (at most once a second) until PID ends; one TSV row each:
-                              processed frames, state, allocations so far, RSS (KiB),
-                              open descriptors, bytes of log so far
+  soak-sample.py PID DIR      samples the running mirror every 20 ms until PID ends; one
+                              TSV row each: seconds, frames processed (rows of its track
+                              CSV so far), whether every row since the last sample had
+                              the same state, that state, allocations so far, bytes of log
+                              so far, and every second RSS (KiB) and open descriptors
   soak-sample.py --check DIR FRAMES EVERY EXIT
                               checks the samples and the log's done line; exit 1 on failure
 """
-import json
 import os
 import re
 import struct
 import sys
 import time
 
+TICK_S = 0.02
+# Allocations of an event (a fault, a restart, a state change) may come a little before
+# or after its log line: samples this close to a log line are not steady.
+MARGIN_S = 0.2
+
 
 def sample(pid, d):
-    status = os.path.join(d, "status.json")
     counter = os.path.join(d, "allocs")
     log = os.path.join(d, "log.txt")
-    print("processed\tstate\tallocs\trss_kib\tfds\tlog_bytes")
-    last = None
+    csv = os.path.join(d, "track.csv")
+    print("t_s\tframes\tsame\tstate\tallocs\tlog_bytes\trss_kib\tfds")
+    t0 = time.monotonic()
+    offset, frames, state, partial, lastRss = 0, -1, "", b"", -1.0
     while True:
         try:
             os.kill(pid, 0)
         except ProcessLookupError:
             return 0
         try:
-            mtime = os.stat(status).st_mtime_ns
-        except FileNotFoundError:
-            mtime = None
-        if mtime is not None and mtime != last:
-            last = mtime
+            with open(counter, "rb") as f:
+                allocs = struct.unpack("=Q", f.read(8))[0]
+            with open(csv, "rb") as f:
+                f.seek(offset)
+                chunk = f.read()
+            logBytes = os.path.getsize(log)
+        except (FileNotFoundError, struct.error):
+            time.sleep(TICK_S)
+            continue
+        offset += len(chunk)
+        data = partial + chunk
+        rows = data.split(b"\n")
+        partial = rows.pop()
+        same = True
+        for row in rows:
+            frames += 1  # the first row is the header
+            if frames == 0:
+                continue
+            s = row.split(b",", 3)[2].decode()
+            same = same and (s == state or state == "")
+            state = s
+        now = time.monotonic() - t0
+        rss = fds = -1
+        if now - lastRss >= 1.0:
             try:
-                with open(counter, "rb") as f:
-                    allocs = struct.unpack("=Q", f.read(8))[0]
-                with open(status) as f:
-                    s = json.load(f)
                 with open(f"/proc/{pid}/status") as f:
                     rss = int(re.search(r"VmRSS:\s+(\d+)", f.read()).group(1))
                 fds = len(os.listdir(f"/proc/{pid}/fd"))
-                logBytes = os.path.getsize(log)
-            except (FileNotFoundError, ProcessLookupError, ValueError, struct.error,
-                    AttributeError):
-                time.sleep(0.02)
-                continue  # the process is ending, or the file is being replaced
-            print(f"{s['frames']['processed']}\t{s['state']}\t{allocs}\t{rss}\t{fds}\t{logBytes}",
-                  flush=True)
-        time.sleep(0.02)
+                lastRss = now
+            except (FileNotFoundError, ProcessLookupError, AttributeError):
+                rss = fds = -1
+        print(f"{now:.3f}\t{max(frames, 0)}\t{int(same)}\t{state or '-'}\t{allocs}\t{logBytes}"
+              f"\t{rss}\t{fds}", flush=True)
+        time.sleep(TICK_S)
 
 
 def done_counts(log):
@@ -73,8 +92,9 @@ def check(d, frames, every, exit_status):
     with open(os.path.join(d, "samples.tsv")) as f:
         next(f)
         for line in f:
-            p, state, allocs, rss, fds, logb = line.split("\t")
-            rows.append((int(p), state, int(allocs), int(rss), int(fds), int(logb)))
+            t, fr, same, state, allocs, logb, rss, fds = line.rstrip("\n").split("\t")
+            rows.append((float(t), int(fr), same == "1", state, int(allocs), int(logb), int(rss),
+                         int(fds)))
     verdict(exit_status == 0, f"exit status {exit_status}")
     done = done_counts(log)
     verdict(done is not None, "the log ends with its done line")
@@ -98,36 +118,49 @@ def check(d, frames, every, exit_status):
     verdict(done["captured"] == done["processed"] + done["dropped"] + done["unused"],
             "captured = processed + dropped + unused")
 
-    # Warm-up: the first tenth of the run (and at least the first three samples).
-    warm = [r for r in rows if r[0] >= frames // 10][1:]
-    verdict(len(warm) >= 3, f"{len(rows)} samples, {len(warm)} after warm-up")
-    if len(warm) < 3:
+    # Warm-up: the first tenth of the run.
+    warm = [r for r in rows if r[1] >= frames // 10]
+    mem = [r for r in warm if r[6] >= 0][1:]
+    verdict(len(mem) >= 3, f"{len(rows)} samples, {len(mem)} of memory after warm-up")
+    if len(mem) < 3:
         return 1
-    base = warm[0]
-    growth = max(r[3] for r in warm) - base[3]
-    verdict(growth < 1024,
-            f"RSS {base[3]} KiB after warm-up, at most {max(r[3] for r in warm)} KiB, "
-            f"{warm[-1][3]} KiB at the end: growth {growth} KiB (limit 1024)")
-    fdGrowth = max(r[4] for r in warm) - base[4]
-    verdict(fdGrowth <= 0, f"descriptors {base[4]} after warm-up, at most "
-            f"{max(r[4] for r in warm)}, {warm[-1][4]} at the end")
+    base = mem[0]
+    top = max(r[6] for r in mem)
+    verdict(top - base[6] < 1024,
+            f"RSS {base[6]} KiB after warm-up, at most {top} KiB, {mem[-1][6]} KiB at the end: "
+            f"growth {top - base[6]} KiB (limit 1024)")
+    fdTop = max(r[7] for r in mem)
+    verdict(fdTop <= base[7], f"descriptors {base[7]} after warm-up, at most {fdTop}, "
+            f"{mem[-1][7]} at the end")
 
-    # Allocations in steady windows: between two samples with the same state at both, no
-    # log line between them, and frames processed.
+    # Allocations while steady: between two samples 20 ms apart with frames processed, every
+    # row in the same state (TRACK or SEARCH), and no log line within MARGIN_S.
+    logTimes = [b[0] for a, b in zip(rows, rows[1:]) if b[5] != a[5]]
+    near = set()
+    j = 0
+    for i, r in enumerate(rows):
+        while j < len(logTimes) and logTimes[j] < r[0] - MARGIN_S:
+            j += 1
+        if j < len(logTimes) and logTimes[j] <= r[0] + MARGIN_S:
+            near.add(i)
     per = {}
-    for a, b in zip(warm, warm[1:]):
-        if a[1] != b[1] or a[5] != b[5] or b[0] <= a[0] or a[1] not in ("TRACK", "SEARCH"):
+    start = rows.index(warm[0]) if warm else len(rows)
+    for i in range(max(1, start), len(rows)):
+        a, b = rows[i - 1], rows[i]
+        if i in near or i - 1 in near or not b[2] or b[1] <= a[1] or a[3] != b[3]:
             continue
-        n, f, allocs = per.get(a[1], (0, 0, 0))
-        per[a[1]] = (n + 1, f + b[0] - a[0], allocs + b[2] - a[2])
+        if b[3] not in ("TRACK", "SEARCH"):
+            continue
+        n, f, allocs = per.get(b[3], (0, 0, 0))
+        per[b[3]] = (n + 1, f + b[1] - a[1], allocs + b[4] - a[4])
     for state in ("TRACK", "SEARCH"):
         n, f, allocs = per.get(state, (0, 0, 0))
-        verdict(n > 0 and allocs == 0,
-                f"steady {state}: {allocs} allocations over {f} frames in {n} windows")
-    total = warm[-1][2] - base[2]
-    print(f"soak: all allocations after warm-up: {total} over {warm[-1][0] - base[0]} frames "
-          f"({total / max(1, warm[-1][0] - base[0]):.4f} per frame; faults, restarts and log "
-          f"lines included)")
+        verdict(n >= 10 and allocs == 0,
+                f"steady {state}: {allocs} allocations over {f} frames ({n} samples)")
+    total = warm[-1][4] - warm[0][4]
+    count = warm[-1][1] - warm[0][1]
+    print(f"soak: all allocations after warm-up: {total} over {count} frames "
+          f"({total / max(1, count):.5f} per frame; faults, restarts and log lines included)")
     return 0 if ok else 1
 
 

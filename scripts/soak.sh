@@ -8,9 +8,11 @@
 #     each damaged frame is dropped; the run ends with exit 0 and FRAMES processed),
 #   - no heap allocation per frame in steady TRACK and SEARCH: a process-wide counter of
 #     every malloc/calloc/realloc/memalign (scripts/soak-alloc-shim.c, LD_PRELOADed, so
-#     the firmware binary is the one that ships), read at each status-file write; between
-#     two writes with no log line (no fault, no restart, no state change) and the same
-#     state at both, allocations must be zero.
+#     the firmware binary is the one that ships), read every 20 ms with the frame count
+#     and state from the track CSV (written a row at a time, from a stack buffer): between
+#     two samples with frames processed, one state (TRACK or SEARCH) and no log line
+#     within 0.2 s (no fault, restart or state change), allocations must be zero.
+# The status file is written as on the board (once a second).
 # Not a ctest: it runs for hours at 1,000,000 frames (docs/soak.md has the measured times).
 #
 #   scripts/soak.sh [FRAMES]     (env: SOAK_DIR, default build/soak; SOAK_FAULTS_EVERY, 4000)
@@ -31,16 +33,19 @@ mkdir -p "$dir"
 # The allocation counter.
 cc -O2 -shared -fPIC -o "$dir/alloc_shim.so" scripts/soak-alloc-shim.c
 
-# The clip, looped: the BU visitor (199 frames, moving), who then stands still for 1200
-# frames (steady TRACK), then 1200 frames of an empty grey room (steady SEARCH).
+# The clip, looped: the BU visitor standing still (the clip's first frame 2400 times:
+# steady TRACK), then moving (the clip's 199 frames), then 300 frames of an empty grey
+# room (steady SEARCH). The visitor has a sensor's noise, so that no two frames are the
+# same; the room has none (in noise the detector finds a face now and then). A tracked
+# frame costs about a seventh of a searched one: the room is short.
 src=tests/data/bu_ssm9/ssm9.mpg
-ffmpeg -v error -i "$src" -vf "tpad=stop_mode=clone:stop=1200" -pix_fmt yuv420p \
-  -f yuv4mpegpipe "$dir/face.y4m"
+ffmpeg -v error -i "$src" -vf "tpad=start_mode=clone:start=2400,noise=alls=6:allf=t" \
+  -pix_fmt yuv420p -f yuv4mpegpipe "$dir/face.y4m"
 size=$(head -n 1 "$dir/face.y4m" | sed -E 's/.* W([0-9]+) H([0-9]+) .*/\1x\2/')
-ffmpeg -v error -f lavfi -i "color=c=0x7f7f7f:s=$size:r=30" -frames:v 1200 -pix_fmt yuv420p \
-  -f yuv4mpegpipe "$dir/empty.y4m"
+ffmpeg -v error -f lavfi -i "color=c=0x7f7f7f:s=$size:r=30" \
+  -frames:v 300 -pix_fmt yuv420p -f yuv4mpegpipe "$dir/empty.y4m"
 { cat "$dir/face.y4m"; tail -n +2 "$dir/empty.y4m"; } >"$dir/soak.y4m"
-trap 'rm -f "$dir/soak.y4m"' EXIT  # 300 MB
+trap 'rm -f "$dir/soak.y4m" "$dir/track.csv"' EXIT  # 330 MB; 200 MB per million frames
 rm -f "$dir/face.y4m" "$dir/empty.y4m"
 
 # Faults at fixed offsets in every period of $every delivered frames: a 400 ms stall (over
@@ -59,7 +64,8 @@ EOF
 start=$SECONDS
 AM_ALLOC_COUNTER_FILE="$dir/allocs" LD_PRELOAD="$PWD/$dir/alloc_shim.so" \
   "$exe" --config "$dir/soak.toml" --camera "file:$dir/soak.y4m?pace=consumer&loop=1&$faults" \
-  --display none --button none --frames "$frames" 2>"$dir/log.txt" &
+  --display none --button none --frames "$frames" --track-csv "$dir/track.csv" \
+  2>"$dir/log.txt" &
 pid=$!
 rc=0
 python3 scripts/soak-sample.py "$pid" "$dir" >"$dir/samples.tsv" || rc=$?
