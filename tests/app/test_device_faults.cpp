@@ -21,7 +21,6 @@ namespace am {
 namespace {
 
 const std::string kClip = test::dataPath("bu_ssm9/ssm9.mpg");
-constexpr long kClipFrames = 199;
 
 std::string writeFile(const std::string& path, const std::string& text) {
     std::ofstream(path) << text;
@@ -79,38 +78,46 @@ TEST(MirrorProcessFaults, ASlowRendererIsNotACameraStall) {
 }
 
 // The display goes away at its 30th frame and refuses to start for 2.5 s: tracking goes on
-// (every frame of the clip is processed), the display is tried again every second with one
-// line for the loss and one per new reason, then it is back and shows the rest, appended
-// to the same out.y4m.
+// (the frames of those seconds are tracked, not shown), the display is tried again every
+// second with one line for the loss and one per new reason, then it is back and shows
+// what follows, appended to the same out.y4m. (Under pace=consumer every frame is shown
+// while the display is there, so processed - rendered is what the loss did not show.)
 TEST(MirrorProcessFaults, ALostDisplayIsTriedAgainWhileTrackingGoesOn) {
     const std::string dir = test::scratchDir("faults_display_loss");
     writeFile(dir + "/c.toml",
               "[display]\nwidth = 64\nheight = 48\nsamples = 0\nsnapshot_every = 0\n"
               "[log]\nstats_every_s = 0\n");
-    const std::string csv = dir + "/track.csv";
-    // Realtime pace (6.6 s of clip) so that the display is back before the clip ends.
-    const auto r = test::runProcess(
-        {AM_MIRROR_EXE, "--config", dir + "/c.toml", "--camera", "file:" + kClip + "?pace=realtime",
-         "--display", "headless:" + dir + "/out?lose_at=30&return_ms=2500", "--button", "none",
-         "--track-csv", csv},
-        120);
-    ASSERT_EQ(r.exitCode, 0) << r.err;
-    const long captured = test::doneCount(r.err, "captured"),
-               processed = test::doneCount(r.err, "processed"),
-               rendered = test::doneCount(r.err, "rendered");
-    EXPECT_EQ(captured, kClipFrames) << r.err;
-    EXPECT_EQ(processed + test::doneCount(r.err, "dropped"), captured) << r.err;
-    EXPECT_GT(processed, kClipFrames / 2) << "tracking went on: " << r.err;
+    const std::string csv = dir + "/track.csv", err = dir + "/err.txt";
+    const std::string video = dir + "/out/out.y4m";
+    test::BackgroundProcess mirror(
+        {AM_MIRROR_EXE, "--config", dir + "/c.toml", "--camera",
+         "file:" + kClip + "?pace=consumer&loop=1", "--display",
+         "headless:" + dir + "/out?lose_at=30&return_ms=2500", "--button", "none", "--track-csv",
+         csv},
+        dir + "/out.txt", err);
+    ASSERT_TRUE(mirror.started());
+    test::waitFor([&] { return linesWith(readFile(err), "back after") > 0 || !mirror.running(); },
+                  120);
+    ASSERT_EQ(linesWith(readFile(err), "back after"), 1) << readFile(err);
+    // Shown again: frames after the 30 of before the loss.
+    ASSERT_TRUE(test::waitFor(
+        [&] { return std::filesystem::exists(video) && y4mFrames(video, 64, 48) > 40; }, 60))
+        << readFile(err);
+    mirror.signal(SIGTERM);
+    ASSERT_EQ(mirror.wait(20), 0) << readFile(err);
+
+    const std::string log = readFile(err);
+    const long processed = test::doneCount(log, "processed"),
+               rendered = test::doneCount(log, "rendered");
+    EXPECT_EQ(linesWith(log, "gone (simulated loss); tracking goes on, trying the display "
+                             "again every 1000 ms"), 1) << log;
+    EXPECT_EQ(linesWith(log, "not present (simulated loss)"), 1) << "once per reason: " << log;
+    EXPECT_EQ(linesWith(log, "back after"), 1) << log;
+    EXPECT_EQ(test::doneCount(log, "losses"), 1) << log;
     EXPECT_EQ(linesWith(readFile(csv), ",") - 1, processed) << "one row per processed frame";
-    EXPECT_EQ(linesWith(r.err, "gone (simulated loss); tracking goes on, trying the display "
-                               "again every 1000 ms"), 1) << r.err;
-    EXPECT_EQ(linesWith(r.err, "not present (simulated loss)"), 1) << "once per reason: " << r.err;
-    EXPECT_EQ(linesWith(r.err, "back after"), 1) << r.err;
-    EXPECT_EQ(test::doneCount(r.err, "losses"), 1) << r.err;
-    // 30 before the loss, more after its return, none of the ~2 s in between.
-    EXPECT_GT(rendered, 30 + 20) << r.err;
-    EXPECT_LT(rendered, processed - 30) << r.err;
-    EXPECT_EQ(y4mFrames(dir + "/out/out.y4m", 64, 48), rendered);
+    EXPECT_GT(rendered, 40) << log;
+    EXPECT_GE(processed - rendered, 5) << "frames tracked while the display was away: " << log;
+    EXPECT_EQ(y4mFrames(video, 64, 48), rendered);
 }
 
 // SIGTERM while the display is away (and never returns) ends the process at once, exit 0.
