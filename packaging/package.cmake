@@ -1,6 +1,6 @@
 # The firmware's .deb (CPack; the arm64 one is the aarch64-package preset, docs/cross-build.md),
-# laid out as dh_installsystemd, dh_installsysusers and dh_installudev would in Debian 12:
-# the unit, the udev rule and the sysusers file under /lib and /usr/lib, the configuration
+# with what dh_installsystemd, dh_installsysusers and dh_installudev would add in Debian 12:
+# the unit, the udev rule and the sysusers file under /usr/lib, the configuration
 # as a conffile, the documentation with a copyright file and a changelog, stripped
 # binaries, and debhelper-style maintainer scripts (deb-systemd-helper, deb-systemd-invoke)
 # that also work for an installation into another root (DPKG_ROOT). Checked by
@@ -9,10 +9,11 @@ set(AM_DOC_DIR ${CMAKE_INSTALL_DATADIR}/doc/avatar-mirror)
 install(FILES config/avatar-mirror.toml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/avatar-mirror)
 install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/avatar-mirror
         PATTERN "*.md" EXCLUDE PATTERN "CMakeLists.txt" EXCLUDE)
-# /lib, not /usr/lib: where Debian 12's debhelper installs units and rules (lintian's
-# systemd-service-file-outside-lib); both are the same folder on a merged-/usr system.
-install(FILES systemd/avatar-mirror.service DESTINATION /lib/systemd/system)
-install(FILES systemd/60-avatar-mirror.rules DESTINATION /lib/udev/rules.d)
+# Under /usr/lib, where the first package put them (lintian accepts it): moving a file
+# between /lib and /usr/lib from one version to the next deletes it on a merged-/usr
+# system such as Raspberry Pi OS (dpkg removes the old path, the same file).
+install(FILES systemd/avatar-mirror.service DESTINATION lib/systemd/system)
+install(FILES systemd/60-avatar-mirror.rules DESTINATION lib/udev/rules.d)
 install(FILES systemd/avatar-mirror.sysusers DESTINATION lib/sysusers.d
         RENAME avatar-mirror.conf)
 # The unit's Documentation= and Debian's copyright and (native package) changelog.

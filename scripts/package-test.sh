@@ -45,8 +45,8 @@ echo "package-test: $deb"
 dpkg-deb -c "$deb" | awk '{print $1, $6}' | grep -v '/$' | sed 's| \./| /|' | sort >"$work/contents"
 cat >"$work/expected" <<'EOF'
 -rw-r--r-- /etc/avatar-mirror/avatar-mirror.toml
--rw-r--r-- /lib/systemd/system/avatar-mirror.service
--rw-r--r-- /lib/udev/rules.d/60-avatar-mirror.rules
+-rw-r--r-- /usr/lib/systemd/system/avatar-mirror.service
+-rw-r--r-- /usr/lib/udev/rules.d/60-avatar-mirror.rules
 -rw-r--r-- /usr/lib/avatar-mirror/camera-libcamera.so
 -rw-r--r-- /usr/lib/sysusers.d/avatar-mirror.conf
 -rw-r--r-- /usr/share/avatar-mirror/avatar/LICENSE.Apache-2.0.txt
@@ -80,7 +80,7 @@ dpkg-deb -x "$deb" "$work/files"
 # verify wants ExecStart's program to exist: the unit is verified pointing at the
 # extracted one, otherwise as packaged.
 sed "s|/usr/bin/avatar-mirror|$work/files/usr/bin/avatar-mirror|g" \
-  "$work/files/lib/systemd/system/avatar-mirror.service" >"$work/avatar-mirror.service"
+  "$work/files/usr/lib/systemd/system/avatar-mirror.service" >"$work/avatar-mirror.service"
 check "the unit passes systemd-analyze verify" bash -c \
   "systemd-analyze verify '$work/avatar-mirror.service' >'$work/verify' 2>&1 || { cat '$work/verify'; false; }"
 
@@ -109,7 +109,7 @@ printf 'root:*::\nvideo:!::\nrender:!::\ninput:!::\n' >"$root/etc/gshadow"
 dpkgr=(dpkg --root="$root" --force-script-chrootless --force-depends --force-architecture
        --log=/dev/null)
 check "dpkg -i into the scratch root" bash -c "$(printf '%q ' "${dpkgr[@]}") -i '$deb' >'$work/install.log' 2>&1 || { cat '$work/install.log'; false; }"
-check "the files are there" test -x "$root/usr/bin/avatar-mirror" -a -f "$root/lib/systemd/system/avatar-mirror.service" \
+check "the files are there" test -x "$root/usr/bin/avatar-mirror" -a -f "$root/usr/lib/systemd/system/avatar-mirror.service" \
   -a -f "$root/etc/avatar-mirror/avatar-mirror.toml" -a -f "$root/usr/share/avatar-mirror/landmarks.bin"
 check "the user avatar-mirror was made (sysusers), with no login shell" \
   grep -Eq '^avatar-mirror:x:[0-9]+:[0-9]+:Avatar mirror kiosk:/:/usr/sbin/nologin$' "$root/etc/passwd"
