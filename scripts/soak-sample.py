@@ -120,7 +120,9 @@ def check(d, frames, every, exit_status):
 
     # Warm-up: the first tenth of the run.
     warm = [r for r in rows if r[1] >= frames // 10]
-    mem = [r for r in warm if r[6] >= 0][1:]
+    # Memory while it runs: the samples taken after the last frame see the process stop.
+    mem = [r for r in warm if r[6] >= 0 and r[1] < frames][1:]
+    ending = [r for r in rows if r[6] >= 0 and r[1] >= frames]
     verdict(len(mem) >= 3, f"{len(rows)} samples, {len(mem)} of memory after warm-up")
     if len(mem) < 3:
         return 1
@@ -129,6 +131,9 @@ def check(d, frames, every, exit_status):
     verdict(top - base[6] < 1024,
             f"RSS {base[6]} KiB after warm-up, at most {top} KiB, {mem[-1][6]} KiB at the end: "
             f"growth {top - base[6]} KiB (limit 1024)")
+    if ending:
+        print(f"soak: while stopping (after the last frame): RSS {ending[-1][6]} KiB, "
+              f"{ending[-1][7]} descriptors")
     fdTop = max(r[7] for r in mem)
     verdict(fdTop <= base[7], f"descriptors {base[7]} after warm-up, at most {fdTop}, "
             f"{mem[-1][7]} at the end")

@@ -13,7 +13,7 @@
 #     two samples with frames processed, one state (TRACK or SEARCH) and no log line
 #     within 0.2 s (no fault, restart or state change), allocations must be zero.
 # The status file is written as on the board (once a second).
-# Not a ctest: it runs for hours at 1,000,000 frames (docs/soak.md has the measured times).
+# Not a ctest: 1,000,000 frames took 47 min on a shared 2-core host (docs/soak.md).
 #
 #   scripts/soak.sh [FRAMES]     (env: SOAK_DIR, default build/soak; SOAK_FAULTS_EVERY, 4000)
 set -euo pipefail
