@@ -154,7 +154,8 @@ TEST(FileCamera, ConsumerPaceWaitsForTheReleaseOfEveryFrame) {
     FrameRef held;
     ASSERT_EQ(camera->capture(held, 1000), CaptureStatus::Ok);
     FrameRef next;
-    EXPECT_EQ(camera->capture(next, 50), CaptureStatus::Timeout);  // nothing is dropped
+    // Nothing is dropped; waiting for the consumer is not a stall of the camera.
+    EXPECT_EQ(camera->capture(next, 50), CaptureStatus::Starved);
     held.reset();
     ASSERT_EQ(camera->capture(next, 1000), CaptureStatus::Ok);
     EXPECT_EQ(next->luma()(0, 0), 1);
@@ -263,6 +264,45 @@ TEST(FileCamera, CorruptCountDamagesThatManyFramesInARow) {
         EXPECT_EQ(f->sequence, static_cast<uint64_t>(i));
         EXPECT_EQ(f->corrupt, i >= 3 && i <= 6) << "frame " << i;
     }
+}
+
+// faults_every=N (for soak runs): every fault again once in every N delivered frames, at
+// the same offsets; a fault at or past N could never happen and is refused.
+TEST(FileCamera, FaultsEveryRepeatsEachFaultOncePerPeriod) {
+    const std::string clip = writeY4m("faults_every.y4m", 16, 16, 12);
+    auto camera = open("file:" + clip +
+                       "?pace=consumer&faults_every=4&corrupt_at=1&disconnect_at=3&reconnect_ms=0"
+                       "&stall_at=2&stall_ms=30");
+    ASSERT_TRUE(camera);
+    std::vector<uint64_t> damaged;
+    int disconnects = 0, stalls = 0;
+    uint64_t next = 0;
+    for (int calls = 0; calls < 200; ++calls) {
+        FrameRef f;
+        const CaptureStatus st = camera->capture(f, 10);
+        if (st == CaptureStatus::EndOfStream) break;
+        if (st == CaptureStatus::Timeout) {
+            ++stalls;
+            continue;
+        }
+        if (st == CaptureStatus::Disconnected) {
+            ++disconnects;
+            camera->stop();
+            ASSERT_TRUE(camera->start().ok());
+            continue;
+        }
+        ASSERT_EQ(st, CaptureStatus::Ok) << camera->error();
+        EXPECT_EQ(f->sequence, next++);
+        if (f->corrupt) damaged.push_back(f->sequence);
+    }
+    EXPECT_EQ(next, 12u);
+    EXPECT_EQ(damaged, (std::vector<uint64_t>{1, 5, 9}));
+    EXPECT_EQ(disconnects, 3);  // before frames 3, 7 and 11
+    EXPECT_GE(stalls, 3);       // 30 ms each, in 10 ms waits, before frames 2, 6 and 10
+    EXPECT_FALSE(openCamera("file:" + clip + "?faults_every=4&corrupt_at=4", CameraConfig{}).ok());
+    EXPECT_FALSE(openCamera("file:" + clip + "?faults_every=4&corrupt_at=2&corrupt_count=3",
+                            CameraConfig{}).ok());
+    EXPECT_FALSE(openCamera("file:" + clip + "?faults_every=-1", CameraConfig{}).ok());
 }
 
 TEST(FileCamera, TruncatedY4mIsAnErrorNamingTheFrame) {
