@@ -4,7 +4,9 @@
 // bundled clip, looped, at the clip's own rate; everything is checked through its log and
 // its status file, never by how fast the machine is.
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -14,6 +16,7 @@
 #include <thread>
 
 #include "app/json.h"
+#include "core/handles.h"
 #include "core/image_io.h"
 #include "process.h"
 #include "test_data.h"
@@ -30,6 +33,14 @@ void writeFile(const std::string& path, const std::string& text) {
     // Written beside and renamed, as an editor saving the file would leave it whole.
     std::ofstream(path + ".new") << text;
     std::rename((path + ".new").c_str(), path.c_str());
+}
+
+// Everything an open file holds from its current offset.
+std::string readAll(int fd) {
+    std::string text;
+    char buffer[4096];
+    for (ssize_t n; (n = ::read(fd, buffer, sizeof buffer)) > 0;) text.append(buffer, size_t(n));
+    return text;
 }
 
 std::vector<std::string> linesWith(const std::string& text, const std::string& needle) {
@@ -292,14 +303,18 @@ TEST(MirrorProcessStatus, IsWholeJsonOnceASecondAndPrintedByStatus) {
     long reads = 0, torn = 0;
     std::vector<double> written;  // each distinct written_unix_ms seen
     std::vector<ino_t> inodes;
+    // Each version seen stays open: a file still open keeps its inode, so a later version
+    // cannot be given the same number by the file system (a freed inode is reused).
+    std::vector<UniqueFd> versions;
     bool printedWhileRunning = false;
     while (mirror.running()) {
+        UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
         struct stat st {};
-        if (stat(path.c_str(), &st) != 0) {
+        if (!fd.isValid() || fstat(fd.get(), &st) != 0) {
             std::this_thread::sleep_for(std::chrono::milliseconds(5));
             continue;
         }
-        const std::string text = readFile(path);
+        const std::string text = readAll(fd.get());
         ++reads;
         auto j = app::parseJson(text);
         if (!j || !j->find("written_unix_ms")) {
@@ -311,6 +326,7 @@ TEST(MirrorProcessStatus, IsWholeJsonOnceASecondAndPrintedByStatus) {
         if (written.empty() || written.back() != t) {
             written.push_back(t);
             inodes.push_back(st.st_ino);
+            versions.push_back(std::move(fd));
         }
         if (!printedWhileRunning && written.size() >= 2) {
             const auto r = test::runProcess({AM_MIRROR_EXE, "--status", "--config", config});
