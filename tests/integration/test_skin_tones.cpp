@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "core/image_io.h"
-#include "hal/camera.h"
+#include "clip_frames.h"
 #include "test_data.h"
 #include "vision/face_detector.h"
 #include "vision/skin.h"
@@ -90,26 +90,6 @@ Measure measure(const Yuv420Image& img, const GrayImage& mask, const SkinModel& 
     m.lightness = L;
     m.recall = static_cast<double>(hits) / m.pixels;
     return m;
-}
-
-// The first frame of a clip, as I420.
-Yuv420Image firstFrame(const std::string& uri, std::string& error) {
-    Yuv420Image img;
-    auto cam = hal::openCamera(uri, hal::CameraConfig{});
-    if (!cam) return error = cam.error(), img;
-    if (auto s = (*cam)->start(); !s) return error = s.error(), img;
-    FrameRef f;
-    if ((*cam)->capture(f, 5000) != hal::CaptureStatus::Ok || f->format != PixelFormat::I420)
-        return error = "no I420 frame", img;
-    GrayImage* planes[3] = {&img.y, &img.u, &img.v};
-    for (int p = 0; p < 3; ++p) {
-        const int w = p == 0 ? f->width : (f->width + 1) / 2, h = p == 0 ? f->height : (f->height + 1) / 2;
-        *planes[p] = GrayImage(w, h);
-        const auto& plane = f->planes[static_cast<size_t>(p)];
-        for (int y = 0; y < h; ++y) std::memcpy(planes[p]->row(y), plane.data + y * plane.stride, static_cast<size_t>(w));
-    }
-    (*cam)->stop();
-    return img;
 }
 
 // The cheeks and nose of a clip's face from its truth feature points (the truth CSV's first
@@ -214,9 +194,11 @@ TEST(SkinTones, DarkToPaleFacesAreSkin) {
     }
     for (const char* clip : {"salley", "savage"}) {
         std::string error;
-        const Yuv420Image img = firstFrame(
-            "file:" + dataPath(std::string("independent_clips/") + clip + ".mp4") + "?pace=consumer", error);
+        const auto frames = readClip(
+            "file:" + dataPath(std::string("independent_clips/") + clip + ".mp4") + "?pace=consumer", error, 1);
         ASSERT_EQ(error, "") << clip;
+        ASSERT_EQ(frames.size(), 1u) << clip;
+        const Yuv420Image& img = frames[0];
         const GrayImage mask = cheekMask(dataPath(std::string("independent_clips/") + clip + "_truth.csv"),
                                          img.u.width(), img.u.height());
         const Measure a = measure(img, mask, *shipped, detector.skinThreshold);

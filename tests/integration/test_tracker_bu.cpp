@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/camera.h"
+#include "clip_frames.h"
 #include "test_data.h"
 #include "landmark_pose.h"
 #include "vision/landmarks.h"
@@ -19,33 +19,6 @@
 
 namespace am::test {
 namespace {
-
-// Every frame of the clip as I420 images.
-std::vector<vision::Yuv420Image> readClip(const std::string& uri, std::string& error) {
-    std::vector<vision::Yuv420Image> frames;
-    auto cam = hal::openCamera(uri, hal::CameraConfig{});
-    if (!cam) return error = cam.error(), frames;
-    if (auto s = (*cam)->start(); !s) return error = s.error(), frames;
-    for (;;) {
-        FrameRef f;
-        const hal::CaptureStatus st = (*cam)->capture(f, 5000);
-        if (st == hal::CaptureStatus::EndOfStream) break;
-        if (st != hal::CaptureStatus::Ok) return error = (*cam)->error(), frames;
-        if (f->format != PixelFormat::I420) return error = "not I420", frames;
-        vision::Yuv420Image img;
-        GrayImage* planes[3] = {&img.y, &img.u, &img.v};
-        for (int p = 0; p < 3; ++p) {
-            const int w = p == 0 ? f->width : (f->width + 1) / 2, h = p == 0 ? f->height : (f->height + 1) / 2;
-            *planes[p] = GrayImage(w, h);
-            for (int y = 0; y < h; ++y)
-                std::memcpy(planes[p]->row(y), f->planes[static_cast<size_t>(p)].data + y * f->planes[static_cast<size_t>(p)].stride,
-                            static_cast<size_t>(w));
-        }
-        frames.push_back(std::move(img));
-    }
-    (*cam)->stop();
-    return frames;
-}
 
 // The patch over a face box: the box enlarged by a quarter.
 vision::Box coverBox(const vision::Box& box) {
