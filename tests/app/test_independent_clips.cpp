@@ -80,12 +80,14 @@ TEST_P(IndependentClip, TracksWithinTheBounds) {
 
 // Measured (docs/accuracy.md), yaw / pitch / roll: salley 2.46 / 1.65 / 1.14 relative,
 // 3.15 / 2.30 / 0.64 absolute; savage 1.30 / 1.40 / 0.64 both ways (it starts frontal); both
-// tracked on every frame from the first. The bounds are those + 25 %. The grey clip is not
-// here: its face is not found (docs/accuracy.md).
+// tracked on every frame from the first. shimkus_grey (no colour: found where the video
+// moves) 4.83 / 4.23 / 4.57 relative, 4.96 / 4.40 / 4.42 absolute, first TRACK at frame 15,
+// 89 % tracked (lost three times at the turns and found again). The bounds are those + 25 %.
 INSTANTIATE_TEST_SUITE_P(
     MirrorProcess, IndependentClip,
     ::testing::Values(ClipBounds{"salley", 10, 0.97, 3.1, 2.1, 1.45, 3.95, 2.9, 0.8},
-                      ClipBounds{"savage", 10, 0.97, 1.65, 1.75, 0.8, 1.65, 1.75, 0.8}),
+                      ClipBounds{"savage", 10, 0.97, 1.65, 1.75, 0.8, 1.65, 1.75, 0.8},
+                      ClipBounds{"shimkus_grey", 20, 0.8, 6.05, 5.3, 5.75, 6.2, 5.5, 5.55}),
     [](const auto& p) { return std::string(p.param.name); });
 
 // The pose must not depend on the frame rate: the clip fed at half its rate (skip=1, every

@@ -38,6 +38,7 @@ constexpr ParamRange<DP> kDetectorRanges[] = {
     {"grayMaxVerified", &DP::grayMaxVerified, 1, 1000},
     {"grayMaxDrift", &DP::grayMaxDrift, 0, 1},
     {"grayMinEyeContrast", &DP::grayMinEyeContrast, -1, 1},
+    {"motionCloseRadius", &DP::motionCloseRadius, 0, 8},
     {"maxFacesPerBlob", &DP::maxFacesPerBlob, 1, 8},
     {"nmsIou", &DP::nmsIou, 0, 1},
 };
@@ -139,6 +140,10 @@ void FaceDetector::buildMask() {
         uint8_t* m = mask_.row(y);
         for (int x = 0; x < w; ++x) m[x] = p[x] >= thr ? 1 : 0;
     }
+    cleanMask();
+}
+
+void FaceDetector::cleanMask() {
     const int r = std::clamp(params_.morphRadius, 0, 3);
     if (r == 0) return;
     // Open (remove specks), then close (fill eyes, mouth and small gaps).
@@ -201,7 +206,7 @@ void FaceDetector::findBlobs() {
               [](const Blob& a, const Blob& b) { return a.area > b.area; });
     if (static_cast<int>(blobList_.size()) > params_.maxBlobs) blobList_.resize(params_.maxBlobs);
     blobBoxes_.clear();
-    const int cell = 2 * maskStep_;  // luma pixels per mask cell
+    const int cell = maskCellPx_;
     for (const Blob& b : blobList_)
         blobBoxes_.push_back(Box{b.minX * cell, b.minY * cell, (b.maxX - b.minX + 1) * cell,
                                  (b.maxY - b.minY + 1) * cell});
@@ -365,8 +370,25 @@ void FaceDetector::verifyGrey(GrayView luma, LandmarkDetector& verifier) {
     kept_.resize(n);
 }
 
-int FaceDetector::detect(const YuvView& frame, std::span<Detection> out,
-                         LandmarkDetector* verifier) {
+bool FaceDetector::useMotion(const MotionMap& motion) {
+    const GrayImage& m = motion.mask();
+    if (!motion.ready() || m.empty()) return false;
+    // A turning head moves at its outline and features, not across its smooth cheeks: a close
+    // joins those parts into one blob the size of the face.
+    const int r = std::clamp(params_.motionCloseRadius, 0, 8);
+    mask_.resize(m.width(), m.height());
+    for (int y = 0; y < m.height(); ++y) std::copy_n(m.row(y), m.width(), mask_.row(y));
+    if (r > 0) {
+        morph<true>(mask_, tmp_, luma_, r);
+        morph<false>(luma_, tmp_, mask_, r);
+    }
+    maskCellPx_ = motion.cell();
+    findBlobs();
+    return !blobBoxes_.empty();
+}
+
+int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier,
+                         const MotionMap* motion) {
     windowsScored_ = 0;
     blobBoxes_.clear();
     kept_.clear();
@@ -375,9 +397,13 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out,
     skin_.probabilityMap(frame, maskStep_, prob_);
     if (prob_.empty()) return 0;
     buildMask();
+    maskCellPx_ = 2 * maskStep_;
     findBlobs();
-    const bool grey =
+    // A colourless frame has no skin: where the video moves takes the skin blobs' place, and
+    // without motion (a still, or a visitor holding still) the whole frame is scanned.
+    const bool colourless =
         blobBoxes_.empty() && params_.grayFallback != 0 && verifier != nullptr && achromatic(frame);
+    const bool grey = colourless && !(motion != nullptr && useMotion(*motion));
     if (blobBoxes_.empty() && !grey) return 0;
     prepareLuma(frame);
     const float ls = static_cast<float>(lumaScale_);
@@ -413,10 +439,10 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out,
     return n;
 }
 
-std::optional<Detection> FaceDetector::detectBest(const YuvView& frame,
-                                                  LandmarkDetector* verifier) {
+std::optional<Detection> FaceDetector::detectBest(const YuvView& frame, LandmarkDetector* verifier,
+                                                  const MotionMap* motion) {
     Detection d;
-    if (detect(frame, std::span<Detection>(&d, 1), verifier) == 0) return std::nullopt;
+    if (detect(frame, std::span<Detection>(&d, 1), verifier, motion) == 0) return std::nullopt;
     return d;
 }
 

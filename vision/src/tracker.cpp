@@ -94,11 +94,16 @@ const TrackResult& Tracker::process(const YuvView& frame, uint64_t sequence) {
 
 void Tracker::search(const YuvView& frame) {
     result_.state = TrackState::Search;
+    // Every SEARCH frame goes into the motion map (a grey frame's blobs), at the skin mask's
+    // resolution.
+    const int maxCells = std::max(1, params_.detector.maskMaxWidth);
+    motion_.update(frame.y, std::max(1, (frame.y.width() + maxCells - 1) / maxCells),
+                   frame.timestampUs);
     // The detector is the expensive part of SEARCH: run it on every detectEvery-th frame
     // and keep its last answer in between.
     if (framesInSearch_++ % static_cast<uint64_t>(params_.detectEvery) != 0) return;
     std::array<Detection, kMaxCandidates> found;
-    const int n = detector_.detect(frame, found, &landmarks_);
+    const int n = detector_.detect(frame, found, &landmarks_, &motion_);
     result_.face = n > 0 ? found[0].box : Box{};
     result_.confidence = n > 0 ? found[0].score : 0;
     if (n == 0) return;

@@ -26,6 +26,7 @@
 #include "core/result.h"
 #include "vision/eigenface.h"
 #include "vision/landmarks.h"
+#include "vision/motion_map.h"
 #include "vision/skin.h"
 #include "vision/track_result.h"
 #include "vision/yuv.h"
@@ -94,6 +95,10 @@ struct DetectorParams {
     int grayMaxVerified = 256;
     float grayMaxDrift = 0.01f;
     float grayMinEyeContrast = 0.05f;
+    // In a colourless video the moving regions (MotionMap) are the blobs. A turning head
+    // moves at its outline and its features, not across its smooth cheeks: a close of this
+    // radius (mask cells) joins those parts into one blob the size of the face. 0..8.
+    int motionCloseRadius = 3;
     // Faces kept per skin blob (the best windows; a blob rarely holds two faces). 1..8.
     int maxFacesPerBlob = 1;
     // Detections overlapping a better one by more than this IoU are dropped. 0..1.
@@ -124,10 +129,14 @@ public:
                                        const DetectorParams& params);
 
     // Writes up to out.size() faces, best first; returns how many. `verifier` (optional)
-    // checks the windows of a colourless frame (DetectorParams::grayFallback).
-    int detect(const YuvView& frame, std::span<Detection> out,
-               LandmarkDetector* verifier = nullptr);
-    std::optional<Detection> detectBest(const YuvView& frame, LandmarkDetector* verifier = nullptr);
+    // checks the windows of a colourless frame (DetectorParams::grayFallback). In a video,
+    // `motion` (optional, updated with the frame) gives a colourless frame its blobs: the
+    // moving regions are searched as skin blobs are, and the whole frame only when nothing
+    // moves.
+    int detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier = nullptr,
+               const MotionMap* motion = nullptr);
+    std::optional<Detection> detectBest(const YuvView& frame, LandmarkDetector* verifier = nullptr,
+                                        const MotionMap* motion = nullptr);
 
     // Scores one box of a frame (for tests and tools): the same resampling and distances
     // the detector uses.
@@ -154,7 +163,11 @@ private:
 
     void prepareLuma(const YuvView& frame);
     void buildMask();
+    // Open then close of mask_ (DetectorParams::morphRadius).
+    void cleanMask();
     void findBlobs();
+    // The motion map's blobs as the frame's blobs; false when nothing moves.
+    bool useMotion(const MotionMap& motion);
     bool achromatic(const YuvView& frame) const;
     void searchBlob(const BoxF& b, float minW, int maxWindows, bool wholeFrame);
     // Keeps the grey frame's windows in kept_ whose landmarks verify (grayFallback).
@@ -178,8 +191,9 @@ private:
     std::vector<Candidate> candidates_, kept_;
     std::vector<float> patch_, weights_;
     Shape68 shape_, refit_;
-    int maskStep_ = 1;   // chroma pixels per mask cell
-    int lumaScale_ = 1;  // frame luma pixels per verification pixel
+    int maskStep_ = 1;    // chroma pixels per skin mask cell
+    int maskCellPx_ = 2;  // luma pixels per cell of mask_ (skin or motion)
+    int lumaScale_ = 1;   // frame luma pixels per verification pixel
     int windowsScored_ = 0;
 };
 

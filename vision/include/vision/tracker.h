@@ -113,6 +113,7 @@ private:
     TrackerParams params_;
     FaceDetector detector_;
     LandmarkDetector landmarks_;
+    MotionMap motion_;  // where a colourless SEARCH video moves
     FeatureTracker features_;
     Shape68 shape_{};
     Pyramid pyramids_[2];  // this frame's and the last one's (feature LK runs between them)

@@ -1,0 +1,135 @@
+// Faces in grey video (a mono or IR camera: no skin colour), through the detector as the
+// tracker's SEARCH runs it: the independent grey clip (tests/data/independent_clips/
+// shimkus_grey.mp4, a face turning over a still picture of a dog's fur) frame by frame, with
+// the motion map updated on every frame. Where the video moves is the frame's blob, so the
+// face must be found within half a second; a still frame (nothing moves) must get the
+// whole-frame scan exactly as a grey photo does.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "clip_frames.h"
+#include "test_data.h"
+#include "vision/face_detector.h"
+#include "vision/landmarks.h"
+#include "vision/motion_map.h"
+
+namespace am::test {
+namespace {
+
+using vision::Box;
+using vision::Detection;
+
+constexpr int64_t kFrameUs = 33'333;  // the clip's 30 fps
+const std::string kAssets = std::string(AM_SOURCE_DIR) + "/assets";
+
+// Per frame of the truth CSV: the box of its 17 feature points and the outer eye corners'
+// distance (columns: 9-10 r_eye_outer, 17-18 l_eye_outer, then pairs to the nose tip).
+struct TruthFace {
+    float x0, y0, x1, y1, eyeSpan;
+};
+
+std::vector<TruthFace> truthFaces(const std::string& csv) {
+    std::vector<TruthFace> out;
+    std::ifstream in(csv);
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+        std::vector<std::string> cells;
+        std::stringstream ss(line);
+        for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+        TruthFace t{1e9f, 1e9f, -1e9f, -1e9f, 0};
+        for (size_t i = 9; i + 1 < cells.size(); i += 2) {
+            if (cells[i].empty() || cells[i + 1].empty()) continue;
+            const float x = std::stof(cells[i]), y = std::stof(cells[i + 1]);
+            t.x0 = std::min(t.x0, x), t.y0 = std::min(t.y0, y);
+            t.x1 = std::max(t.x1, x), t.y1 = std::max(t.y1, y);
+        }
+        if (cells.size() > 18 && !cells[9].empty() && !cells[17].empty())
+            t.eyeSpan = std::stof(cells[17]) - std::stof(cells[9]);
+        out.push_back(t);
+    }
+    return out;
+}
+
+// A detection is the face when its centre lies among the feature points and it is as wide as
+// a face box is for that eye span (the 68-landmark box is about 1.5 eye spans at frontal).
+bool isTheFace(const Box& b, const TruthFace& t) {
+    const float cx = b.x + 0.5f * b.w, cy = b.y + 0.5f * b.h;
+    const bool centred = cx >= t.x0 && cx <= t.x1 && cy >= t.y0 && cy <= t.y1;
+    return centred && b.w >= 1.1f * t.eyeSpan && b.w <= 2.2f * t.eyeSpan;
+}
+
+class GreyVideo : public ::testing::Test {
+protected:
+    void SetUp() override {
+        std::string error;
+        frames_ = readClip("file:" + dataPath("independent_clips/shimkus_grey.mp4") + "?pace=consumer",
+                           error, 30);
+        ASSERT_EQ(error, "");
+        ASSERT_EQ(frames_.size(), 30u);
+        truth_ = truthFaces(dataPath("independent_clips/shimkus_grey_truth.csv"));
+        ASSERT_GE(truth_.size(), frames_.size());
+        auto det = vision::FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin",
+                                              vision::DetectorParams{});
+        ASSERT_TRUE(det.ok()) << det.error();
+        detector_ = std::move(*det);
+        auto lm = vision::LandmarkDetector::load(kAssets + "/landmarks.bin");
+        ASSERT_TRUE(lm.ok()) << lm.error();
+        landmarks_ = std::move(*lm);
+    }
+
+    std::vector<vision::Yuv420Image> frames_;
+    std::vector<TruthFace> truth_;
+    vision::FaceDetector detector_;
+    vision::LandmarkDetector landmarks_;
+};
+
+TEST_F(GreyVideo, WhereItMovesIsSearchedAndTheFaceIsFound) {
+    vision::MotionMap motion;
+    const int cell = 640 / vision::DetectorParams{}.maskMaxWidth;  // as the tracker sets it
+    int first = -1, found = 0;
+    for (size_t i = 0; i < frames_.size(); ++i) {
+        const vision::YuvView view = frames_[i].view();
+        motion.update(view.y, cell, static_cast<int64_t>(i) * kFrameUs);
+        std::array<Detection, 4> out;
+        const int n = detector_.detect(view, out, &landmarks_, &motion);
+        bool face = false;
+        for (int k = 0; k < n; ++k) face = face || isTheFace(out[static_cast<size_t>(k)].box, truth_[i]);
+        if (face && first < 0) first = static_cast<int>(i);
+        found += face;
+    }
+    std::printf("grey clip: the face among the detections first at frame %d, in %d of frames %d..29\n",
+                first, found, first);
+    // Measured: first at frame 13 (the head has turned 3 deg by then), and in 16 of the 17
+    // frames from there. The tracker runs the detector on every third frame and starts at 15.
+    ASSERT_GE(first, 0) << "the face is never found";
+    EXPECT_LE(first, 15);
+    EXPECT_GE(found, (30 - first) * 3 / 4);
+}
+
+TEST_F(GreyVideo, AStillFrameIsScannedWholeAsAPhotoIs) {
+    vision::MotionMap motion;
+    for (int i = 0; i < 6; ++i) motion.update(frames_[0].view().y, 4, i * kFrameUs);
+    ASSERT_TRUE(motion.ready());
+    std::array<Detection, 4> withMotion, without;
+    const int n = detector_.detect(frames_[0].view(), withMotion, &landmarks_, &motion);
+    const int windows = detector_.windowsScored();
+    const int m = detector_.detect(frames_[0].view(), without, &landmarks_);
+    EXPECT_EQ(windows, detector_.windowsScored()) << "the same whole-frame scan";
+    ASSERT_EQ(n, m);
+    for (int k = 0; k < n; ++k) {
+        EXPECT_EQ(withMotion[static_cast<size_t>(k)].box.x, without[static_cast<size_t>(k)].box.x);
+        EXPECT_EQ(withMotion[static_cast<size_t>(k)].box.w, without[static_cast<size_t>(k)].box.w);
+    }
+    EXPECT_GT(windows, 1000) << "a grey frame without motion is scanned whole";
+}
+
+}  // namespace
+}  // namespace am::test
