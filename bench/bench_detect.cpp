@@ -14,9 +14,11 @@
 #include <string>
 #include <vector>
 
+#include "clip_frames.h"
 #include "core/image_io.h"
 #include "vision/face_detector.h"
 #include "vision/landmarks.h"
+#include "vision/motion_map.h"
 
 #ifdef AM_HAVE_OPENCV
 #include <opencv2/core/utility.hpp>
@@ -118,6 +120,62 @@ void BM_OursGreyFrame(benchmark::State& state) {
     runOurs(state, 0, grey);
 }
 BENCHMARK(BM_OursGreyFrame)->Unit(benchmark::kMillisecond);
+
+// A grey video's SEARCH frame as the tracker runs it: the motion map updated, then the
+// detector searching where the picture moves. Frames 15..29 of the independent grey clip
+// (tests/data/independent_clips/shimkus_grey.mp4), where the turning face has made its blob;
+// each iteration is one frame, the map carried from frame to frame (one cycle through the 15
+// frames starts the map again, as a gap in time does).
+void BM_OursGreyVideoFrame(benchmark::State& state) {
+    std::string error;
+    static const std::vector<Yuv420Image> clip =
+        test::readClip(std::string("file:") + AM_TEST_DATA_DIR +
+                           "/independent_clips/shimkus_grey.mp4?pace=consumer",
+                       error, 30);
+    const std::string assets = std::string(AM_SOURCE_DIR) + "/assets";
+    auto det = FaceDetector::load(assets + "/skin_ht.bin", assets + "/eigenfaces.bin", {});
+    auto verifier = LandmarkDetector::load(assets + "/landmarks.bin");
+    if (!det || !verifier || clip.size() < 30) {
+        state.SkipWithError(!det        ? det.error().c_str()
+                            : !verifier ? verifier.error().c_str()
+                                        : "no clip");
+        return;
+    }
+    MotionMap motion;
+    constexpr int64_t kFrameUs = 33'333;
+    for (size_t i = 0; i < 15; ++i)
+        motion.update(clip[i].y.view(), 4, static_cast<int64_t>(i) * kFrameUs);
+    std::array<Detection, 4> out;
+    size_t i = 15;
+    int64_t t = 15 * kFrameUs, faces = 0, windows = 0;
+    for (auto _ : state) {
+        motion.update(clip[i].y.view(), 4, t);
+        const int n = det->detect(clip[i].view(), out, &*verifier, &motion);
+        benchmark::DoNotOptimize(n);
+        faces += n;
+        windows += det->windowsScored();
+        t += kFrameUs;
+        if (++i == clip.size()) i = 15, t += 1'000'000;
+    }
+    state.counters["faces/frame"] =
+        benchmark::Counter(static_cast<double>(faces), benchmark::Counter::kAvgIterations);
+    state.counters["windows/frame"] =
+        benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_OursGreyVideoFrame)->Unit(benchmark::kMillisecond);
+
+// The motion map's update alone, on a 640x480 luma plane.
+void BM_MotionMapUpdate(benchmark::State& state) {
+    const Yuv420Image& frame = frames().front();
+    MotionMap motion;
+    int64_t t = 0;
+    for (auto _ : state) {
+        motion.update(frame.y.view(), 4, t);
+        benchmark::DoNotOptimize(motion.mask().data());
+        t += 33'333;
+    }
+}
+BENCHMARK(BM_MotionMapUpdate)->Unit(benchmark::kMicrosecond);
 
 #ifdef AM_HAVE_OPENCV
 void haar(benchmark::State& state, int minSize, int threads) {
