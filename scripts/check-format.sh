@@ -7,7 +7,7 @@
 #   scripts/check-format.sh --fix      format those folders in place
 set -euo pipefail
 cd "$(dirname "$0")/.."
-folders=(core vision render tools bench tests/vision tests/core tests/render tests/common tests/tools tests/fuzz)
+folders=(core vision render hal tools bench tests/vision tests/core tests/render tests/hal tests/integration tests/common tests/tools tests/fuzz)
 command -v clang-format > /dev/null || { echo "check-format: clang-format is missing: run scripts/setup.sh" >&2; exit 1; }
 mapfile -t files < <(git ls-files -- "${folders[@]/%//*.cpp}" "${folders[@]/%//*.h}")
 if [ "${1:-}" = --fix ]; then

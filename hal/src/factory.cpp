@@ -35,12 +35,18 @@ public:
 
 std::string_view toString(CaptureStatus status) {
     switch (status) {
-        case CaptureStatus::Ok: return "ok";
-        case CaptureStatus::Timeout: return "timeout";
-        case CaptureStatus::Starved: return "starved";
-        case CaptureStatus::EndOfStream: return "end of stream";
-        case CaptureStatus::Disconnected: return "disconnected";
-        case CaptureStatus::Error: return "error";
+        case CaptureStatus::Ok:
+            return "ok";
+        case CaptureStatus::Timeout:
+            return "timeout";
+        case CaptureStatus::Starved:
+            return "starved";
+        case CaptureStatus::EndOfStream:
+            return "end of stream";
+        case CaptureStatus::Disconnected:
+            return "disconnected";
+        case CaptureStatus::Error:
+            return "error";
     }
     return "?";
 }
@@ -50,8 +56,8 @@ Result<std::unique_ptr<Camera>> openCamera(const std::string& text, const Camera
     if (!uri) return Error{"camera: " + uri.error()};
     const std::string& s = uri->scheme;
     if (!config.truthCsv.empty() && s != "synthetic")
-        return fail("--truth-csv " + config.truthCsv + ": only the synthetic camera knows the truth "
-                    "(camera '" + text + "')");
+        return fail("--truth-csv " + config.truthCsv +
+                    ": only the synthetic camera knows the truth (camera '" + text + "')");
     if (s == "file") return openFileCamera(*uri, config);
     if (s == "synthetic") {
 #ifdef AM_HAVE_SYNTHETIC
@@ -116,7 +122,8 @@ Result<std::unique_ptr<Button>> openButton(const std::string& text, const Button
         return notBuilt<Button>(*uri, "button", "AM_WITH_GPIOD");
 #endif
     }
-    return fail("button '" + text + "': unknown scheme '" + s + "' (expected gpiod, script or none)");
+    return fail("button '" + text + "': unknown scheme '" + s +
+                "' (expected gpiod, script or none)");
 }
 
 }  // namespace am::hal

@@ -27,9 +27,9 @@ struct CameraModule {
 
 // The exported symbol's name, defined by each camera module (AM_HAL_CAMERA_MODULE).
 #define AM_HAL_CAMERA_MODULE_SYMBOL "am_hal_camera_module"
-#define AM_HAL_CAMERA_MODULE(openFunction)                                            \
-    extern "C" __attribute__((visibility("default"))) const ::am::hal::CameraModule \
-        am_hal_camera_module = {::am::hal::kModuleAbi, &(openFunction)}
+#define AM_HAL_CAMERA_MODULE(openFunction)            \
+    extern "C" __attribute__((visibility("default"))) \
+    const ::am::hal::CameraModule am_hal_camera_module = {::am::hal::kModuleAbi, &(openFunction)}
 
 // The directory modules are loaded from (see above).
 std::string moduleDir();

@@ -1,8 +1,8 @@
 #include "sim_timeline.h"
 
 #include <algorithm>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <thread>
 #include <utility>
 
@@ -44,17 +44,17 @@ Result<SimFaults> parseSimFaults(const Uri& uri) {
     auto corruptAt = uri.intParam("corrupt_at", -1, 0, 1L << 40);
     auto corruptCount = uri.intParam("corrupt_count", 1, 1, 1L << 40);
     auto every = uri.intParam("faults_every", 0, 0, 1L << 40);
-    for (const std::string* e : {&stallAt.error(), &stallMs.error(), &disconnectAt.error(),
-                                 &reconnectMs.error(), &corruptAt.error(), &corruptCount.error(),
-                                 &every.error()})
+    for (const std::string* e :
+         {&stallAt.error(), &stallMs.error(), &disconnectAt.error(), &reconnectMs.error(),
+          &corruptAt.error(), &corruptCount.error(), &every.error()})
         if (!e->empty()) return fail("camera " + *e);
     if (*every > 0)
         for (const long at : {*stallAt, *disconnectAt, *corruptAt + *corruptCount - 1})
             if (at >= *every)
                 return fail("camera '" + uri.text + "': faults_every=" + std::to_string(*every) +
                             " must be above every fault's frame (" + std::to_string(at) + ")");
-    return SimFaults{*stallAt,    *stallMs,      *disconnectAt, *reconnectMs,
-                     *corruptAt,  *corruptCount, *every};
+    return SimFaults{*stallAt,   *stallMs,      *disconnectAt, *reconnectMs,
+                     *corruptAt, *corruptCount, *every};
 }
 
 SimTimeline::SimTimeline(std::string uri, bool consumerPace, SimFaults faults)
@@ -134,7 +134,8 @@ void SimTimeline::deliver(Frame& frame, double fps) {
     frame.timestampUs = monotonicUs();
     if (consumerPace_) {
         if (firstUs_ < 0) firstUs_ = frame.timestampUs;
-        frame.timestampUs = firstUs_ + std::llround(static_cast<double>(frame.sequence) * 1e6 / fps);
+        frame.timestampUs =
+            firstUs_ + std::llround(static_cast<double>(frame.sequence) * 1e6 / fps);
     }
     // Due one period after this frame, but never more than a second of catching up.
     nextDueUs_ =

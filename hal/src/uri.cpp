@@ -89,8 +89,8 @@ Status Uri::onlyParams(std::initializer_list<std::string_view> known) const {
         if (!found) {
             std::string list;
             for (std::string_view k : known) list += (list.empty() ? "" : ", ") + std::string(k);
-            return fail("URI '" + text + "': unknown parameter '" + key + "' (known: " +
-                        (list.empty() ? "none" : list) + ")");
+            return fail("URI '" + text + "': unknown parameter '" + key +
+                        "' (known: " + (list.empty() ? "none" : list) + ")");
         }
     }
     return {};

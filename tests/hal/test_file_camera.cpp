@@ -1,22 +1,21 @@
 // The file camera on the real BU clip, against ffprobe's own count, plus pacing, looping,
 // fault injection and malformed clips.
 #include <gtest/gtest.h>
-
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <thread>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <thread>
 
+#include "../../hal/src/file/clip_reader.h"
 #include "core/clock.h"
 #include "core/image_io.h"
 #include "hal/camera.h"
-#include "../../hal/src/file/clip_reader.h"
 #include "test_data.h"
 
 namespace am::hal {
@@ -35,8 +34,9 @@ std::unique_ptr<Camera> open(const std::string& uri) {
 
 // ffprobe's figures for a clip: "width,height,frames" (decoding every frame).
 std::string ffprobe(const std::string& path) {
-    const std::string cmd = "ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                            "stream=width,height,nb_read_frames -of csv=p=0 '" + path + "'";
+    const std::string cmd = std::string("ffprobe -v error -select_streams v:0 -count_frames ") +
+                            "-show_entries stream=width,height,nb_read_frames -of csv=p=0 '" +
+                            path + "'";
     FILE* pipe = popen(cmd.c_str(), "r");
     if (!pipe) return {};
     char buf[128] = {};
@@ -61,7 +61,8 @@ std::string clipDir() {
 }
 
 // Writes a small y4m clip of `frames` frames whose luma is the frame number everywhere.
-std::string writeY4m(const std::string& name, int w, int h, int frames, const std::string& header = "") {
+std::string writeY4m(const std::string& name, int w, int h, int frames,
+                     const std::string& header = "") {
     const std::string path = clipDir() + "/" + name;
     std::ofstream out(path, std::ios::binary);
     out << (header.empty() ? "YUV4MPEG2 W" + std::to_string(w) + " H" + std::to_string(h) +
@@ -300,8 +301,9 @@ TEST(FileCamera, FaultsEveryRepeatsEachFaultOncePerPeriod) {
     EXPECT_EQ(disconnects, 3);  // before frames 3, 7 and 11
     EXPECT_GE(stalls, 3);       // 30 ms each, in 10 ms waits, before frames 2, 6 and 10
     EXPECT_FALSE(openCamera("file:" + clip + "?faults_every=4&corrupt_at=4", CameraConfig{}).ok());
-    EXPECT_FALSE(openCamera("file:" + clip + "?faults_every=4&corrupt_at=2&corrupt_count=3",
-                            CameraConfig{}).ok());
+    EXPECT_FALSE(
+        openCamera("file:" + clip + "?faults_every=4&corrupt_at=2&corrupt_count=3", CameraConfig{})
+            .ok());
     EXPECT_FALSE(openCamera("file:" + clip + "?faults_every=-1", CameraConfig{}).ok());
 }
 
@@ -420,9 +422,7 @@ TEST(FileCamera, BadClipsAndUrisFailAtOpenWithOneLine) {
         std::string expect;
     };
     const std::string dir = test::scratchDir("file_camera_bad");
-    {
-        std::ofstream(dir + "/junk.mp4") << "this is not a video";
-    }
+    { std::ofstream(dir + "/junk.mp4") << "this is not a video"; }
     const std::string bad422 = writeY4m("c422.y4m", 16, 16, 1, "YUV4MPEG2 W16 H16 F25:1 C422");
     const Case cases[] = {
         {"file:/nonexistent/clip.mp4", "no such file"},

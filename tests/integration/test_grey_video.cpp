@@ -70,8 +70,8 @@ class GreyVideo : public ::testing::Test {
 protected:
     void SetUp() override {
         std::string error;
-        frames_ = readClip("file:" + dataPath("independent_clips/shimkus_grey.mp4") + "?pace=consumer",
-                           error, 30);
+        frames_ = readClip(
+            "file:" + dataPath("independent_clips/shimkus_grey.mp4") + "?pace=consumer", error, 30);
         ASSERT_EQ(error, "");
         ASSERT_EQ(frames_.size(), 30u);
         truth_ = truthFaces(dataPath("independent_clips/shimkus_grey_truth.csv"));
@@ -101,12 +101,14 @@ TEST_F(GreyVideo, WhereItMovesIsSearchedAndTheFaceIsFound) {
         std::array<Detection, 4> out;
         const int n = detector_.detect(view, out, &landmarks_, &motion);
         bool face = false;
-        for (int k = 0; k < n; ++k) face = face || isTheFace(out[static_cast<size_t>(k)].box, truth_[i]);
+        for (int k = 0; k < n; ++k)
+            face = face || isTheFace(out[static_cast<size_t>(k)].box, truth_[i]);
         if (face && first < 0) first = static_cast<int>(i);
         found += face;
     }
-    std::printf("grey clip: the face among the detections first at frame %d, in %d of frames %d..29\n",
-                first, found, first);
+    std::printf(
+        "grey clip: the face among the detections first at frame %d, in %d of frames %d..29\n",
+        first, found, first);
     // Measured: first at frame 13 (the head has turned 3 deg by then), and in 16 of the 17
     // frames from there. The tracker runs the detector on every third frame and starts at 15.
     ASSERT_GE(first, 0) << "the face is never found";

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "core/image_io.h"
 #include "clip_frames.h"
+#include "core/image_io.h"
 #include "test_data.h"
 #include "vision/face_detector.h"
 #include "vision/skin.h"
@@ -40,7 +40,8 @@ struct Face {
 // Returns the ITA in degrees and the lightness L*.
 std::array<double, 2> itaOf(double y, double u, double v) {
     const double c = 1.164 * (y - 16);
-    double rgb[3] = {c + 1.596 * (v - 128), c - 0.392 * (u - 128) - 0.813 * (v - 128), c + 2.017 * (u - 128)};
+    double rgb[3] = {c + 1.596 * (v - 128), c - 0.392 * (u - 128) - 0.813 * (v - 128),
+                     c + 2.017 * (u - 128)};
     for (double& k : rgb) {
         k = std::clamp(k / 255.0, 0.0, 1.0);
         k = k <= 0.04045 ? k / 12.92 : std::pow((k + 0.055) / 1.055, 2.4);
@@ -69,14 +70,16 @@ struct Measure {
     double recall = 0;  // share of the face's skin pixels taken for skin
 };
 
-Measure measure(const Yuv420Image& img, const GrayImage& mask, const SkinModel& skin, int threshold) {
+Measure measure(const Yuv420Image& img, const GrayImage& mask, const SkinModel& skin,
+                int threshold) {
     Measure m;
     double sy = 0, su = 0, sv = 0;
     int hits = 0;
     for (int y = 0; y < mask.height(); ++y)
         for (int x = 0; x < mask.width(); ++x) {
             if (!mask(x, y)) continue;
-            const uint8_t Y = img.y(std::min(2 * x, img.y.width() - 1), std::min(2 * y, img.y.height() - 1));
+            const uint8_t Y =
+                img.y(std::min(2 * x, img.y.width() - 1), std::min(2 * y, img.y.height() - 1));
             const uint8_t U = img.u(x, y), V = img.v(x, y);
             sy += Y;
             su += U;
@@ -104,7 +107,8 @@ GrayImage cheekMask(const std::string& truthCsv, int chromaW, int chromaH) {
         for (size_t start = 0;;) {
             const size_t comma = line.find(',', start);
             const std::string cell = line.substr(start, comma - start);
-            c.push_back(cell.empty() || !(std::isdigit(static_cast<unsigned char>(cell[0])) || cell[0] == '-')
+            c.push_back(cell.empty() || !(std::isdigit(static_cast<unsigned char>(cell[0])) ||
+                                          cell[0] == '-')
                             ? 0.0
                             : std::stod(cell));
             if (comma == std::string::npos) break;
@@ -118,8 +122,8 @@ GrayImage cheekMask(const std::string& truthCsv, int chromaW, int chromaH) {
     // 33-34 mouth_right, 35-36 mouth_left.
     const double eyeY = 0.5 * (c[16] + c[24]), mouthY = 0.5 * (c[34] + c[36]);
     const double d = 0.1 * (mouthY - eyeY);
-    const std::array<std::array<double, 2>, 4> quad = {{{c[9], c[16] + d}, {c[17], c[24] + d},
-                                                        {c[35], c[36] - d}, {c[33], c[34] - d}}};
+    const std::array<std::array<double, 2>, 4> quad = {
+        {{c[9], c[16] + d}, {c[17], c[24] + d}, {c[35], c[36] - d}, {c[33], c[34] - d}}};
     for (int y = 0; y < chromaH; ++y)
         for (int x = 0; x < chromaW; ++x) {
             const double px = 2 * x + 0.5, py = 2 * y + 0.5;
@@ -127,7 +131,8 @@ GrayImage cheekMask(const std::string& truthCsv, int chromaW, int chromaH) {
             for (size_t i = 0, j = quad.size() - 1; i < quad.size(); j = i++) {
                 const auto& a = quad[i];
                 const auto& b = quad[j];
-                if ((a[1] > py) != (b[1] > py) && px < (b[0] - a[0]) * (py - a[1]) / (b[1] - a[1]) + a[0])
+                if ((a[1] > py) != (b[1] > py) &&
+                    px < (b[0] - a[0]) * (py - a[1]) / (b[1] - a[1]) + a[0])
                     inside = !inside;
             }
             if (inside) mask(x, y) = 255;
@@ -143,7 +148,8 @@ TEST(SkinTones, DarkToPaleFacesAreSkin) {
 
     // The labelled colour photos (einstein.jpg is grey) and their faces' skin masks.
     std::vector<vision::LabelledImage> labelled;
-    for (const char* file : {"faces/training_with_face_landmarks.xml", "faces/breakingbad_half.pts"}) {
+    for (const char* file :
+         {"faces/training_with_face_landmarks.xml", "faces/breakingbad_half.pts"}) {
         auto l = vision::loadLabels(dataPath(file));
         ASSERT_TRUE(l.ok()) << l.error();
         labelled.insert(labelled.end(), l->begin(), l->end());
@@ -157,7 +163,8 @@ TEST(SkinTones, DarkToPaleFacesAreSkin) {
         vision::rgbToYuv420(*rgb, images.back());
         const std::string base = labelled[i].path.substr(labelled[i].path.find_last_of('/') + 1);
         for (size_t k = 0; k < labelled[i].faces.size(); ++k) {
-            Face f{base + "#" + std::to_string(k), static_cast<int>(i), GrayImage(images.back().u.width(), images.back().u.height())};
+            Face f{base + "#" + std::to_string(k), static_cast<int>(i),
+                   GrayImage(images.back().u.width(), images.back().u.height())};
             f.mask.fill(0);
             vision::rasteriseSkin(labelled[i].faces[k], 2.0f, f.mask);
             faces.push_back(std::move(f));
@@ -171,7 +178,8 @@ TEST(SkinTones, DarkToPaleFacesAreSkin) {
             if (i == held) continue;
             GrayImage mask(images[i].u.width(), images[i].u.height());
             mask.fill(0);
-            for (const vision::LabelledFace& f : labelled[i].faces) vision::rasteriseSkin(f, 2.0f, mask);
+            for (const vision::LabelledFace& f : labelled[i].faces)
+                vision::rasteriseSkin(f, 2.0f, mask);
             trainer.addImage(images[i].view(), mask.view());
         }
         auto t = trainer.build();
@@ -189,33 +197,40 @@ TEST(SkinTones, DarkToPaleFacesAreSkin) {
     for (const Face& f : faces) {
         const Yuv420Image& img = images[static_cast<size_t>(f.image)];
         const Measure a = measure(img, f.mask, *shipped, detector.skinThreshold);
-        const Measure b = measure(img, f.mask, leaveOut[static_cast<size_t>(f.image)], detector.skinThreshold);
+        const Measure b =
+            measure(img, f.mask, leaveOut[static_cast<size_t>(f.image)], detector.skinThreshold);
         if (a.pixels >= 20) rows.push_back({f.name, a, b, false});
     }
     for (const char* clip : {"salley", "savage"}) {
         std::string error;
-        const auto frames = readClip(
-            "file:" + dataPath(std::string("independent_clips/") + clip + ".mp4") + "?pace=consumer", error, 1);
+        const auto frames =
+            readClip("file:" + dataPath(std::string("independent_clips/") + clip + ".mp4") +
+                         "?pace=consumer",
+                     error, 1);
         ASSERT_EQ(error, "") << clip;
         ASSERT_EQ(frames.size(), 1u) << clip;
         const Yuv420Image& img = frames[0];
-        const GrayImage mask = cheekMask(dataPath(std::string("independent_clips/") + clip + "_truth.csv"),
-                                         img.u.width(), img.u.height());
+        const GrayImage mask =
+            cheekMask(dataPath(std::string("independent_clips/") + clip + "_truth.csv"),
+                      img.u.width(), img.u.height());
         const Measure a = measure(img, mask, *shipped, detector.skinThreshold);
         ASSERT_GE(a.pixels, 200) << clip;
         rows.push_back({std::string(clip) + " (clip, frame 0)", a, a, true});
     }
-    std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.shipped.ita < b.shipped.ita; });
-    std::printf("%-32s %6s %6s %-13s %6s %9s %9s\n", "face", "pixels", "ITA", "tone", "L*", "shipped", "held out");
+    std::sort(rows.begin(), rows.end(),
+              [](const Row& a, const Row& b) { return a.shipped.ita < b.shipped.ita; });
+    std::printf("%-32s %6s %6s %-13s %6s %9s %9s\n", "face", "pixels", "ITA", "tone", "L*",
+                "shipped", "held out");
     double worstShipped = 1, worstHeldOut = 1;
     for (const Row& r : rows) {
-        std::printf("%-32s %6d %6.1f %-13s %6.1f %9.2f %9s\n", r.name.c_str(), r.shipped.pixels, r.shipped.ita,
-                    toneName(r.shipped.ita), r.shipped.lightness, r.shipped.recall,
+        std::printf("%-32s %6d %6.1f %-13s %6.1f %9.2f %9s\n", r.name.c_str(), r.shipped.pixels,
+                    r.shipped.ita, toneName(r.shipped.ita), r.shipped.lightness, r.shipped.recall,
                     r.clip ? "(unseen)" : std::to_string(r.heldOut.recall).substr(0, 4).c_str());
         worstShipped = std::min(worstShipped, r.shipped.recall);
         if (!r.clip) worstHeldOut = std::min(worstHeldOut, r.heldOut.recall);
     }
-    std::printf("worst share: shipped table %.2f, leave-one-image-out %.2f\n", worstShipped, worstHeldOut);
+    std::printf("worst share: shipped table %.2f, leave-one-image-out %.2f\n", worstShipped,
+                worstHeldOut);
     ASSERT_GE(rows.size(), 15u);
     // The faces reach from dark (ITA -55) to very light (+68).
     EXPECT_LT(rows.front().shipped.ita, -30);

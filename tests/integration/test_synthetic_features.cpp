@@ -32,7 +32,9 @@ namespace am::test {
 namespace {
 
 constexpr size_t kF = static_cast<size_t>(kFeatureCount);
-size_t idx(Feature f) { return static_cast<size_t>(f); }
+size_t idx(Feature f) {
+    return static_cast<size_t>(f);
+}
 
 // The synthetic head's feature points (head frame, mm) for each frame of a scenario.
 struct ExpressionTruth {
@@ -49,17 +51,21 @@ ExpressionTruth expressionTruth(const std::string& name, size_t frames) {
     auto photo = loadRgb(sc->texture);
     auto pts = render::loadPts(sc->landmarks);
     if (!photo || !pts) return t.error = "photo or landmarks", t;
-    auto head = render::SyntheticHead::build(std::string(AM_SOURCE_DIR) + "/assets/avatar", *photo, *pts);
+    auto head =
+        render::SyntheticHead::build(std::string(AM_SOURCE_DIR) + "/assets/avatar", *photo, *pts);
     if (!head) return t.error = head.error(), t;
     const auto neutral = head->featurePoints({});
-    t.eyeDistMm = (neutral[idx(Feature::LEyeOuter)] - neutral[idx(Feature::REyeOuter)]).head<2>().norm();
+    t.eyeDistMm =
+        (neutral[idx(Feature::LEyeOuter)] - neutral[idx(Feature::REyeOuter)]).head<2>().norm();
     render::HeadExpression open;
     open.mouthOpen = 1;
-    t.mouthOpenDv = head->featurePoints(open)[idx(Feature::LipBottom)] - neutral[idx(Feature::LipBottom)];
+    t.mouthOpenDv =
+        head->featurePoints(open)[idx(Feature::LipBottom)] - neutral[idx(Feature::LipBottom)];
     for (size_t n = 0; n < frames; ++n) {
         const hal::ScenarioState st = sc->at(static_cast<double>(n) / sc->fps);
-        const render::HeadExpression e{static_cast<float>(st.mouthOpen), static_cast<float>(st.smile),
-                                       static_cast<float>(st.browsUp), static_cast<float>(st.eyesClosed)};
+        const render::HeadExpression e{static_cast<float>(st.mouthOpen),
+                                       static_cast<float>(st.smile), static_cast<float>(st.browsUp),
+                                       static_cast<float>(st.eyesClosed)};
         const auto p = head->featurePoints(e);
         std::array<Vec3, kF> d;
         for (size_t k = 0; k < kF; ++k) d[k] = p[k] - neutral[k];
@@ -90,7 +96,7 @@ vision::FeatureTrackerParams exploreParams() {
 
 struct FeatureRun {
     std::string error;
-    std::vector<size_t> frame;                             // frame index of each tracked row
+    std::vector<size_t> frame;                              // frame index of each tracked row
     std::vector<std::array<vision::FeaturePoint, kF>> out;  // the tracker's output per row
     std::vector<std::array<vision::FeatureStatus, kF>> status;
     double eyeDistMm = 0;  // the tracker's outer-eye distance, its own mm
@@ -129,7 +135,8 @@ FeatureRun trackScenario(const SyntheticRun& run, double noiseGrey = 0,
         std::array<vision::FeaturePoint, kF> out{};
         if (!head.initialised()) {
             if (i > 0) return r.error = "lost at frame " + std::to_string(i), r;
-            if (auto s = head.init(pyr[cur], faceBox(run.truth[i])); !s) return r.error = s.error(), r;
+            if (auto s = head.init(pyr[cur], faceBox(run.truth[i])); !s)
+                return r.error = s.error(), r;
             std::array<Eigen::Vector2f, kF> pts;
             for (size_t k = 0; k < kF; ++k) pts[k] = run.truth[i].points[k].cast<float>();
             if (auto s = features.init(pyr[cur], head, pts); !s) return r.error = s.error(), r;
@@ -162,9 +169,9 @@ double percentile(std::vector<double> v, double q) {
     return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
 }
 
-bool trace() { return std::getenv("AM_FEATURE_TRACE") != nullptr; }
-
-
+bool trace() {
+    return std::getenv("AM_FEATURE_TRACE") != nullptr;
+}
 
 // The leak of a scenario with a neutral face: every dv is head motion (or light) read as
 // expression. Returns mean and 95th percentile of |dv| over all points and frames, as
@@ -176,7 +183,8 @@ struct Leak {
 
 Leak measureLeak(const std::string& name) {
     Leak result;
-    const SyntheticRun run = runSyntheticCamera(std::getenv("AM_SCEN") ? std::getenv("AM_SCEN") : name);
+    const SyntheticRun run =
+        runSyntheticCamera(std::getenv("AM_SCEN") ? std::getenv("AM_SCEN") : name);
     if (!run.error.empty()) return result.error = run.error, result;
     const ExpressionTruth truth = expressionTruth("expressions", 1);
     if (!truth.error.empty()) return result.error = truth.error, result;
@@ -199,22 +207,27 @@ Leak measureLeak(const std::string& name) {
         if (trace()) {
             size_t worst = 0;
             for (size_t k = 0; k < kF; ++k)
-                if (estimatedDv(r, truth, row, k).norm() > estimatedDv(r, truth, row, worst).norm()) worst = k;
-            std::printf("%s frame %zu max leak %.2f mm (%s, status %d)\n", name.c_str(), r.frame[row], m,
-                        std::string(kFeatureNames[worst]).c_str(), static_cast<int>(r.status[row][worst]));
+                if (estimatedDv(r, truth, row, k).norm() > estimatedDv(r, truth, row, worst).norm())
+                    worst = k;
+            std::printf("%s frame %zu max leak %.2f mm (%s, status %d)\n", name.c_str(),
+                        r.frame[row], m, std::string(kFeatureNames[worst]).c_str(),
+                        static_cast<int>(r.status[row][worst]));
         }
         if (trace() && (r.frame[row] == 39 || r.frame[row] == 91))
             for (size_t k = 0; k < kF; ++k)
-                std::printf("   %-13s dv %+.2f %+.2f  status %d\n", std::string(kFeatureNames[k]).c_str(),
+                std::printf("   %-13s dv %+.2f %+.2f  status %d\n",
+                            std::string(kFeatureNames[k]).c_str(),
                             estimatedDv(r, truth, row, k).x(), estimatedDv(r, truth, row, k).y(),
                             static_cast<int>(r.status[row][k]));
     }
     double mean = 0;
     for (double d : leak) mean += d / static_cast<double>(leak.size());
-    std::printf("%s: full mouth opening %.1f mm; leaked dv mean %.2f mm (%.1f %%), 95th pct "
-                "%.2f (%.1f %%), worst frame's worst point %.2f (%.1f %%)\n",
-                name.c_str(), mouth, mean, 100 * mean / mouth, percentile(leak, 0.95), 100 * percentile(leak, 0.95) / mouth,
-                percentile(frameMax, 1.0), 100 * percentile(frameMax, 1.0) / mouth);
+    std::printf(
+        "%s: full mouth opening %.1f mm; leaked dv mean %.2f mm (%.1f %%), 95th pct "
+        "%.2f (%.1f %%), worst frame's worst point %.2f (%.1f %%)\n",
+        name.c_str(), mouth, mean, 100 * mean / mouth, percentile(leak, 0.95),
+        100 * percentile(leak, 0.95) / mouth, percentile(frameMax, 1.0),
+        100 * percentile(frameMax, 1.0) / mouth);
     for (size_t k = 0; k < kF; ++k)
         std::printf("  %-13s worst %.2f mm\n", std::string(kFeatureNames[k]).c_str(), pointMax[k]);
     result.mean = mean / mouth;
@@ -270,18 +283,22 @@ TEST(SyntheticFeatures, ExpressionsComeThrough) {
         for (size_t k = 0; k < kF; ++k)
             err[k] += (estimatedDv(r, truth, row, k) - truth.dv[f][k].head<2>()).norm();
         if (trace())
-            std::printf("expr frame %zu lip_bottom y est %.2f truth %.2f | r_eye_top y %.2f %.2f | "
-                        "mouth_right x %.2f %.2f | r_brow_inner y %.2f %.2f\n",
-                        f, estimatedDv(r, truth, row, idx(Feature::LipBottom)).y(),
-                        truth.dv[f][idx(Feature::LipBottom)].y(), estimatedDv(r, truth, row, idx(Feature::REyeTop)).y(),
-                        truth.dv[f][idx(Feature::REyeTop)].y(), estimatedDv(r, truth, row, idx(Feature::MouthRight)).x(),
-                        truth.dv[f][idx(Feature::MouthRight)].x(), estimatedDv(r, truth, row, idx(Feature::RBrowInner)).y(),
-                        truth.dv[f][idx(Feature::RBrowInner)].y());
+            std::printf(
+                "expr frame %zu lip_bottom y est %.2f truth %.2f | r_eye_top y %.2f %.2f | "
+                "mouth_right x %.2f %.2f | r_brow_inner y %.2f %.2f\n",
+                f, estimatedDv(r, truth, row, idx(Feature::LipBottom)).y(),
+                truth.dv[f][idx(Feature::LipBottom)].y(),
+                estimatedDv(r, truth, row, idx(Feature::REyeTop)).y(),
+                truth.dv[f][idx(Feature::REyeTop)].y(),
+                estimatedDv(r, truth, row, idx(Feature::MouthRight)).x(),
+                truth.dv[f][idx(Feature::MouthRight)].x(),
+                estimatedDv(r, truth, row, idx(Feature::RBrowInner)).y(),
+                truth.dv[f][idx(Feature::RBrowInner)].y());
         if (trace()) {
             const auto& o = r.out[row][idx(Feature::LipBottom)];
             const auto& t = run.truth[f].points[idx(Feature::LipBottom)];
-            std::printf("   lip_bottom px est %.2f %.2f truth %.2f %.2f status %d\n", o.x, o.y, t.x(), t.y(),
-                        static_cast<int>(r.status[row][idx(Feature::LipBottom)]));
+            std::printf("   lip_bottom px est %.2f %.2f truth %.2f %.2f status %d\n", o.x, o.y,
+                        t.x(), t.y(), static_cast<int>(r.status[row][idx(Feature::LipBottom)]));
         }
     }
     double all = 0;
@@ -291,7 +308,8 @@ TEST(SyntheticFeatures, ExpressionsComeThrough) {
         all += err[k] / kF;
         std::printf("  %-13s %.2f\n", std::string(kFeatureNames[k]).c_str(), err[k]);
     }
-    std::printf("  all           %.2f (full mouth opening %.1f mm)\n", all, truth.mouthOpenDv.head<2>().norm());
+    std::printf("  all           %.2f (full mouth opening %.1f mm)\n", all,
+                truth.mouthOpenDv.head<2>().norm());
 
     // The peaks, head still: each expression's main point at its full amount (the frame
     // where the truth is largest), recovered to a share of its size.
@@ -319,8 +337,8 @@ TEST(SyntheticFeatures, ExpressionsComeThrough) {
             if (std::abs(v) > std::abs(truthPeak)) truthPeak = v, best = row;
         }
         const double est = estimatedDv(r, truth, best, idx(p.f))[p.axis];
-        std::printf("  peak %-26s truth %+.2f mm, estimated %+.2f mm (frame %zu)\n", p.what, truthPeak, est,
-                    r.frame[best]);
+        std::printf("  peak %-26s truth %+.2f mm, estimated %+.2f mm (frame %zu)\n", p.what,
+                    truthPeak, est, r.frame[best]);
         EXPECT_GT(std::abs(truthPeak), 1.0) << p.what;
         // The right direction and most of the size (measured shares: mouth 0.74, smile 0.74,
         // brows 0.68, eyes 0.48 and 0.79): LK follows the texture around a point, which a
@@ -350,7 +368,8 @@ TEST(SyntheticFeatures, StillNoisyFaceDoesNotJitter) {
     for (size_t k = 0; k < kF; ++k) {
         Eigen::Vector2d mean = Eigen::Vector2d::Zero();
         for (size_t row = skip; row < r.out.size(); ++row)
-            mean += Eigen::Vector2d(r.out[row][k].x, r.out[row][k].y) / static_cast<double>(r.out.size() - skip);
+            mean += Eigen::Vector2d(r.out[row][k].x, r.out[row][k].y) /
+                    static_cast<double>(r.out.size() - skip);
         for (size_t row = skip; row < r.out.size(); ++row) {
             sum += (Eigen::Vector2d(r.out[row][k].x, r.out[row][k].y) - mean).squaredNorm();
             ++n;
@@ -361,11 +380,15 @@ TEST(SyntheticFeatures, StillNoisyFaceDoesNotJitter) {
     // The truth is still: the mean error tells drift apart from jitter.
     double bias = 0;
     for (size_t k = 0; k < kF; ++k)
-        bias += (Eigen::Vector2d(r.out.back()[k].x, r.out.back()[k].y) - run.truth[r.frame.back()].points[k]).norm() /
+        bias += (Eigen::Vector2d(r.out.back()[k].x, r.out.back()[k].y) -
+                 run.truth[r.frame.back()].points[k])
+                    .norm() /
                 kF;
-    std::printf("still + noise sigma 6: jitter %.3f px RMS over %zu point-frames; last frame %.2f px from the "
-                "truth (mean over points)\n",
-                rms, n, bias);
+    std::printf(
+        "still + noise sigma 6: jitter %.3f px RMS over %zu point-frames; last frame %.2f px from "
+        "the "
+        "truth (mean over points)\n",
+        rms, n, bias);
     EXPECT_LT(rms, 0.5);   // issue 6's target; measured 0.12 px
     EXPECT_LT(bias, 1.0);  // measured 0.22 px
 }

@@ -37,7 +37,9 @@ struct Figures {
     double mean() const { return (mae[0] + mae[1] + mae[2]) / 3; }
 };
 
-double wrap(double a) { return a > 180 ? a - 360 : a < -180 ? a + 360 : a; }
+double wrap(double a) {
+    return a > 180 ? a - 360 : a < -180 ? a + 360 : a;
+}
 
 // boxScale: the starting box scaled about its centre (a detector's box is a few per cent off).
 Figures runScenario(const std::string& name, double boxScale = 1.0) {
@@ -100,7 +102,8 @@ Figures runScenario(const std::string& name, double boxScale = 1.0) {
     }
     if (errors.empty()) return fig.error = "nothing tracked", fig;
     for (const auto& e : errors)
-        for (int a = 0; a < 3; ++a) fig.mae[a] += e[static_cast<size_t>(a)] / static_cast<double>(errors.size());
+        for (int a = 0; a < 3; ++a)
+            fig.mae[a] += e[static_cast<size_t>(a)] / static_cast<double>(errors.size());
     for (size_t i = 0; i < errors.size(); ++i) {
         const size_t k = std::min<size_t>(9, i * 10 / errors.size());
         const size_t begin = k * errors.size() / 10, end = (k + 1) * errors.size() / 10;
@@ -109,10 +112,11 @@ Figures runScenario(const std::string& name, double boxScale = 1.0) {
     }
     fig.firstTenth = fig.tenths.front();
     fig.lastTenth = fig.tenths.back();
-    std::printf("%s (box x%.2f): %d frames, %d in view, %d tracked, %d lost, %d starts; MAE yaw %.2f pitch "
-                "%.2f roll %.2f deg (mean %.2f); first/last tenth %.2f/%.2f deg\n",
-                name.c_str(), boxScale, fig.frames, fig.inView, fig.tracked, fig.lost, fig.inits, fig.mae[0],
-                fig.mae[1], fig.mae[2], fig.mean(), fig.firstTenth, fig.lastTenth);
+    std::printf(
+        "%s (box x%.2f): %d frames, %d in view, %d tracked, %d lost, %d starts; MAE yaw %.2f pitch "
+        "%.2f roll %.2f deg (mean %.2f); first/last tenth %.2f/%.2f deg\n",
+        name.c_str(), boxScale, fig.frames, fig.inView, fig.tracked, fig.lost, fig.inits,
+        fig.mae[0], fig.mae[1], fig.mae[2], fig.mean(), fig.firstTenth, fig.lastTenth);
     return fig;
 }
 

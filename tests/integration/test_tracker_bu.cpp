@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "clip_frames.h"
-#include "test_data.h"
 #include "landmark_pose.h"
+#include "test_data.h"
 #include "vision/landmarks.h"
 #include "vision/skin.h"
 #include "vision/tracker.h"
@@ -46,7 +46,8 @@ struct Row {
 
 // Runs a fresh tracker over the clip, covering frames [from, to) where the face was last
 // seen when `from < to`.
-std::vector<Row> track(std::vector<vision::Yuv420Image> frames, size_t from, size_t to, std::string& error) {
+std::vector<Row> track(std::vector<vision::Yuv420Image> frames, size_t from, size_t to,
+                       std::string& error) {
     std::vector<Row> rows;
     vision::TrackerParams params;
     params.focalPx = 320;  // about 53 deg across 320 px, a webcam's
@@ -79,7 +80,9 @@ TEST(TrackerOnTheBuClip, CoveredFaceIsLostAndFoundAgain) {
     const std::vector<Row> plain = track(frames, 0, 0, error);
     ASSERT_EQ(error, "");
 
-    const auto centre = [](const vision::Box& b) { return Eigen::Vector2d(b.x + b.w / 2.0, b.y + b.h / 2.0); };
+    const auto centre = [](const vision::Box& b) {
+        return Eigen::Vector2d(b.x + b.w / 2.0, b.y + b.h / 2.0);
+    };
     const auto inside = [](const Eigen::Vector2d& p, const vision::Box& b) {
         return p.x() >= b.x && p.x() < b.x + b.w && p.y() >= b.y && p.y() < b.y + b.h;
     };
@@ -96,7 +99,8 @@ TEST(TrackerOnTheBuClip, CoveredFaceIsLostAndFoundAgain) {
             // patch followed. Near the second's end the visitor has moved half out from
             // under it (his face 58 % covered at frame 118), and the detector may find the
             // half in view: that is not the patch.
-            if (tracked && i >= kFrom + 3) ++(inside(centre(covered[i].face), patch) ? trackedWhileCovered : besidePatch);
+            if (tracked && i >= kFrom + 3)
+                ++(inside(centre(covered[i].face), patch) ? trackedWhileCovered : besidePatch);
             if (covered[i].state == vision::TrackState::Lost) {
                 ++lost;
                 reason = covered[i].lostReason;
@@ -107,12 +111,15 @@ TEST(TrackerOnTheBuClip, CoveredFaceIsLostAndFoundAgain) {
     }
     // Found again where the uncovered run has the face: box centres 10 frames later.
     const size_t k = kTo + static_cast<size_t>(std::max(refound, 0)) + 10;
-    const double offset = (centre(covered[k].face) - centre(plain[k].face)).norm() / plain[k].face.w;
-    std::printf("covered frames %zu-%zu: tracked before %d/%zu, LOST %d time(s) (\"%s\"), tracked on the "
-                "patch %d, beside it %d, found again %d frames after; 10 frames later its box centre is %.2f face widths "
-                "from the uncovered run's\n",
-                kFrom, kTo - 1, trackedBefore, kFrom, lost, reason.c_str(), trackedWhileCovered, besidePatch,
-                refound, offset);
+    const double offset =
+        (centre(covered[k].face) - centre(plain[k].face)).norm() / plain[k].face.w;
+    std::printf(
+        "covered frames %zu-%zu: tracked before %d/%zu, LOST %d time(s) (\"%s\"), tracked on the "
+        "patch %d, beside it %d, found again %d frames after; 10 frames later its box centre is "
+        "%.2f face widths "
+        "from the uncovered run's\n",
+        kFrom, kTo - 1, trackedBefore, kFrom, lost, reason.c_str(), trackedWhileCovered,
+        besidePatch, refound, offset);
     EXPECT_GE(trackedBefore, static_cast<int>(kFrom) - 1);
     EXPECT_GE(lost, 1);
     EXPECT_FALSE(reason.empty());
@@ -140,7 +147,8 @@ TEST(TrackerOnTheBuClip, PoseAgreesWithTheLandmarkPose) {
     params.focalPx = kFocalPx;
     auto tracker = vision::Tracker::create(std::string(AM_SOURCE_DIR) + "/assets", params);
     ASSERT_TRUE(tracker.ok()) << tracker.error();
-    auto landmarks = vision::LandmarkDetector::load(std::string(AM_SOURCE_DIR) + "/assets/landmarks.bin");
+    auto landmarks =
+        vision::LandmarkDetector::load(std::string(AM_SOURCE_DIR) + "/assets/landmarks.bin");
     ASSERT_TRUE(landmarks.ok()) << landmarks.error();
     vision::Shape68 shape{};
     bool haveShape = false;
@@ -157,8 +165,8 @@ TEST(TrackerOnTheBuClip, PoseAgreesWithTheLandmarkPose) {
         const vision::Box box = haveShape ? vision::shapeBox(shape) : r.face;
         haveShape = static_cast<bool>((*landmarks).fit(grey, box, shape));
         vision::LandmarkPose lp;
-        if (!haveShape ||
-            !vision::poseFromLandmarks(shape, kFocalPx, (grey.width() - 1) * 0.5, (grey.height() - 1) * 0.5, lp))
+        if (!haveShape || !vision::poseFromLandmarks(shape, kFocalPx, (grey.width() - 1) * 0.5,
+                                                     (grey.height() - 1) * 0.5, lp))
             continue;
         const EulerDeg model = r.pose.euler(), marks = lp.pose.euler();
         if (!haveFirst) {
@@ -177,9 +185,11 @@ TEST(TrackerOnTheBuClip, PoseAgreesWithTheLandmarkPose) {
     }
     ASSERT_GT(n, 0);
     const double yaw = sum[0] / n, pitch = sum[1] / n, roll = sum[2] / n;
-    std::printf("BU clip, tracker against the landmark pose over %d frames: yaw %.2f pitch %.2f roll %.2f deg MAE; "
-                "first turn's peak: tracker %+.1f, landmarks %+.1f deg\n",
-                n, yaw, pitch, roll, peakModel, peakMarks);
+    std::printf(
+        "BU clip, tracker against the landmark pose over %d frames: yaw %.2f pitch %.2f roll %.2f "
+        "deg MAE; "
+        "first turn's peak: tracker %+.1f, landmarks %+.1f deg\n",
+        n, yaw, pitch, roll, peakModel, peakMarks);
     EXPECT_GE(n, 190);
     EXPECT_GT(peakModel, 10);  // both see the turn
     EXPECT_GT(peakMarks, 10);

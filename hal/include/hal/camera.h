@@ -15,15 +15,15 @@
 namespace am::hal {
 
 struct CameraConfig {
-    int width = 640;        // requested size; a clip has its own
+    int width = 640;  // requested size; a clip has its own
     int height = 480;
-    int fps = 30;           // requested rate; a clip is paced at its own unless told otherwise
-    int bufferCount = 6;    // frames in flight: 2 per ring, 1 per stage, 1 being filled
-    std::string truthCsv;   // synthetic camera only: write the exact truth here (--truth-csv)
+    int fps = 30;          // requested rate; a clip is paced at its own unless told otherwise
+    int bufferCount = 6;   // frames in flight: 2 per ring, 1 per stage, 1 being filled
+    std::string truthCsv;  // synthetic camera only: write the exact truth here (--truth-csv)
 };
 
 struct CameraInfo {
-    std::string name;   // what the log says: device path, camera id, clip path
+    std::string name;  // what the log says: device path, camera id, clip path
     int width = 0;
     int height = 0;
     double fps = 0;

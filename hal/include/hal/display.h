@@ -10,11 +10,11 @@
 namespace am::hal {
 
 struct DisplayConfig {
-    int width = 640;          // headless render size; KMS takes the mode's size
+    int width = 640;  // headless render size; KMS takes the mode's size
     int height = 480;
-    int fps = 30;             // headless: the frame rate written into out.y4m
-    int snapshotEvery = 30;   // headless: a PNG every N frames (0: none)
-    int samples = 4;          // multisampling where the platform offers it (0: off)
+    int fps = 30;            // headless: the frame rate written into out.y4m
+    int snapshotEvery = 30;  // headless: a PNG every N frames (0: none)
+    int samples = 4;         // multisampling where the platform offers it (0: off)
 };
 
 class Display {

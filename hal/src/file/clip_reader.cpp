@@ -246,14 +246,14 @@ private:
             av_frame_unref(decoded_);
             return fault("frame size changed mid-stream");
         }
-        sws_ = sws_getCachedContext(sws_, decoded_->width, decoded_->height,
-                                    static_cast<AVPixelFormat>(decoded_->format), info_.width,
-                                    info_.height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr,
-                                    nullptr, nullptr);
+        sws_ = sws_getCachedContext(
+            sws_, decoded_->width, decoded_->height, static_cast<AVPixelFormat>(decoded_->format),
+            info_.width, info_.height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
         if (!sws_) {
             av_frame_unref(decoded_);
-            return fault("no conversion from pixel format " +
-                         std::string(av_get_pix_fmt_name(static_cast<AVPixelFormat>(decoded_->format))));
+            return fault(
+                "no conversion from pixel format " +
+                std::string(av_get_pix_fmt_name(static_cast<AVPixelFormat>(decoded_->format))));
         }
         uint8_t* dst[4] = {frame.planes[0].data, frame.planes[1].data, frame.planes[2].data,
                            nullptr};
@@ -368,8 +368,10 @@ Result<Y4mHeader> parseY4mHeader(std::string_view line) {
         if (token.empty()) continue;
         const char tag = token.front();
         const std::string_view value = token.substr(1);
-        if (tag == 'W' && !parseInt(value, h.width)) return fail("bad width '" + std::string(token) + "'");
-        if (tag == 'H' && !parseInt(value, h.height)) return fail("bad height '" + std::string(token) + "'");
+        if (tag == 'W' && !parseInt(value, h.width))
+            return fail("bad width '" + std::string(token) + "'");
+        if (tag == 'H' && !parseInt(value, h.height))
+            return fail("bad height '" + std::string(token) + "'");
         if (tag == 'F') {
             const size_t colon = value.find(':');
             if (colon == std::string_view::npos || !parseInt(value.substr(0, colon), h.fpsNum) ||

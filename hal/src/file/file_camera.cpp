@@ -24,8 +24,13 @@ class FileCamera final : public Camera {
 public:
     FileCamera(std::string uriText, std::string path, const CameraConfig& config, bool consumerPace,
                bool loop, double fpsOverride, int skip, SimFaults faults)
-        : uri_(std::move(uriText)), path_(std::move(path)), config_(config), loop_(loop),
-          fpsOverride_(fpsOverride), skip_(skip), timeline_(uri_, consumerPace, faults) {}
+        : uri_(std::move(uriText)),
+          path_(std::move(path)),
+          config_(config),
+          loop_(loop),
+          fpsOverride_(fpsOverride),
+          skip_(skip),
+          timeline_(uri_, consumerPace, faults) {}
 
     ~FileCamera() override { stop(); }
 
@@ -101,9 +106,11 @@ private:
     }
 
     double fps() const {
-        const double clip = fpsOverride_ > 0 ? fpsOverride_
-                            : reader_ && reader_->info().fps > 0 ? reader_->info().fps
-                                                                 : 30.0;
+        double clip = 30.0;
+        if (fpsOverride_ > 0)
+            clip = fpsOverride_;
+        else if (reader_ && reader_->info().fps > 0)
+            clip = reader_->info().fps;
         return clip / (skip_ + 1);
     }
 
@@ -124,9 +131,9 @@ private:
 
 Result<std::unique_ptr<Camera>> openFileCamera(const Uri& uri, const CameraConfig& config) {
     if (uri.path.empty()) return fail("camera '" + uri.text + "': missing path (file:PATH)");
-    if (auto s = uri.onlyParams({"pace", "loop", "fps", "skip", "stall_at", "stall_ms",
-                                 "disconnect_at", "reconnect_ms", "corrupt_at", "corrupt_count",
-                                 "faults_every"});
+    if (auto s =
+            uri.onlyParams({"pace", "loop", "fps", "skip", "stall_at", "stall_ms", "disconnect_at",
+                            "reconnect_ms", "corrupt_at", "corrupt_count", "faults_every"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, false);

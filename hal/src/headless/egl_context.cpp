@@ -10,14 +10,22 @@ namespace {
 
 std::string eglErrorName(EGLint code) {
     switch (code) {
-        case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-        case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-        case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-        case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
-        case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-        case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-        case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
-        default: return "EGL error 0x" + std::to_string(code);
+        case EGL_NOT_INITIALIZED:
+            return "EGL_NOT_INITIALIZED";
+        case EGL_BAD_ALLOC:
+            return "EGL_BAD_ALLOC";
+        case EGL_BAD_CONFIG:
+            return "EGL_BAD_CONFIG";
+        case EGL_BAD_CONTEXT:
+            return "EGL_BAD_CONTEXT";
+        case EGL_BAD_DISPLAY:
+            return "EGL_BAD_DISPLAY";
+        case EGL_BAD_MATCH:
+            return "EGL_BAD_MATCH";
+        case EGL_BAD_PARAMETER:
+            return "EGL_BAD_PARAMETER";
+        default:
+            return "EGL error 0x" + std::to_string(code);
     }
 }
 
@@ -34,8 +42,9 @@ bool hasExtension(const char* list, const char* name) {
 Status SurfacelessEgl::create() {
     const char* clientExts = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (!hasExtension(clientExts, "EGL_MESA_platform_surfaceless"))
-        return fail("display headless: EGL has no surfaceless platform "
-                    "(EGL_MESA_platform_surfaceless; install libegl-mesa0)");
+        return fail(
+            "display headless: EGL has no surfaceless platform "
+            "(EGL_MESA_platform_surfaceless; install libegl-mesa0)");
     auto getPlatformDisplay = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
         eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (!getPlatformDisplay) return fail("display headless: eglGetPlatformDisplayEXT is missing");

@@ -57,14 +57,15 @@ public:
             return fail("display " + uri_ + ": cannot write " + videoPath + ": " +
                         errnoText(errno));
         if (!startedOnce_)
-            std::fprintf(video_.get(), "YUV4MPEG2 W%d H%d F%d:1 Ip A1:1 C420jpeg\n",
-                         config_.width, config_.height, config_.fps);
+            std::fprintf(video_.get(), "YUV4MPEG2 W%d H%d F%d:1 Ip A1:1 C420jpeg\n", config_.width,
+                         config_.height, config_.fps);
         startedOnce_ = true;
 
         if (auto s = egl_.create(); !s) return s;
         if (auto s = createFramebuffers(); !s) return s;
 
-        const size_t w = static_cast<size_t>(config_.width), h = static_cast<size_t>(config_.height);
+        const size_t w = static_cast<size_t>(config_.width),
+                     h = static_cast<size_t>(config_.height);
         rgba_.resize(w * h * 4);
         yuv_.resize(w * h + 2 * ((w + 1) / 2) * ((h + 1) / 2));
         snapshot_.width = config_.width;
@@ -112,7 +113,8 @@ public:
         glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba_.data());
         glBindFramebuffer(GL_FRAMEBUFFER, drawFbo_);
         if (const GLenum err = glGetError(); err != GL_NO_ERROR)
-            return fail("display " + uri_ + ": GL error 0x" + std::to_string(err) + " in read-back");
+            return fail("display " + uri_ + ": GL error 0x" + std::to_string(err) +
+                        " in read-back");
 
         // GL's rows run bottom-up: a negative height flips while converting. libyuv's
         // "ABGR" is R, G, B, A in memory, which is what glReadPixels(GL_RGBA) gives.
@@ -125,8 +127,8 @@ public:
         if (std::fputs("FRAME\n", video_.get()) < 0 ||
             std::fwrite(yuv_.data(), 1, yuv_.size(), video_.get()) != yuv_.size() ||
             std::fflush(video_.get()) != 0)
-            return fail("display " + uri_ + ": cannot write " + dir_ + "/out.y4m: " +
-                        errnoText(errno));
+            return fail("display " + uri_ + ": cannot write " + dir_ +
+                        "/out.y4m: " + errnoText(errno));
 
         if (config_.snapshotEvery > 0 && frames_ % config_.snapshotEvery == 0) {
             // libyuv's ARGB is B, G, R, A in memory and RGB24 is B, G, R: so this drops the
@@ -135,7 +137,8 @@ public:
             flipRows(snapshot_);
             char name[32];
             std::snprintf(name, sizeof name, "/frame_%06ld.png", frames_);
-            if (auto s = savePng(dir_ + name, snapshot_); !s) return fail("display " + uri_ + ": " + s.error());
+            if (auto s = savePng(dir_ + name, snapshot_); !s)
+                return fail("display " + uri_ + ": " + s.error());
         }
         ++frames_;
         return {};
@@ -155,7 +158,8 @@ private:
         glBindRenderbuffer(GL_RENDERBUFFER, drawRb_[1]);
         glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH24_STENCIL8, w, h);
         glBindFramebuffer(GL_FRAMEBUFFER, drawFbo_);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, drawRb_[0]);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                  drawRb_[0]);
         glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
                                   drawRb_[1]);
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)

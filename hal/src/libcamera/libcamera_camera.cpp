@@ -251,8 +251,7 @@ Status LibcameraCamera::configure() {
         sc.bufferCount = static_cast<unsigned>(std::max(2, config_.bufferCount));
         const auto status = cameraConfig_->validate();
         got = sc.pixelFormat.toString();
-        if (status != lc::CameraConfiguration::Invalid &&
-            sc.pixelFormat == f) {
+        if (status != lc::CameraConfiguration::Invalid && sc.pixelFormat == f) {
             ok = true;
             break;
         }
@@ -262,7 +261,7 @@ Status LibcameraCamera::configure() {
                        got + ")");
     const PixelFormat format = sc.pixelFormat == lc::formats::YUV420 ? PixelFormat::I420
                                : sc.pixelFormat == lc::formats::NV12 ? PixelFormat::NV12
-                                                                      : PixelFormat::RGB24;
+                                                                     : PixelFormat::RGB24;
 
     if (const int rc = camera_->configure(cameraConfig_.get()); rc < 0)
         return failure("cannot configure camera '" + id + "': " + errnoText(-rc));

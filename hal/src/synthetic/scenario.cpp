@@ -36,8 +36,8 @@ Status readNumber(const toml::node& node, const std::string& source, std::string
                   double min, double max, double& out) {
     const std::string at = where(source, node) + ": key '" + std::string(key) + "'";
     if (!node.is_number()) return fail(at + ": expected a number");
-    const double v = node.is_integer() ? static_cast<double>(*node.value<int64_t>())
-                                       : *node.value<double>();
+    const double v =
+        node.is_integer() ? static_cast<double>(*node.value<int64_t>()) : *node.value<double>();
     if (!std::isfinite(v) || v < min || v > max)
         return fail(at + " = " + number(v) + " is out of range [" + number(min) + ", " +
                     number(max) + "]");
@@ -109,17 +109,21 @@ Result<Scenario> parseScenario(const std::string& text, const std::string& sourc
         };
         Status s;
         double v = 0;
-        if (key == "texture") s = str(sc.texture), seen[0] = true, sc.textureAt = where(source, node);
+        if (key == "texture")
+            s = str(sc.texture), seen[0] = true, sc.textureAt = where(source, node);
         else if (key == "landmarks")
             s = str(sc.landmarks), seen[1] = true, sc.landmarksAt = where(source, node);
         else if (key == "width" || key == "height") {
             if (!node.is_integer()) return fail(at + ": expected an integer");
             s = readNumber(node, source, key, 16, 4096, v);
-            if (s && static_cast<long>(v) % 2 != 0) return fail(at + " = " + number(v) + " must be even (I420)");
+            if (s && static_cast<long>(v) % 2 != 0)
+                return fail(at + " = " + number(v) + " must be even (I420)");
             (key == "width" ? sc.width : sc.height) = static_cast<int>(v);
             seen[key == "width" ? 2 : 3] = true;
-        } else if (key == "fps") s = readNumber(node, source, key, 1, 240, sc.fps), seen[4] = true;
-        else if (key == "focal_px") s = readNumber(node, source, key, 10, 100000, sc.focalPx), seen[5] = true;
+        } else if (key == "fps")
+            s = readNumber(node, source, key, 1, 240, sc.fps), seen[4] = true;
+        else if (key == "focal_px")
+            s = readNumber(node, source, key, 10, 100000, sc.focalPx), seen[5] = true;
         else if (key == "key") {
             const toml::array* array = node.as_array();
             if (!array || !array->is_array_of_tables())
@@ -160,8 +164,8 @@ Result<Scenario> parseScenario(const std::string& text, const std::string& sourc
                 prev = sk.state;
             }
         } else {
-            return fail(at + ": unknown (expected texture, landmarks, width, height, fps, "
-                             "focal_px, [[key]])");
+            return fail(at + ": unknown (expected texture, landmarks, width, height, fps, " +
+                        "focal_px, [[key]])");
         }
         if (!s) return Error{s.error()};
     }
@@ -171,7 +175,8 @@ Result<Scenario> parseScenario(const std::string& text, const std::string& sourc
     if (!haveKeys || sc.keys.size() < 2 || sc.durationS() <= 0)
         return fail(source + ": key 'key': at least two [[key]] entries, the last at t_s > 0");
     if (sc.frameCount() < 1)
-        return fail(where(source, *root.get("key")) + ": key 't_s': the clip is shorter than one frame");
+        return fail(where(source, *root.get("key")) +
+                    ": key 't_s': the clip is shorter than one frame");
     const std::filesystem::path dir = std::filesystem::path(source).parent_path();
     auto resolve = [&](std::string& p) {
         if (!p.empty() && p[0] != '/') p = (dir / p).lexically_normal().string();

@@ -40,9 +40,9 @@ struct ScenarioKey {
 };
 
 struct Scenario {
-    std::string path;       // the file, as given
-    std::string texture;    // resolved against the file's folder
-    std::string landmarks;  // likewise
+    std::string path;                    // the file, as given
+    std::string texture;                 // resolved against the file's folder
+    std::string landmarks;               // likewise
     std::string textureAt, landmarksAt;  // "file:line" of those keys, for messages
     int width = 0, height = 0;
     double fps = 0;

@@ -50,8 +50,12 @@ class SyntheticCamera final : public Camera {
 public:
     SyntheticCamera(std::string uriText, Scenario scenario, const CameraConfig& config,
                     bool consumerPace, bool loop, SimFaults faults, std::string assetsDir)
-        : uri_(std::move(uriText)), sc_(std::move(scenario)), config_(config), loop_(loop),
-          assetsDir_(std::move(assetsDir)), timeline_(uri_, consumerPace, faults) {}
+        : uri_(std::move(uriText)),
+          sc_(std::move(scenario)),
+          config_(config),
+          loop_(loop),
+          assetsDir_(std::move(assetsDir)),
+          timeline_(uri_, consumerPace, faults) {}
 
     ~SyntheticCamera() override {
         stop();
@@ -65,10 +69,12 @@ public:
         if (auto s = timeline_.reconnect(); !s) return s;
         if (!head_) {
             auto photo = loadRgb(sc_.texture);
-            if (!photo) return fail("camera " + uri_ + ": " + sc_.path + ": texture: " + photo.error());
+            if (!photo)
+                return fail("camera " + uri_ + ": " + sc_.path + ": texture: " + photo.error());
             photo_ = std::move(*photo);
             auto pts = render::loadPts(sc_.landmarks);
-            if (!pts) return fail("camera " + uri_ + ": " + sc_.path + ": landmarks: " + pts.error());
+            if (!pts)
+                return fail("camera " + uri_ + ": " + sc_.path + ": landmarks: " + pts.error());
             auto head = render::SyntheticHead::build(assetsDir_, photo_, *pts);
             if (!head) return fail("camera " + uri_ + ": " + head.error());
             head_ = std::make_unique<render::SyntheticHead>(std::move(*head));
@@ -125,10 +131,11 @@ public:
         const long index = n % total;
         const double t = static_cast<double>(index) / sc_.fps;
         const ScenarioState st = sc_.at(t);
-        const Pose pose = Pose::fromEuler({st.yawDeg, st.pitchDeg, st.rollDeg},
-                                          Vec3(st.txMm, st.tyMm, st.tzMm));
-        const render::HeadExpression expr{static_cast<float>(st.mouthOpen), static_cast<float>(st.smile),
-                                          static_cast<float>(st.browsUp), static_cast<float>(st.eyesClosed)};
+        const Pose pose =
+            Pose::fromEuler({st.yawDeg, st.pitchDeg, st.rollDeg}, Vec3(st.txMm, st.tyMm, st.tzMm));
+        const render::HeadExpression expr{
+            static_cast<float>(st.mouthOpen), static_cast<float>(st.smile),
+            static_cast<float>(st.browsUp), static_cast<float>(st.eyesClosed)};
         if (auto s = renderFrame(pose, expr, static_cast<float>(st.light), *frame); !s) {
             error_ = "camera " + uri_ + ": " + s.error();
             return CaptureStatus::Error;
@@ -172,7 +179,8 @@ private:
         return {};
     }
 
-    Status renderFrame(const Pose& pose, const render::HeadExpression& expr, float light, Frame& frame) {
+    Status renderFrame(const Pose& pose, const render::HeadExpression& expr, float light,
+                       Frame& frame) {
         const int w = sc_.width, h = sc_.height;
         glBindFramebuffer(GL_FRAMEBUFFER, fbo_[0]);
         render::SyntheticHeadRenderer::View view;
@@ -201,7 +209,8 @@ private:
         return {};
     }
 
-    void writeTruth(long frameNo, const Pose& pose, const render::HeadExpression& expr, int64_t tUs) {
+    void writeTruth(long frameNo, const Pose& pose, const render::HeadExpression& expr,
+                    int64_t tUs) {
         const auto pts = head_->project(pose, expr, sc_.focalPx, sc_.width, sc_.height);
         bool inView = true;
         for (const auto& p : pts)
@@ -212,12 +221,14 @@ private:
                               inView ? "TRACK" : "SEARCH");
         if (inView) {
             const EulerDeg e = pose.euler();
-            n += std::snprintf(row + n, sizeof row - n, ",%.3f,%.3f,%.3f,%.2f,%.2f,%.2f", e.yaw, e.pitch,
-                               e.roll, pose.T.x(), pose.T.y(), pose.T.z());
-            for (const auto& p : pts) n += std::snprintf(row + n, sizeof row - n, ",%.2f,%.2f", p.x(), p.y());
+            n += std::snprintf(row + n, sizeof row - n, ",%.3f,%.3f,%.3f,%.2f,%.2f,%.2f", e.yaw,
+                               e.pitch, e.roll, pose.T.x(), pose.T.y(), pose.T.z());
+            for (const auto& p : pts)
+                n += std::snprintf(row + n, sizeof row - n, ",%.2f,%.2f", p.x(), p.y());
         } else {
             n += std::snprintf(row + n, sizeof row - n, ",,,,,,");
-            for (int i = 0; i < kFeatureCount; ++i) n += std::snprintf(row + n, sizeof row - n, ",,");
+            for (int i = 0; i < kFeatureCount; ++i)
+                n += std::snprintf(row + n, sizeof row - n, ",,");
         }
         row[n++] = '\n';
         // Flushed row by row, so that the file holds whole rows whenever the process ends.
@@ -250,9 +261,9 @@ private:
 Result<std::unique_ptr<Camera>> openSyntheticCamera(const Uri& uri, const CameraConfig& config) {
     if (uri.path.empty())
         return fail("camera '" + uri.text + "': missing path (synthetic:SCENARIO.toml)");
-    if (auto s = uri.onlyParams({"pace", "loop", "stall_at", "stall_ms", "disconnect_at",
-                                 "reconnect_ms", "corrupt_at", "corrupt_count", "faults_every",
-                                 "assets"});
+    if (auto s =
+            uri.onlyParams({"pace", "loop", "stall_at", "stall_ms", "disconnect_at", "reconnect_ms",
+                            "corrupt_at", "corrupt_count", "faults_every", "assets"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, true);
