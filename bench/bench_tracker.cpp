@@ -6,6 +6,8 @@
 // re-registration's landmark fits off (landmarkIntervalMs beyond the run): their cost is the
 // difference. "all_iterations" is the tracker with a step tolerance too small to stop the
 // Gauss-Newton early, so that it runs every level's 10 iterations (the peer of the early stop).
+// "no_takeover_checks" is the tracker without the new-visitor detector run every 250 ms
+// (TrackerParams::takeoverCheckMs 0): its cost is the difference to the first.
 #include <benchmark/benchmark.h>
 
 #include <string>
@@ -53,13 +55,15 @@ const Clip& clip() {
     return c;
 }
 
-void run(benchmark::State& state, bool landmarkChecks, bool allIterations = false) {
+void run(benchmark::State& state, bool landmarkChecks, bool allIterations = false,
+         bool takeoverChecks = true) {
     const Clip& c = clip();
     if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
     vision::TrackerParams params;
     params.focalPx = 600;
     if (!landmarkChecks) params.landmarkIntervalMs = 10000000;
     if (allIterations) params.headPose.stepTolDeg = params.headPose.stepTolMm = 1e-6;
+    if (!takeoverChecks) params.takeoverCheckMs = 0;
     auto tracker = vision::Tracker::create(AM_SOURCE_DIR "/assets", params);
     if (!tracker) return state.SkipWithError(tracker.error().c_str());
     const int n = static_cast<int>(c.y.size());
@@ -87,6 +91,9 @@ void BM_TrackerNoLandmarkChecks(benchmark::State& state) {
 void BM_TrackerAllIterations(benchmark::State& state) {
     run(state, true, true);
 }
+void BM_TrackerNoTakeoverChecks(benchmark::State& state) {
+    run(state, true, false, false);
+}
 BENCHMARK(BM_Tracker)
     ->Name("tracker/640x480/savage")
     ->Unit(benchmark::kMillisecond)
@@ -97,6 +104,10 @@ BENCHMARK(BM_TrackerNoLandmarkChecks)
     ->Iterations(720);
 BENCHMARK(BM_TrackerAllIterations)
     ->Name("tracker/640x480/savage/all_iterations")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(720);
+BENCHMARK(BM_TrackerNoTakeoverChecks)
+    ->Name("tracker/640x480/savage/no_takeover_checks")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(720);
 

@@ -755,7 +755,7 @@ private:
             windows_[kStageTrack].add(t1, t1 - t0);
             windows_[kStageCaptureToTrack].add(t1, t1 - frame->timestampUs);
             reportFace(result);
-            countVisitor(result.state, t1);
+            countVisitor(result, t1);
             if (auto s = csv_.write(result); !s) {
                 log(LogLevel::Error, "%s", s.error().c_str());
                 fatal_ = true;
@@ -779,10 +779,12 @@ private:
         resultRing_.wake();
     }
 
-    void countVisitor(vision::TrackState state, int64_t nowUs) {
-        counters_.state.store(static_cast<int>(state), std::memory_order_relaxed);
-        const bool tracking = state == vision::TrackState::Track;
-        if (tracking && !visitorTracked_ && (!everTracked_ || nowUs - trackEndUs_ > kSameVisitorUs))
+    void countVisitor(const vision::TrackResult& r, int64_t nowUs) {
+        counters_.state.store(static_cast<int>(r.state), std::memory_order_relaxed);
+        const bool tracking = r.state == vision::TrackState::Track;
+        const bool returned =
+            !visitorTracked_ && (!everTracked_ || nowUs - trackEndUs_ > kSameVisitorUs);
+        if (tracking && (returned || r.newVisitor))
             counters_.visitors.fetch_add(1, std::memory_order_relaxed);
         if (!tracking && visitorTracked_) trackEndUs_ = nowUs;
         everTracked_ = everTracked_ || tracking;
@@ -799,7 +801,10 @@ private:
         }
         const bool tracking = r.state == vision::TrackState::Track;
         const bool found = r.face.w > 0;
-        if (tracking && !tracking_)
+        if (r.newVisitor)
+            log(LogLevel::Info, "tracker: a nearer visitor took over, at %d,%d %dx%d", r.face.x,
+                r.face.y, r.face.w, r.face.h);
+        else if (tracking && !tracking_)
             log(LogLevel::Info, "tracker: tracking the face at %d,%d %dx%d (score %.2f)",
                 r.face.x, r.face.y, r.face.w, r.face.h, static_cast<double>(r.confidence));
         else if (found && !faceShown_ && !tracking)

@@ -11,6 +11,8 @@ namespace {
 
 // Detector candidates tried per SEARCH frame at most.
 constexpr size_t kMaxCandidates = 4;
+// A takeover's candidates: detections at least this share of the tracked box's width.
+constexpr double kTakeoverPrefilter = 0.8;
 
 HeadPoseParams headPoseParams(const TrackerParams& p) {
     HeadPoseParams h = p.headPose;
@@ -75,6 +77,7 @@ const TrackResult& Tracker::process(const YuvView& frame, uint64_t sequence) {
     result_.captureUs = frame.timestampUs;
     result_.sequence = sequence;
     result_.lostReason = "";
+    result_.newVisitor = false;
     if (head_.initialised()) {
         cur_ = 1 - cur_;
         if (Status st = pyramids_[cur_].build(frame.y, pyramidParams_); !st) {
@@ -86,6 +89,7 @@ const TrackResult& Tracker::process(const YuvView& frame, uint64_t sequence) {
             return result_;
         }
         track(frame.timestampUs);
+        if (result_.state == TrackState::Track) checkTakeover(frame);
     } else {
         search(frame);
     }
@@ -108,22 +112,24 @@ void Tracker::search(const YuvView& frame) {
     result_.confidence = n > 0 ? found[0].score : 0;
     if (n == 0) return;
     if (!pyramids_[cur_].build(frame.y, pyramidParams_)) return;
+    if (!startOn(frame, std::span<const Detection>(found.data(), static_cast<size_t>(n))))
+        result_.confidence = 0;
+}
+
+bool Tracker::startOn(const YuvView& frame, std::span<const Detection> found) {
     // The candidates best first. Each one's landmarks are fitted first: a window whose
     // fitted eyes are not darker than its nose and cheeks is not a face (an evenly lit neck
     // or wall that the skin model and the eigenfaces let through), and the next is tried.
     Box box;
     bool fitted = false, started = false;
-    for (int i = 0; i < n && !started; ++i) {
-        box = fitToSkin(found[static_cast<size_t>(i)].box, frame.y.width());
+    for (size_t i = 0; i < found.size() && !started; ++i) {
+        box = fitToSkin(found[i].box, frame.y.width());
         fitted = static_cast<bool>(landmarks_.fit(frame.y, box, shape_));
         if (fitted && vision::eyeContrast(frame.y, shape_) < params_.minEyeContrast) continue;
         started = startHead(frame.y, box, fitted);
-        if (started) result_.confidence = found[static_cast<size_t>(i)].score;
+        if (started) result_.confidence = found[i].score;
     }
-    if (!started) {
-        result_.confidence = 0;
-        return;
-    }
+    if (!started) return false;
     initBox_ = box;
     landmarksValid_ = fitted;
     lastLandmarkUs_ = frame.timestampUs;
@@ -134,12 +140,75 @@ void Tracker::search(const YuvView& frame) {
     result_.state = TrackState::Track;
     result_.pose = head_.pose();
     lastUs_ = frame.timestampUs;
+    lastTakeoverCheckUs_ = frame.timestampUs;
+    takeoverSinceUs_ = -1;
     features_.reset();
     if (fitted && features_.init(current(), head_, featurePoints(shape_))) {
         features_.initial(result_.features);
     } else {
         for (FeaturePoint& p : result_.features) p = FeaturePoint{};
     }
+    return true;
+}
+
+namespace {
+
+// Two boxes are one face's when either's centre lies inside the other.
+bool sameFace(const Box& a, const Box& b) {
+    auto inside = [](const Box& box, int x, int y) {
+        return x >= box.x && x < box.x + box.w && y >= box.y && y < box.y + box.h;
+    };
+    return inside(a, b.x + b.w / 2, b.y + b.h / 2) || inside(b, a.x + a.w / 2, a.y + a.h / 2);
+}
+
+}  // namespace
+
+void Tracker::checkTakeover(const YuvView& frame) {
+    const int64_t t = frame.timestampUs;
+    if (params_.takeoverCheckMs <= 0 ||
+        t - lastTakeoverCheckUs_ < static_cast<int64_t>(params_.takeoverCheckMs) * 1000)
+        return;
+    lastTakeoverCheckUs_ = t;
+    // Colour only: without a verifier the detector gives a grey frame nothing.
+    std::array<Detection, kMaxCandidates> found;
+    const int n = detector_.detect(frame, found);
+    const Box tracked = result_.face;
+    const Detection* nearer = nullptr;
+    // The skin and detector boxes are 10-30 % off a face's width either way: candidates are
+    // taken loosely here and measured by their landmarks below.
+    for (int i = 0; i < n; ++i) {
+        const Detection& d = found[static_cast<size_t>(i)];
+        if (d.box.w < kTakeoverPrefilter * tracked.w || sameFace(d.box, tracked)) continue;
+        if (!nearer || d.box.w > nearer->box.w) nearer = &d;
+    }
+    if (!nearer) {
+        takeoverSinceUs_ = -1;
+        return;
+    }
+    // The same newcomer as at the last check, or a new one from now.
+    if (takeoverSinceUs_ < 0 || !sameFace(nearer->box, takeoverBox_)) takeoverSinceUs_ = t;
+    takeoverBox_ = nearer->box;
+    if (t - takeoverSinceUs_ < static_cast<int64_t>(params_.takeoverAfterMs) * 1000) return;
+    // A face that has stayed: its landmarks must be a face's (as a start's are) and their box,
+    // the convention the tracked box keeps, the nearer one's, before the tracked face is let
+    // go.
+    const Box box = fitToSkin(nearer->box, frame.y.width());
+    if (!landmarks_.fit(frame.y, box, candidateShape_) ||
+        eyeContrast(frame.y, candidateShape_) < params_.minEyeContrast ||
+        shapeBox(candidateShape_).w < params_.takeoverSizeRatio * tracked.w)
+        return;
+    head_.reset();
+    features_.reset();
+    const Detection newcomer = *nearer;
+    if (startOn(frame, std::span<const Detection>(&newcomer, 1))) {
+        result_.newVisitor = true;
+        return;
+    }
+    for (FeaturePoint& p : result_.features) p = FeaturePoint{};
+    result_.state = TrackState::Lost;
+    result_.lostReason = "a new visitor's face could not be started on";
+    result_.confidence = 0;
+    framesInSearch_ = 0;
 }
 
 // The head model starts at the pose of the fitted landmarks (a visitor who walks in turned

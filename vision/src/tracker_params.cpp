@@ -24,6 +24,9 @@ constexpr ParamRange<P> kTrackerRanges[] = {
     {"lostDisagreeDeg", &P::lostDisagreeDeg, 5, 180},
     {"keyframeReleaseDeg", &P::keyframeReleaseDeg, 0, 45},
     {"keyframeReleaseChecks", &P::keyframeReleaseChecks, 1, 100},
+    {"takeoverCheckMs", &P::takeoverCheckMs, 0, 86'400'000},
+    {"takeoverSizeRatio", &P::takeoverSizeRatio, 1, 10},
+    {"takeoverAfterMs", &P::takeoverAfterMs, 0, 60'000},
 };
 
 }  // namespace

@@ -36,8 +36,11 @@ struct TrackResult {
     std::array<FeaturePoint, kFeatureCount> features{};
     float confidence = 0;
     const char* lostReason = "";  // static string, set with Lost
-    int64_t captureUs = 0;        // capture time of the frame this came from
-    uint64_t sequence = 0;        // the frame's sequence number
+    // Set on the frame where another visitor took over from the tracked one (in TRACK both
+    // before and after: TrackerParams::takeoverCheckMs).
+    bool newVisitor = false;
+    int64_t captureUs = 0;  // capture time of the frame this came from
+    uint64_t sequence = 0;  // the frame's sequence number
 };
 
 }  // namespace am::vision

@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 
 #include "core/result.h"
@@ -67,6 +68,15 @@ struct TrackerParams {
     // frame's pose may be the wrong one, and it would pull the model back from the landmarks.
     double keyframeReleaseDeg = 3;  //                                  [0, 45]
     int keyframeReleaseChecks = 4;  //                                  [1, 100]
+    // A new visitor takes over: in TRACK, every takeoverCheckMs (0: never) the detector looks
+    // at the rest of the frame; a face apart from the tracked one, at about the same place for
+    // takeoverAfterMs, whose fitted landmarks are a face's (minEyeContrast) and at least
+    // takeoverSizeRatio times the tracked face's width (nearer the mirror), becomes the tracked
+    // face. Colour frames only: a grey frame's whole-frame scan is too slow to run beside
+    // tracking.
+    int takeoverCheckMs = 250;        //                                 [0, 86400000]
+    double takeoverSizeRatio = 1.25;  //                                 [1, 10]
+    int takeoverAfterMs = 1000;       //                                 [0, 60000]
     DetectorParams detector;
     HeadPoseParams headPose;  // focalPx and radiusMm are taken from the two above
     FeatureTrackerParams features;
@@ -99,7 +109,11 @@ private:
     Tracker(const TrackerParams& params, FaceDetector detector, LandmarkDetector landmarks);
 
     void search(const YuvView& frame);
+    // Starts the head on the first of `found` whose landmarks verify; false when none does.
+    bool startOn(const YuvView& frame, std::span<const Detection> found);
     void track(int64_t timestampUs);
+    // The takeover check (TrackerParams::takeoverCheckMs) of a tracked frame.
+    void checkTakeover(const YuvView& frame);
     bool startHead(GrayView grey, Box& box, bool fitted);
     // The landmark check of re-registration (above); false when the two disagree wildly.
     bool checkLandmarks(GrayView grey, int64_t timestampUs);
@@ -133,6 +147,11 @@ private:
     Mat3 landmarkOffset_ = Mat3::Identity();  // the landmarks' pose times this is the model's frame
                                               // // shape_ holds the last landmark check's fit
     bool reinit_ = false;
+    // The takeover's candidate: where it was last seen and since when (-1: none).
+    Box takeoverBox_;
+    int64_t takeoverSinceUs_ = -1;
+    int64_t lastTakeoverCheckUs_ = 0;
+    Shape68 candidateShape_{};
 };
 
 }  // namespace am::vision
