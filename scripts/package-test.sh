@@ -83,6 +83,11 @@ sed "s|/usr/bin/avatar-mirror|$work/files/usr/bin/avatar-mirror|g" \
   "$work/files/usr/lib/systemd/system/avatar-mirror.service" >"$work/avatar-mirror.service"
 check "the unit passes systemd-analyze verify" bash -c \
   "systemd-analyze verify '$work/avatar-mirror.service' >'$work/verify' 2>&1 || { cat '$work/verify'; false; }"
+# The hardening holds (docs/hardening.md): an exposure of 1.0 or lower (--threshold is
+# ten times the printed level).
+check "the unit's exposure is 1.0 or lower (systemd-analyze security: $(systemd-analyze security --offline=yes "$work/avatar-mirror.service" 2>/dev/null | sed -n 's/.*Overall exposure level for [^:]*: //p'))" \
+  bash -c "systemd-analyze security --offline=yes --threshold=10 --no-pager '$work/avatar-mirror.service' >'$work/security' 2>&1 ||
+           { grep -v '✓' '$work/security'; false; }"
 
 # --- lintian ----------------------------------------------------------------------------
 if command -v lintian >/dev/null; then
