@@ -10,6 +10,8 @@ packages=(
   qemu-system-x86 linux-image-amd64 linux-headers-amd64 busybox-static kmod
   v4l-utils libdrm-tests gpiod libcamera-tools libcamera-ipa
   xz-utils make gcc bc flex bison libelf-dev cpio systemd udev
+  # am-sandbox: the unit's system-call filter for the mirror in the guest
+  libseccomp-dev
 )
 
 sudo=""

@@ -13,6 +13,12 @@ results=$1
 # shellcheck source=/dev/null
 . "$results/env.sh"
 bin=$AM_BINARY
+# The mirror runs under the unit's system-call filter, socket families, /proc and no
+# capabilities (am-sandbox with the list run.sh wrote from systemd/avatar-mirror.service),
+# so that a filter that breaks a device fails here; AM_HW_SANDBOX=0 (not under CI) runs
+# it bare.
+mirror_cmd=("$bin")
+[ -n "${AM_SANDBOX:-}" ] && mirror_cmd=("$AM_SANDBOX" "$AM_SANDBOX_LIST" "$bin")
 work=$results/work
 checks=$results/checks.txt
 mkdir -p "$work"
@@ -81,7 +87,7 @@ mirror() {
   shift 2
   note "avatar-mirror $*"
   local t0=$SECONDS
-  timeout -k 5 "$limit" "$bin" "$@" >"$log" 2>&1
+  timeout -k 5 "$limit" "${mirror_cmd[@]}" "$@" >"$log" 2>&1
   rc=$?
   elapsed=$((SECONDS - t0))
   done_numbers "$log"
@@ -93,7 +99,7 @@ mirror_bg() {
   local log=$1
   shift
   note "avatar-mirror $* (background)"
-  "$bin" "$@" >"$log" 2>&1 &
+  "${mirror_cmd[@]}" "$@" >"$log" 2>&1 &
   mpid=$!
 }
 # Stop it with SIGTERM (a clean stop on request) and collect its numbers; stop_ms is the
@@ -102,6 +108,7 @@ mirror_bg() {
 # instead of waiting for it forever.
 mirror_stop() {  # LOG
   local t0 i
+  open_devices "$mpid" "$(basename "$1" .log)" >>"$work/open-devices.txt"
   t0=$(now_ms)
   kill -TERM "$mpid" 2>/dev/null
   for i in $(seq 1 300); do
@@ -127,6 +134,18 @@ mirror_stop() {  # LOG
   fi
   done_numbers "$1"
   sed 's/^/    | /' "$1" | tail -n 25
+}
+
+# The character devices a process has open: "RUN PATH MAJOR CLASS", CLASS being the
+# major's name in /proc/devices (what a unit's DeviceAllow=char-CLASS allows).
+open_devices() {  # PID RUN
+  local fd path major
+  for fd in /proc/"$1"/fd/*; do
+    path=$(readlink "$fd" 2>/dev/null) || continue
+    [ -c "$path" ] || continue
+    major=$((0x$(stat -L -c %t "$fd" 2>/dev/null || echo 0)))
+    echo "$2 $path $major $(awk -v m="$major" '/^Character devices:/ { c = 1; next } /^$/ { c = 0 } c && $1 == m { print $2 }' /proc/devices)"
+  done | sort -u
 }
 
 # Reads a file that may block (a debugfs file whose read takes the modeset locks) for
@@ -611,7 +630,7 @@ test_combined() {
   cfg=$(config combined $'[camera]\ntimeout_ms = 3000\n[display]\nsamples = 0\n[avatar]\nscene = "camera"\n[button]\ndebounce_ms = 80\n[log]\nstats_every_s = 2')
   v4l2-ctl -d /dev/video0 --set-ctrl=osd_text_mode=0,horizontal_movement=4
   note "avatar-mirror combined"
-  "$bin" --config "$cfg" --camera v4l2:/dev/video0 --display "kms:?card=$card&mode=640x480" \
+  "${mirror_cmd[@]}" --config "$cfg" --camera v4l2:/dev/video0 --display "kms:?card=$card&mode=640x480" \
     --button "gpiod:$gpio_chip:5" --frames 300 >"$log" 2>&1 &
   mpid=$!
   wait_for 40 'grep -q "fps processed" "$log"'
@@ -625,6 +644,32 @@ test_combined() {
   stats=$(grep -c 'stats: .* track .* draw .* present .* capture-to-present' "$log")
   check combined '[ $rc -eq 0 ] && [ $processed -eq 300 ] && [ $rendered -ge 20 ] && [ $stats -ge 2 ] && grep -q "button: re-initialising" "$log"' \
     "exit $rc, captured $captured, processed $processed, rendered $rendered, dropped $dropped, $stats stats lines, last: $(grep 'stats:' "$log" | tail -n 1 | sed 's/.*stats: //')"
+}
+
+# --- the unit's sandbox ----------------------------------------------------------------
+
+# After the other units: no run of the mirror was killed by the unit's system-call filter
+# (the kernel logs each kill: audit type 1326), every run was under it, and every device
+# the mirror had open is one the unit's DeviceAllow= (or systemd's always-allowed
+# /dev/null, /dev/zero, /dev/full, /dev/random, /dev/urandom, /dev/tty, /dev/ptmx, ptys)
+# lets through.
+test_sandbox() {
+  local unit=$AM_REPO/systemd/avatar-mirror.service logs runs kills classes bad
+  logs=$(ls "$work"/*.log 2>/dev/null | wc -l)
+  runs=$(grep -l '^am-sandbox: ' "$work"/*.log 2>/dev/null | wc -l)
+  kills=$(dmesg | grep -c 'audit: type=1326' || true)
+  dmesg | grep 'audit: type=1326' | tail -n 5 | sed 's/^/    | /'
+  classes=$(sed -n 's/^DeviceAllow=char-\([^ ]*\).*/\1/p' "$unit" | tr '\n' ' ')
+  bad=$(awk -v c=" $classes pts " '!(index(c, " " $4 " ") || $2 ~ /^\/dev\/(null|zero|full|random|urandom|tty|ptmx)$/)' \
+    "$work/open-devices.txt" 2>/dev/null | tr '\n' ';')
+  if [ -z "${AM_SANDBOX:-}" ]; then
+    pass sandbox.filter "not applied (AM_HW_SANDBOX=0): $logs mirror logs, $kills seccomp kills in the kernel log"
+  else
+    check sandbox.filter '[ $kills -eq 0 ] && [ $runs -ge 10 ]' \
+      "$runs of $logs mirror logs under am-sandbox ($(grep -h -m1 '^am-sandbox: ' "$work"/*.log | head -n 1 | cut -d: -f2 | cut -d, -f1-3)), $kills seccomp kills in the kernel log"
+  fi
+  check sandbox.devices '[ -s "$work/open-devices.txt" ] && [ -z "$bad" ]' \
+    "devices open in $(cut -d' ' -f1 "$work/open-devices.txt" | sort -u | wc -l) background runs: $(awk '{ print $4 }' "$work/open-devices.txt" | sort | uniq -c | awk '{ printf "%s %s, ", $2, $1 }')not allowed by the unit's DeviceAllow=char-{${classes% }}: ${bad:-none}"
 }
 
 # --- units ---------------------------------------------------------------------------
@@ -672,7 +717,7 @@ wanted() { [ -z "$only" ] || [[ " $only " == *" ${1%%.*} "* ]]; }
 save_kallsyms() { awk '$2 ~ /^[tT]$/' /proc/kallsyms >"$results/kallsyms.txt"; }
 
 main() {
-  note "kernel $(uname -r), binary $bin${skip_units:+; a new guest after a frozen one, skipping units $skip_units}"
+  note "kernel $(uname -r), binary $bin${AM_SANDBOX:+ under $AM_SANDBOX $AM_SANDBOX_LIST}${skip_units:+; a new guest after a frozen one, skipping units $skip_units}"
   # A heartbeat for run.sh: when it stops, the guest's kernel has stopped.
   (while :; do date +%s >"$results/heartbeat"; sleep 5; done) &
   save_kallsyms
@@ -687,6 +732,7 @@ main() {
     "gpio 120 test_gpio"
     "libcamera 240 test_libcamera"
     "combined 150 test_combined"
+    "sandbox 30 test_sandbox"
   )
   local u
   for u in "${units[@]}"; do

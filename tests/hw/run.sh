@@ -9,7 +9,8 @@
 # Environment: AM_HW_OUT (scratch, default build/hw), AM_HW_TIMEOUT (seconds for the
 # guest, default 900), AM_HW_LINUX_SOURCE (a linux-source-X.Y.tar.xz to use instead of
 # the installed one; it must be the same upload as the kernel); for development only,
-# ignored when CI=true: AM_HW_ONLY, AM_HW_MIN_FPS, AM_HW_KMS_LOOPS.
+# ignored when CI=true: AM_HW_ONLY, AM_HW_MIN_FPS, AM_HW_KMS_LOOPS, AM_HW_SANDBOX=0 (the
+# mirror without the unit's sandbox; by default it runs under am-sandbox, see make_sandbox).
 # Prerequisites: scripts/setup-hw.sh. Ends with one line `N passed, M failed` over the
 # checks of tests/hw/checks.list (one not reported is a failure); exits non-zero when a
 # check fails, the guest does not finish or qemu times out.
@@ -24,13 +25,14 @@ only=${AM_HW_ONLY:-}
 min_fps=${AM_HW_MIN_FPS:-}
 kms_loops=${AM_HW_KMS_LOOPS:-}
 vkms_unpatched=${AM_HW_VKMS_UNPATCHED:-0}  # 1: Linux's own vkms, to reproduce its deadlock
+sandbox=${AM_HW_SANDBOX:-1}
 ci=false
 if [ "${CI:-}" = true ]; then
   ci=true
-  if [ -n "$only$min_fps$kms_loops" ] || [ "$vkms_unpatched" != 0 ]; then
-    echo "hw: CI=true: ignoring AM_HW_ONLY='$only' AM_HW_MIN_FPS='$min_fps' AM_HW_KMS_LOOPS='$kms_loops' AM_HW_VKMS_UNPATCHED='$vkms_unpatched'" >&2
+  if [ -n "$only$min_fps$kms_loops" ] || [ "$vkms_unpatched" != 0 ] || [ "$sandbox" != 1 ]; then
+    echo "hw: CI=true: ignoring AM_HW_ONLY='$only' AM_HW_MIN_FPS='$min_fps' AM_HW_KMS_LOOPS='$kms_loops' AM_HW_VKMS_UNPATCHED='$vkms_unpatched' AM_HW_SANDBOX='$sandbox'" >&2
   fi
-  only="" min_fps="" kms_loops="" vkms_unpatched=0
+  only="" min_fps="" kms_loops="" vkms_unpatched=0 sandbox=1
 fi
 
 die() {
@@ -159,6 +161,28 @@ make_initramfs() {
   echo "hw: initramfs with $(wc -l <"$dir/modules.list") modules: $(tr '\n' ' ' <"$dir/modules.list")"
 }
 
+# The unit's sandbox for the guest, which has no systemd to apply it: the system-call
+# filter, socket families, /proc options and umask read from systemd/avatar-mirror.service
+# itself (its @groups expanded by this systemd's own tables), and am-sandbox, which applies
+# them, drops every capability and execs the mirror. Both on the shared root.
+make_sandbox() {
+  sandbox_bin="" sandbox_list=""
+  if [ "$sandbox" != 1 ]; then
+    echo "hw: AM_HW_SANDBOX=$sandbox: the mirror runs without the unit's sandbox"
+    return
+  fi
+  [ -f /usr/include/seccomp.h ] || die "libseccomp-dev is missing: run scripts/setup-hw.sh"
+  sandbox_bin="$out/am-sandbox" sandbox_list="$out/sandbox.list"
+  cc -O2 -Wall -Wextra -Werror -o "$sandbox_bin" "$repo/tests/hw/am-sandbox.c" -lseccomp ||
+    die "building tests/hw/am-sandbox.c failed"
+  python3 "$repo/tests/hw/seccomp-list.py" "$repo/systemd/avatar-mirror.service" "$sandbox_list" |
+    sed 's/^/hw: /' || die "reading the unit's sandbox failed"
+  # The sandbox must let the mirror start at all (a filter that kills it at start-up is
+  # seen here in a second, with the call, rather than as every check failing).
+  "$sandbox_bin" "$sandbox_list" "$binary" --help >"$out/sandbox-help.txt" 2>&1 ||
+    die "the mirror under am-sandbox fails at start-up (exit $?): $(tail -n 2 "$out/sandbox-help.txt" | tr '\n' ' ')"
+}
+
 # The guest reads its parameters from the writable share and leaves its results there.
 prepare_results() {
   rm -rf "$results"
@@ -172,6 +196,8 @@ AM_HW_ONLY='$only'
 AM_HW_MIN_FPS='$min_fps'
 AM_HW_KMS_LOOPS='$kms_loops'
 AM_CI='$ci'
+AM_SANDBOX='$sandbox_bin'
+AM_SANDBOX_LIST='$sandbox_list'
 EOF
 }
 
@@ -300,6 +326,7 @@ main() {
   step "kernel source" find_kernel_source
   step "test drivers" build_modules
   step "initramfs" make_initramfs
+  step "sandbox" make_sandbox
   prepare_results
   qemu_rc=0
   boots_frozen=0
