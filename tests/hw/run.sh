@@ -296,7 +296,9 @@ report() {
   # A failure outside the list (a setup step) still fails the run.
   while read -r line; do
     name=$(echo "$line" | sed -E 's/^FAIL ([^:]*):.*/\1/')
-    expected_checks | grep -qxF "$name" && continue
+    # Not grep -q: its early exit would end expected_checks with SIGPIPE, and under
+    # pipefail a listed check would then be counted a second time.
+    expected_checks | grep -xF "$name" >/dev/null && continue
     echo "$line"
     failed=$((failed + 1))
   done < <(grep '^FAIL ' "$reported")
