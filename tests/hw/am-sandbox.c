@@ -49,6 +49,9 @@ int main(int argc, char** argv) {
 
     scmp_filter_ctx ctx = seccomp_init(SCMP_ACT_KILL_PROCESS);
     if (!ctx) die("seccomp_init", ENOMEM);
+    // A binary tree of the call numbers rather than one comparison after another: the
+    // same filter, fewer instructions per call (the guest runs them emulated).
+    seccomp_attr_set(ctx, SCMP_FLTATR_CTL_OPTIMIZE, 2);
     int families[MAX_FAMILIES];
     int n_families = 0, allowed = 0, failing = 0, not_here = 0, socket_listed = 0;
     char proc_opts[256] = "";
