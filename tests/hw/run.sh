@@ -178,7 +178,11 @@ make_sandbox() {
   python3 "$repo/tests/hw/seccomp-list.py" "$repo/systemd/avatar-mirror.service" "$sandbox_list" |
     sed 's/^/hw: /' || die "reading the unit's sandbox failed"
   # The sandbox must let the mirror start at all (a filter that kills it at start-up is
-  # seen here in a second, with the call, rather than as every check failing).
+  # seen here in a second rather than as every check failing). Its /proc mount needs root.
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "hw: not root: the mirror's start under am-sandbox is left to the guest"
+    return
+  fi
   "$sandbox_bin" "$sandbox_list" "$binary" --help >"$out/sandbox-help.txt" 2>&1 ||
     die "the mirror under am-sandbox fails at start-up (exit $?): $(tail -n 2 "$out/sandbox-help.txt" | tr '\n' ' ')"
 }
