@@ -29,10 +29,12 @@ extern void* __libc_valloc(size_t size);
 extern void* __libc_pvalloc(size_t size);
 extern void __libc_free(void* p);
 
-static uint64_t early;           /* before the file is mapped */
+static uint64_t early; /* before the file is mapped */
 static uint64_t* counter = &early;
 
-static inline void count(void) { __atomic_fetch_add(counter, 1, __ATOMIC_RELAXED); }
+static inline void count(void) {
+    __atomic_fetch_add(counter, 1, __ATOMIC_RELAXED);
+}
 
 __attribute__((constructor)) static void mapCounter(void) {
     const char* path = getenv("AM_ALLOC_COUNTER_FILE");
@@ -85,4 +87,6 @@ int posix_memalign(void** out, size_t alignment, size_t size) {
     *out = p;
     return 0;
 }
-void free(void* p) { __libc_free(p); }
+void free(void* p) {
+    __libc_free(p);
+}

@@ -16,6 +16,8 @@ namespace am::app {
 
 std::vector<ConfigField> configFields(Config& c) {
     const std::vector<std::string> levels = {"error", "warn", "info", "debug"};
+    // One row a key, as the table reads best (clang-format would put every field on a line).
+    // clang-format off
     return {
         {"camera", "uri", &c.camera.uri, 0, 0, {},
          "libcamera[:ID], v4l2:/dev/videoN, file:PATH[?faults] or synthetic:SCENARIO.toml"},
@@ -80,6 +82,7 @@ std::vector<ConfigField> configFields(Config& c) {
         {"assets", "dir", &c.assetsDir, 0, 0, {},
          "folder of the trained assets and the avatar (empty: the installed ones)"},
     };
+    // clang-format on
 }
 
 namespace {
@@ -105,10 +108,14 @@ std::string where(const std::string& source, const toml::node& node) {
 std::string oneLine(std::string_view text) {
     std::string out;
     for (const char c : text) {
-        if (c == '\n') out += "\\n";
-        else if (c == '\r') out += "\\r";
-        else if (static_cast<unsigned char>(c) < 0x20) out += '?';
-        else out += c;
+        if (c == '\n')
+            out += "\\n";
+        else if (c == '\r')
+            out += "\\r";
+        else if (static_cast<unsigned char>(c) < 0x20)
+            out += '?';
+        else
+            out += c;
     }
     return out;
 }
@@ -144,8 +151,8 @@ Status assign(const ConfigField& f, const toml::node& node, const std::string& s
         **i = static_cast<int>(*v);
     } else if (auto* d = std::get_if<double*>(&f.target)) {
         if (!node.is_number()) return fail(at + ": expected " + typeName(f));
-        const double v = node.is_integer() ? static_cast<double>(*node.value<int64_t>())
-                                           : *node.value<double>();
+        const double v =
+            node.is_integer() ? static_cast<double>(*node.value<int64_t>()) : *node.value<double>();
         if (!std::isfinite(v) || v < f.min || v > f.max) return rangeError(formatNumber(v));
         **d = v;
     } else if (auto* b = std::get_if<bool*>(&f.target)) {
@@ -187,8 +194,9 @@ Status parseConfig(std::string_view text, const std::string& source, Config& con
             return fail("config " + where(source, tableNode) + ": unknown table or key '" +
                         tableName + "'");
         const toml::table* table = tableNode.as_table();
-        if (!table) return fail("config " + where(source, tableNode) + ": '" + tableName +
-                                "' must be a table ([" + tableName + "])");
+        if (!table)
+            return fail("config " + where(source, tableNode) + ": '" + tableName +
+                        "' must be a table ([" + tableName + "])");
         for (const auto& [key, node] : *table) {
             const ConfigField* field = nullptr;
             for (const auto& f : fields)

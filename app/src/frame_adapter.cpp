@@ -18,8 +18,9 @@ vision::YuvView FrameAdapter::adapt(const Frame& f) {
         case PixelFormat::NV12:
             u_.resize(cw, ch);
             v_.resize(cw, ch);
-            libyuv::SplitUVPlane(f.planes[1].data, stride(1), u_.data(), static_cast<int>(u_.stride()),
-                                 v_.data(), static_cast<int>(v_.stride()), cw, ch);
+            libyuv::SplitUVPlane(f.planes[1].data, stride(1), u_.data(),
+                                 static_cast<int>(u_.stride()), v_.data(),
+                                 static_cast<int>(v_.stride()), cw, ch);
             view.y = {f.planes[0].data, f.width, f.height, f.planes[0].stride};
             view.u = u_.view();
             view.v = v_.view();
@@ -32,10 +33,11 @@ vision::YuvView FrameAdapter::adapt(const Frame& f) {
             y_.resize(f.width, f.height);
             u_.resize(cw, ch);
             v_.resize(cw, ch);
-            const auto convert = f.format == PixelFormat::YUYV ? libyuv::YUY2ToI420 : libyuv::RAWToI420;
-            convert(f.planes[0].data, stride(0), y_.data(), static_cast<int>(y_.stride()), u_.data(),
-                    static_cast<int>(u_.stride()), v_.data(), static_cast<int>(v_.stride()), f.width,
-                    f.height);
+            const auto convert =
+                f.format == PixelFormat::YUYV ? libyuv::YUY2ToI420 : libyuv::RAWToI420;
+            convert(f.planes[0].data, stride(0), y_.data(), static_cast<int>(y_.stride()),
+                    u_.data(), static_cast<int>(u_.stride()), v_.data(),
+                    static_cast<int>(v_.stride()), f.width, f.height);
             view.y = y_.view();
             view.u = u_.view();
             view.v = v_.view();

@@ -21,8 +21,12 @@ std::atomic<bool> gStop{false};
 std::atomic<bool> gReload{false};
 static_assert(std::atomic<bool>::is_always_lock_free);
 
-void onSignal(int) { gStop = true; }
-void onHangup(int) { gReload = true; }
+void onSignal(int) {
+    gStop = true;
+}
+void onHangup(int) {
+    gReload = true;
+}
 
 // Installed before anything slow (the tracker's assets take a while), so that no signal
 // finds its default action, which for most is to end the process mid-write.
@@ -96,9 +100,9 @@ int main(int argc, char** argv) {
 
     if (options->status) {
         if (config.log.status.empty()) {
-            std::fprintf(stderr, "avatar-mirror: no status file: [log] status is not set in %s\n",
-                         path.empty() ? "the built-in configuration (give --config FILE)"
-                                      : path.c_str());
+            std::fprintf(
+                stderr, "avatar-mirror: no status file: [log] status is not set in %s\n",
+                path.empty() ? "the built-in configuration (give --config FILE)" : path.c_str());
             return kExitUsage;
         }
         std::string error;

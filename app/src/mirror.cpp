@@ -2,7 +2,6 @@
 
 #include <GLES3/gl3.h>
 #include <poll.h>
-
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,8 +12,8 @@
 #include <thread>
 
 #include "app/frame_adapter.h"
-#include "app/latest_ring.h"
 #include "app/latency.h"
+#include "app/latest_ring.h"
 #include "app/log.h"
 #include "app/run_files.h"
 #include "app/status.h"
@@ -107,13 +106,17 @@ public:
         if (sd_watchdog_enabled(0, &usec) > 0) watchdogPeriodUs_ = static_cast<int64_t>(usec / 2);
 #endif
     }
-    void ready() { notify("READY=1\nSTATUS=running"); }
+    void ready() {
+        notify("READY=1\nSTATUS=running");
+    }
     void status(const char* text) {
         char line[160];
         std::snprintf(line, sizeof line, "STATUS=%s", text);
         notify(line);
     }
-    void stopping() { notify("STOPPING=1"); }
+    void stopping() {
+        notify("STOPPING=1");
+    }
     // Call from the main loop; pings at half the watchdog period.
     void tick(int64_t nowUs) {
         if (watchdogPeriodUs_ <= 0 || nowUs - lastPingUs_ < watchdogPeriodUs_) return;
@@ -146,8 +149,12 @@ class Pipeline {
 public:
     Pipeline(const Config& config, const RunLimits& limits, const std::atomic<bool>& stop,
              const Reload& reload)
-        : config_(config), limits_(limits), externalStop_(stop), reload_(reload),
-          captureCfg_(config.camera), renderDisplay_(config.display) {
+        : config_(config),
+          limits_(limits),
+          externalStop_(stop),
+          reload_(reload),
+          captureCfg_(config.camera),
+          renderDisplay_(config.display) {
         startUs_ = monotonicUs();
         statusSampleUs_ = startUs_;
         for (LatencyWindow& w : windows_) w.setEpoch(startUs_);
@@ -178,8 +185,8 @@ public:
 
         if (auto s = camera_->start(); !s) return failWith(s.error());
         const hal::CameraInfo ci = camera_->info();
-        log(LogLevel::Info, "camera %s: %dx%d %s at %.2f fps", config_.camera.uri.c_str(),
-            ci.width, ci.height, std::string(toString(ci.format)).c_str(), ci.fps);
+        log(LogLevel::Info, "camera %s: %dx%d %s at %.2f fps", config_.camera.uri.c_str(), ci.width,
+            ci.height, std::string(toString(ci.format)).c_str(), ci.fps);
         if (ci.focalPx > 0 && ci.focalPx != config_.tracker.focalPx) {
             log(LogLevel::Info, "tracker: focal length %.1f px from the camera (config says %.1f)",
                 ci.focalPx, config_.tracker.focalPx);
@@ -313,7 +320,8 @@ private:
                 // The replaced one: freed here, off the process thread's path.
                 if (!trackerPending_) pendingTracker_.reset();
             }
-            if (config_.log.statsEveryS > 0 && now - lastStatsUs >= config_.log.statsEveryS * 1000000LL) {
+            if (config_.log.statsEveryS > 0 &&
+                now - lastStatsUs >= config_.log.statsEveryS * 1000000LL) {
                 logStats(static_cast<double>(now - lastStatsUs) / 1e6, now);
                 lastStatsUs = now;
             }
@@ -337,7 +345,8 @@ private:
     void applyReload() {
         if (!reload_.load) return;
         if (reload_.path.empty()) {
-            log(LogLevel::Info, "reload: no configuration file (built-in defaults): nothing to read");
+            log(LogLevel::Info,
+                "reload: no configuration file (built-in defaults): nothing to read");
             return;
         }
         const char* path = reload_.path.c_str();
@@ -410,9 +419,10 @@ private:
 
         std::string keys, restarts;
         for (const std::string& key : changed) keys += (keys.empty() ? "" : ", ") + key;
-        const std::pair<bool, const char*> parts[] = {
-            {cameraDevice, "camera"}, {tracker, "tracker"}, {render, "display"},
-            {button, "button"}};
+        const std::pair<bool, const char*> parts[] = {{cameraDevice, "camera"},
+                                                      {tracker, "tracker"},
+                                                      {render, "display"},
+                                                      {button, "button"}};
         for (const auto& [on, name] : parts)
             if (on) restarts += (restarts.empty() ? "" : ", ") + std::string(name);
         log(LogLevel::Info, "config %s reloaded: %s changed; restarting %s", path, keys.c_str(),
@@ -423,8 +433,8 @@ private:
         parseLogLevel(next.log.level.c_str(), level);
         setLogLevel(level);
         if (next.log.status != config_.log.status)
-            statusFile_ = next.log.status.empty() ? nullptr
-                                                  : std::make_unique<StatusFile>(next.log.status);
+            statusFile_ =
+                next.log.status.empty() ? nullptr : std::make_unique<StatusFile>(next.log.status);
         if (cameraDevice || cameraTimes) {
             std::lock_guard<std::mutex> lock(pendingMutex_);
             pendingCamera_ = next.camera;
@@ -531,18 +541,19 @@ private:
         size_t used = 0;
         for (int s = 0; s < kStageCount && used < sizeof pct; ++s) {
             const int n = p[s].samples > 0
-                ? std::snprintf(pct + used, sizeof pct - used, "%s%s %.2f/%.2f/%.2f",
-                                s ? ", " : "", stageLabel(s), p[s].p50Ms, p[s].p95Ms, p[s].p99Ms)
-                : std::snprintf(pct + used, sizeof pct - used, "%s%s -", s ? ", " : "",
-                                stageLabel(s));
+                              ? std::snprintf(pct + used, sizeof pct - used, "%s%s %.2f/%.2f/%.2f",
+                                              s ? ", " : "", stageLabel(s), p[s].p50Ms, p[s].p95Ms,
+                                              p[s].p99Ms)
+                              : std::snprintf(pct + used, sizeof pct - used, "%s%s -",
+                                              s ? ", " : "", stageLabel(s));
             used += n > 0 ? static_cast<size_t>(n) : 0;
         }
         log(LogLevel::Info,
             "stats: %.1f fps processed, %.1f fps rendered; ms mean/max: track %.2f/%.2f, draw "
             "%.2f/%.2f, present %.2f/%.2f, capture-to-present %.1f/%.1f; dropped %ld, corrupt %ld; "
             "ms p50/p95/p99 over %d s: %s",
-            (processed - lastProcessed_) / seconds, (rendered - lastRendered_) / seconds,
-            trackMean, trackMax, drawMean, drawMax, presentMean, presentMax, latMean, latMax,
+            (processed - lastProcessed_) / seconds, (rendered - lastRendered_) / seconds, trackMean,
+            trackMax, drawMean, drawMax, presentMean, presentMax, latMean, latMax,
             counters_.dropped.load(), counters_.corrupt.load(),
             static_cast<int>(kWindowUs / 1000000), pct);
         lastProcessed_ = processed;
@@ -603,7 +614,8 @@ private:
                     }
                     break;
                 case hal::CaptureStatus::Disconnected:
-                    log(LogLevel::Warn, "%s; waiting for it to come back", camera_->error().c_str());
+                    log(LogLevel::Warn, "%s; waiting for it to come back",
+                        camera_->error().c_str());
                     notifier_.status("camera disconnected");
                     reconnectCamera();
                     lastFrameUs = monotonicUs();
@@ -654,7 +666,8 @@ private:
         if (!drainFrames()) {
             log(LogLevel::Warn,
                 "camera: the replaced camera's frames did not come back within %lld ms; "
-                "keeping it until exit", static_cast<long long>(kDrainTimeoutUs / 1000));
+                "keeping it until exit",
+                static_cast<long long>(kDrainTimeoutUs / 1000));
             retiredCameras_.push_back(std::move(old));
         }
         old.reset();
@@ -805,8 +818,8 @@ private:
             log(LogLevel::Info, "tracker: a nearer visitor took over, at %d,%d %dx%d", r.face.x,
                 r.face.y, r.face.w, r.face.h);
         else if (tracking && !tracking_)
-            log(LogLevel::Info, "tracker: tracking the face at %d,%d %dx%d (score %.2f)",
-                r.face.x, r.face.y, r.face.w, r.face.h, static_cast<double>(r.confidence));
+            log(LogLevel::Info, "tracker: tracking the face at %d,%d %dx%d (score %.2f)", r.face.x,
+                r.face.y, r.face.w, r.face.h, static_cast<double>(r.confidence));
         else if (found && !faceShown_ && !tracking)
             log(LogLevel::Info, "tracker: face at %d,%d %dx%d (score %.2f)", r.face.x, r.face.y,
                 r.face.w, r.face.h, static_cast<double>(r.confidence));
@@ -953,8 +966,8 @@ private:
         glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
         if (imageW <= 0 || imageH <= 0) return;
         if (!avatar_) {
-            const double scale = std::min(static_cast<double>(w) / imageW,
-                                          static_cast<double>(h) / imageH);
+            const double scale =
+                std::min(static_cast<double>(w) / imageW, static_cast<double>(h) / imageH);
             const int qw = static_cast<int>(imageW * scale + 0.5);
             const int qh = static_cast<int>(imageH * scale + 0.5);
             quad.draw((w - qw) / 2, (h - qh) / 2, qw, qh, /*mirror=*/true);

@@ -34,7 +34,8 @@ Result<Options> parseOptions(int argc, const char* const* argv) {
         std::string_view arg = argv[i];
         std::string_view value;
         bool inlineValue = false;
-        if (const size_t eq = arg.find('='); arg.rfind("--", 0) == 0 && eq != std::string_view::npos) {
+        if (const size_t eq = arg.find('=');
+            arg.rfind("--", 0) == 0 && eq != std::string_view::npos) {
             value = arg.substr(eq + 1);
             arg = arg.substr(0, eq);
             inlineValue = true;
@@ -52,12 +53,18 @@ Result<Options> parseOptions(int argc, const char* const* argv) {
             return {};
         };
         Status s;
-        if (arg == "--config") s = setString(o.configPath);
-        else if (arg == "--camera") s = setString(o.camera);
-        else if (arg == "--display") s = setString(o.display);
-        else if (arg == "--button") s = setString(o.button);
-        else if (arg == "--track-csv") s = setString(o.trackCsv);
-        else if (arg == "--truth-csv") s = setString(o.truthCsv);
+        if (arg == "--config")
+            s = setString(o.configPath);
+        else if (arg == "--camera")
+            s = setString(o.camera);
+        else if (arg == "--display")
+            s = setString(o.display);
+        else if (arg == "--button")
+            s = setString(o.button);
+        else if (arg == "--track-csv")
+            s = setString(o.trackCsv);
+        else if (arg == "--truth-csv")
+            s = setString(o.truthCsv);
         else if (arg == "--frames") {
             auto v = takeValue();
             if (!v) return Error{v.error()};
@@ -66,11 +73,16 @@ Result<Options> parseOptions(int argc, const char* const* argv) {
             if (ec != std::errc() || end != v->data() + v->size() || n <= 0)
                 return fail("option --frames: '" + *v + "' is not a positive integer");
             o.frames = n;
-        } else if (arg == "--print-config" && !inlineValue) o.printConfig = true;
-        else if (arg == "--status" && !inlineValue) o.status = true;
-        else if ((arg == "--help" || arg == "-h") && !inlineValue) o.help = true;
-        else if (arg == "--version" && !inlineValue) o.version = true;
-        else return fail("unknown option '" + std::string(argv[i]) + "' (see --help)");
+        } else if (arg == "--print-config" && !inlineValue)
+            o.printConfig = true;
+        else if (arg == "--status" && !inlineValue)
+            o.status = true;
+        else if ((arg == "--help" || arg == "-h") && !inlineValue)
+            o.help = true;
+        else if (arg == "--version" && !inlineValue)
+            o.version = true;
+        else
+            return fail("unknown option '" + std::string(argv[i]) + "' (see --help)");
         if (!s) return Error{s.error()};
     }
     return o;

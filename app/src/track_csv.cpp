@@ -5,7 +5,9 @@
 
 namespace am::app {
 
-std::string TrackCsv::header() { return trackCsvHeader(); }
+std::string TrackCsv::header() {
+    return trackCsvHeader();
+}
 
 Status TrackCsv::open(const std::string& path) {
     path_ = path;
@@ -19,9 +21,9 @@ Status TrackCsv::write(const vision::TrackResult& r) {
     if (!file_.isValid()) return {};
     if (firstUs_ < 0) firstUs_ = r.captureUs;
     char row[2048];
-    int n = std::snprintf(row, sizeof row, "%llu,%lld,%s",
-                          static_cast<unsigned long long>(r.sequence),
-                          static_cast<long long>(r.captureUs - firstUs_), vision::toString(r.state));
+    int n =
+        std::snprintf(row, sizeof row, "%llu,%lld,%s", static_cast<unsigned long long>(r.sequence),
+                      static_cast<long long>(r.captureUs - firstUs_), vision::toString(r.state));
     const bool tracked = r.state == vision::TrackState::Track;
     if (tracked) {
         const EulerDeg e = r.pose.euler();

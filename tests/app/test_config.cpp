@@ -10,13 +10,17 @@
 namespace am::app {
 namespace {
 
-Status parse(const std::string& text, Config& c) { return parseConfig(text, "test.toml", c); }
+Status parse(const std::string& text, Config& c) {
+    return parseConfig(text, "test.toml", c);
+}
 
 TEST(Config, ValuesOverrideDefaultsAndTheRestStays) {
     Config c;
-    ASSERT_TRUE(parse("[camera]\nuri = \"v4l2:/dev/video2\"\nwidth = 1280\n[display]\ninset = false\n"
-                      "inset_scale = 0.5\n[log]\nlevel = \"debug\"\n", c)
-                    .ok());
+    ASSERT_TRUE(
+        parse("[camera]\nuri = \"v4l2:/dev/video2\"\nwidth = 1280\n[display]\ninset = false\n"
+              "inset_scale = 0.5\n[log]\nlevel = \"debug\"\n",
+              c)
+            .ok());
     EXPECT_EQ(c.camera.uri, "v4l2:/dev/video2");
     EXPECT_EQ(c.camera.device.width, 1280);
     EXPECT_EQ(c.camera.device.height, 480);  // untouched default
@@ -65,7 +69,8 @@ TEST(Config, MissingFileSaysSo) {
 TEST(Config, PrintedConfigReadsBackToTheSameValues) {
     Config a;
     ASSERT_TRUE(parse("[camera]\nuri = \"file:x.y4m?pace=consumer\"\nbuffers = 8\n[display]\n"
-                      "inset_scale = 0.3\n[button]\nuri = \"script:5,L9\"\n", a)
+                      "inset_scale = 0.3\n[button]\nuri = \"script:5,L9\"\n",
+                      a)
                     .ok());
     const std::string printed = printConfig(a);
     Config b;

@@ -45,8 +45,7 @@ long y4mFrames(const std::string& path, int w, int h) {
     std::ifstream in(path, std::ios::binary);
     std::string header;
     std::getline(in, header);
-    if (header.find(" W" + std::to_string(w) + " H" + std::to_string(h) + " ") ==
-        std::string::npos)
+    if (header.find(" W" + std::to_string(w) + " H" + std::to_string(h) + " ") == std::string::npos)
         return -1;
     const auto size = std::filesystem::file_size(path);
     const size_t frame = 6 + static_cast<size_t>(w) * h * 3 / 2;
@@ -89,12 +88,11 @@ TEST(MirrorProcessFaults, ALostDisplayIsTriedAgainWhileTrackingGoesOn) {
               "[log]\nstats_every_s = 0\n");
     const std::string csv = dir + "/track.csv", err = dir + "/err.txt";
     const std::string video = dir + "/out/out.y4m";
-    test::BackgroundProcess mirror(
-        {AM_MIRROR_EXE, "--config", dir + "/c.toml", "--camera",
-         "file:" + kClip + "?pace=consumer&loop=1", "--display",
-         "headless:" + dir + "/out?lose_at=30&return_ms=2500", "--button", "none", "--track-csv",
-         csv},
-        dir + "/out.txt", err);
+    test::BackgroundProcess mirror({AM_MIRROR_EXE, "--config", dir + "/c.toml", "--camera",
+                                    "file:" + kClip + "?pace=consumer&loop=1", "--display",
+                                    "headless:" + dir + "/out?lose_at=30&return_ms=2500",
+                                    "--button", "none", "--track-csv", csv},
+                                   dir + "/out.txt", err);
     ASSERT_TRUE(mirror.started());
     test::waitFor([&] { return linesWith(readFile(err), "back after") > 0 || !mirror.running(); },
                   120);
@@ -109,8 +107,11 @@ TEST(MirrorProcessFaults, ALostDisplayIsTriedAgainWhileTrackingGoesOn) {
     const std::string log = readFile(err);
     const long processed = test::doneCount(log, "processed"),
                rendered = test::doneCount(log, "rendered");
-    EXPECT_EQ(linesWith(log, "gone (simulated loss); tracking goes on, trying the display "
-                             "again every 1000 ms"), 1) << log;
+    EXPECT_EQ(linesWith(log,
+                        "gone (simulated loss); tracking goes on, trying the display "
+                        "again every 1000 ms"),
+              1)
+        << log;
     EXPECT_EQ(linesWith(log, "not present (simulated loss)"), 1) << "once per reason: " << log;
     EXPECT_EQ(linesWith(log, "back after"), 1) << log;
     EXPECT_EQ(test::doneCount(log, "losses"), 1) << log;
@@ -139,9 +140,9 @@ TEST(MirrorProcessFaults, SigtermWhileTheDisplayIsAwayEndsWithinASecond) {
     const auto t0 = std::chrono::steady_clock::now();
     mirror.signal(SIGTERM);
     const int code = mirror.wait(10);
-    const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                        std::chrono::steady_clock::now() - t0)
-                        .count();
+    const auto ms =
+        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0)
+            .count();
     const std::string log = readFile(dir + "/err.txt");
     ASSERT_EQ(code, 0) << log;
     EXPECT_LT(ms, 1000) << log;
@@ -153,9 +154,8 @@ TEST(MirrorProcessFaults, SigtermWhileTheDisplayIsAwayEndsWithinASecond) {
 TEST(MirrorProcessFaults, BadDisplayFaultParametersAreAUsageError) {
     for (const std::string uri : {"headless:/tmp/x?present_ms=-1", "headless:/tmp/x?lose_at=a",
                                   "headless:/tmp/x?return_ms=99999999", "headless:/tmp/x?lose=1"}) {
-        const auto r = test::runProcess({AM_MIRROR_EXE, "--camera", "file:" + kClip, "--display",
-                                         uri, "--frames", "1"},
-                                        60);
+        const auto r = test::runProcess(
+            {AM_MIRROR_EXE, "--camera", "file:" + kClip, "--display", uri, "--frames", "1"}, 60);
         EXPECT_EQ(r.exitCode, 2) << uri << ": " << r.err;
         EXPECT_EQ(linesWith(r.err, "display"), 1) << uri << ": " << r.err;
     }

@@ -2,9 +2,8 @@
 // nothing here, outputs that are inputs or other outputs, closed standard descriptors.
 // Each run is a few seconds on a small generated clip; nothing depends on the machine's
 // speed.
-#include <gtest/gtest.h>
-
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>

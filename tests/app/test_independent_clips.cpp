@@ -136,9 +136,9 @@ TEST_P(HalfRateClip, GivesTheFullRatePose) {
         {AM_TOOL_EXE, "eval", dir + "/skip1.csv", dir + "/full_rate_even.csv", "--absolute"}, 60);
     ASSERT_EQ(eval.exitCode, 0) << eval.err;
     auto v = test::parseEvalOutput(eval.out);
-    std::printf("%s at half rate against full rate: yaw %.2f pitch %.2f roll %.2f deg, %.0f frames\n",
-                c.name, v["yaw_mae_deg"], v["pitch_mae_deg"], v["roll_mae_deg"],
-                v["frames_compared"]);
+    std::printf(
+        "%s at half rate against full rate: yaw %.2f pitch %.2f roll %.2f deg, %.0f frames\n",
+        c.name, v["yaw_mae_deg"], v["pitch_mae_deg"], v["roll_mae_deg"], v["frames_compared"]);
     EXPECT_GE(v["frames_compared"], 170);  // of 180
     EXPECT_LE(v["yaw_mae_deg"], c.yaw);
     EXPECT_LE(v["pitch_mae_deg"], c.pitch);

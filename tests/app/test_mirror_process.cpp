@@ -5,18 +5,18 @@
 
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <map>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <sstream>
 
 #include "core/frame.h"
 #include "core/image_io.h"
-#include "hal/camera.h"
-#include "eval_output.h"
 #include "done_line.h"
+#include "eval_output.h"
+#include "hal/camera.h"
 #include "process.h"
 #include "test_data.h"
 
@@ -64,7 +64,8 @@ long y4mFrames(const std::string& path, int w, int h) {
     std::string header;
     std::getline(in, header);
     EXPECT_NE(header.find(" W" + std::to_string(w) + " H" + std::to_string(h) + " "),
-              std::string::npos) << header;
+              std::string::npos)
+        << header;
     const auto size = std::filesystem::file_size(path);
     const size_t frame = 6 + static_cast<size_t>(w) * h * 3 / 2;
     EXPECT_EQ((size - header.size() - 1) % frame, 0u);
@@ -77,8 +78,8 @@ TEST(MirrorProcess, PlaysTheWholeClipIntoTheHeadlessDisplay) {
     const auto r = mirror({"--camera", "file:" + kClip + "?pace=consumer", "--display",
                            "headless:" + dir + "/out", "--button", "none", "--track-csv", csv});
     ASSERT_EQ(r.exitCode, 0) << r.err;
-    EXPECT_NE(r.err.find("captured 199, processed 199, rendered 199, dropped 0"),
-              std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("captured 199, processed 199, rendered 199, dropped 0"), std::string::npos)
+        << r.err;
     EXPECT_EQ(y4mFrames(dir + "/out/out.y4m", 640, 480), kClipFrames);
     for (int f = 0; f < kClipFrames; f += 30) {
         char name[32];
@@ -90,7 +91,9 @@ TEST(MirrorProcess, PlaysTheWholeClipIntoTheHeadlessDisplay) {
     std::string header;
     std::getline(in, header);
     EXPECT_EQ(header.rfind("frame,t_us,state,yaw_deg,pitch_deg,roll_deg,tx_mm,ty_mm,tz_mm,"
-                           "r_eye_outer_x,r_eye_outer_y,", 0), 0u);
+                           "r_eye_outer_x,r_eye_outer_y,",
+                           0),
+              0u);
     EXPECT_NE(header.find(",nose_tip_x,nose_tip_y"), std::string::npos);
     long rows = 0;
     for (std::string line; std::getline(in, line);) ++rows;
@@ -101,9 +104,10 @@ TEST(MirrorProcess, PlaysTheWholeClipIntoTheHeadlessDisplay) {
 // clip's own size, frame 60 of out.y4m against frame 60 of the clip, flipped.
 TEST(MirrorProcess, ShowsTheCameraImageMirrored) {
     const std::string dir = test::scratchDir("mirror_psnr");
-    const std::string config = writeFile(dir, "c.toml",
-        "[display]\nwidth = 320\nheight = 240\nsamples = 0\nsnapshot_every = 60\n"
-        "[avatar]\nscene = \"camera\"\n");
+    const std::string config =
+        writeFile(dir, "c.toml",
+                  "[display]\nwidth = 320\nheight = 240\nsamples = 0\nsnapshot_every = 60\n"
+                  "[avatar]\nscene = \"camera\"\n");
     const auto r = mirror({"--config", config, "--camera", "file:" + kClip + "?pace=consumer",
                            "--display", "headless:" + dir, "--frames", "61"});
     ASSERT_EQ(r.exitCode, 0) << r.err;
@@ -129,9 +133,10 @@ TEST(MirrorProcess, ShowsTheCameraImageMirrored) {
 // lower right corner.
 TEST(MirrorProcess, DrawsTheAvatarWithTheCameraInset) {
     const std::string dir = test::scratchDir("mirror_avatar");
-    const std::string config = writeFile(dir, "c.toml",
-        "[display]\nwidth = 320\nheight = 240\nsnapshot_every = 5\ninset_scale = 0.25\n"
-        "[avatar]\nbackground = [1.0, 0.0, 0.0]\n");
+    const std::string config =
+        writeFile(dir, "c.toml",
+                  "[display]\nwidth = 320\nheight = 240\nsnapshot_every = 5\ninset_scale = 0.25\n"
+                  "[avatar]\nbackground = [1.0, 0.0, 0.0]\n");
     const auto r = mirror({"--config", config, "--camera", "file:" + kClip + "?pace=consumer",
                            "--display", "headless:" + dir, "--frames", "6"});
     ASSERT_EQ(r.exitCode, 0) << r.err;
@@ -172,9 +177,9 @@ TEST(MirrorProcess, DrawsTheAvatarWithTheCameraInset) {
 // by avatar-tool eval (issue 5's end-to-end figure, detector box included).
 TEST(MirrorProcess, FollowsTheSyntheticHeadAsTheTruthSays) {
     const std::string dir = test::scratchDir("mirror_synthetic");
-    const auto r = mirror({"--camera", "synthetic:" + test::dataPath("synthetic/slow_turns.toml"),
-                           "--display", "none", "--track-csv", dir + "/track.csv", "--truth-csv",
-                           dir + "/truth.csv"});
+    const auto r =
+        mirror({"--camera", "synthetic:" + test::dataPath("synthetic/slow_turns.toml"), "--display",
+                "none", "--track-csv", dir + "/track.csv", "--truth-csv", dir + "/truth.csv"});
     ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_NE(r.err.find("processed 120,"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("tracker: focal length 300.0 px from the camera"), std::string::npos);
@@ -263,9 +268,10 @@ TEST(MirrorProcess, FollowsTheRealVisitorOnTheBuClip) {
         prevYaw = yaw;
         prevTracked = true;
     }
-    std::printf("BU clip: first tracked frame %d, %d tracked, %d lost, %d jumps > 6 deg; yaw "
-                "max %.1f over frames 25-75, min %.1f over 110-175\n",
-                firstTracked, tracked, lost, jumps, maxLeft, maxRight);
+    std::printf(
+        "BU clip: first tracked frame %d, %d tracked, %d lost, %d jumps > 6 deg; yaw "
+        "max %.1f over frames 25-75, min %.1f over 110-175\n",
+        firstTracked, tracked, lost, jumps, maxLeft, maxRight);
     EXPECT_GE(firstTracked, 0);
     EXPECT_LE(firstTracked, 5) << "found on the first frames";
     EXPECT_GE(tracked, 190);
@@ -295,11 +301,13 @@ TEST(MirrorProcess, StopsAfterFramesAndPrintsTheEffectiveConfig) {
 
 TEST(MirrorProcess, SurvivesInjectedCameraFaults) {
     const std::string dir = test::scratchDir("mirror_faults");
-    const std::string config = writeFile(dir, "c.toml",
-        "[camera]\ntimeout_ms = 300\nrestart_delay_ms = 100\n[log]\nstats_every_s = 0\n");
+    const std::string config =
+        writeFile(dir, "c.toml",
+                  "[camera]\ntimeout_ms = 300\nrestart_delay_ms = 100\n[log]\nstats_every_s = 0\n");
     const auto r = mirror({"--config", config, "--camera",
-                           "file:" + kClip + "?pace=consumer&corrupt_at=20&stall_at=40&stall_ms=800"
-                           "&disconnect_at=60&reconnect_ms=400",
+                           "file:" + kClip +
+                               "?pace=consumer&corrupt_at=20&stall_at=40&stall_ms=800"
+                               "&disconnect_at=60&reconnect_ms=400",
                            "--display", "headless:" + dir + "/out", "--button", "script:10,L50"});
     ASSERT_EQ(r.exitCode, 0) << r.err;
     // One damaged frame dropped; the rest of the clip arrives despite stall and unplug.
@@ -372,38 +380,51 @@ TEST(MirrorProcess, BadInputIsOneLineAndANonZeroExit) {
         // Devices and folders as a configuration: refused at once, never read (/dev/zero has
         // no end), and so is a regular file past the bound.
         {{"--config", "/dev/zero", "--print-config"},
-         "config /dev/zero: not a regular file (a character device)", 2},
+         "config /dev/zero: not a regular file (a character device)",
+         2},
         {{"--config", "/dev/urandom", "--print-config"},
-         "config /dev/urandom: not a regular file (a character device)", 2},
+         "config /dev/urandom: not a regular file (a character device)",
+         2},
         {{"--config", dir, "--print-config"},
-         "config " + dir + ": not a regular file (a directory)", 2},
+         "config " + dir + ": not a regular file (a directory)",
+         2},
         {{"--config", hugeConfig, "--print-config"},
-         "config " + hugeConfig + ": larger than 1 MiB", 2},
+         "config " + hugeConfig + ": larger than 1 MiB",
+         2},
         // A bad URI is a bad option; a clip that cannot be played is a runtime failure.
         {{"--camera", "webcam", "--display", "none"}, "unknown scheme 'webcam'", 2},
         {{"--camera", "file:" + dir + "/nope.mp4", "--display", "none"}, "nope.mp4", 1},
         {{"--camera", "file:" + kClip + "?speed=2", "--display", "none"},
-         "unknown parameter 'speed'", 2},
+         "unknown parameter 'speed'",
+         2},
         {{"--camera", "file:" + kClip, "--display", "hdmi"}, "unknown scheme 'hdmi'", 2},
         {{"--camera", "file:" + kClip, "--display", "headless:"}, "missing output folder", 2},
         {{"--camera", "file:" + kClip, "--display", "none", "--button", "script:x"},
-         "'x' is not a frame number", 2},
+         "'x' is not a frame number",
+         2},
         {{"--camera", "file:" + kClip, "--display", "none", "--button", "knob"},
-         "unknown scheme 'knob'", 2},
+         "unknown scheme 'knob'",
+         2},
         {{"--camera", "file:" + kClip, "--display", "none", "--truth-csv", dir + "/truth.csv"},
-         "only the synthetic camera knows the truth", 2},
+         "only the synthetic camera knows the truth",
+         2},
         {{"--camera", "file:/" + std::string(1100, 'a') + ".y4m", "--display", "none"},
-         "bytes long, more than 1024", 2},
+         "bytes long, more than 1024",
+         2},
         {{"--config", nulUri, "--display", "none"},
-         "URI 'file:clip?y4m': control character 0x00 at byte 9", 2},
+         "URI 'file:clip?y4m': control character 0x00 at byte 9",
+         2},
         {{"--camera", "file:" + kClip, "--display", "none", "--track-csv", "/nonexistent/t.csv"},
-         "track csv /nonexistent/t.csv: cannot write", 1},
+         "track csv /nonexistent/t.csv: cannot write",
+         1},
         // Damaged clips: cut short, or a header and no frames.
         {{"--config", quiet, "--camera", "file:" + halfClip + "?pace=consumer", "--display",
           "none"},
-         "is truncated (the file ends inside it)", 1},
+         "is truncated (the file ends inside it)",
+         1},
         {{"--config", quiet, "--camera", "file:" + headerOnly, "--display", "none"},
-         "no frames in the clip", 1},
+         "no frames in the clip",
+         1},
     };
     for (const Case& c : cases) {
         const auto r = mirror(c.args, 60);

@@ -3,8 +3,8 @@
 // status file says what the mirror is doing. The process runs in the background on the
 // bundled clip, looped, at the clip's own rate; everything is checked through its log and
 // its status file, never by how fast the machine is.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
 

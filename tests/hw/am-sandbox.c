@@ -103,8 +103,9 @@ int main(int argc, char** argv) {
             for (int f = 0; f < AF_MAX; f++) {
                 int ok = 0;
                 for (int i = 0; i < n_families; i++) ok |= families[i] == f;
-                const int rc = seccomp_rule_add(ctx, ok ? SCMP_ACT_ALLOW : SCMP_ACT_ERRNO(EAFNOSUPPORT),
-                                                SCMP_SYS(socket), 1, SCMP_A0(SCMP_CMP_EQ, (scmp_datum_t)f));
+                const int rc =
+                    seccomp_rule_add(ctx, ok ? SCMP_ACT_ALLOW : SCMP_ACT_ERRNO(EAFNOSUPPORT),
+                                     SCMP_SYS(socket), 1, SCMP_A0(SCMP_CMP_EQ, (scmp_datum_t)f));
                 if (rc < 0) die("socket rule", -rc);
             }
             const int rc = seccomp_rule_add(ctx, SCMP_ACT_ERRNO(EAFNOSUPPORT), SCMP_SYS(socket), 1,
@@ -140,7 +141,8 @@ int main(int argc, char** argv) {
             "am-sandbox: %d system calls allowed (%d not on this architecture), %d failing "
             "with an error, %d socket families, /proc %s, no capabilities, no new privileges: "
             "%s\n",
-            allowed, not_here, failing, n_families, proc_opts[0] ? proc_opts : "unchanged", argv[2]);
+            allowed, not_here, failing, n_families, proc_opts[0] ? proc_opts : "unchanged",
+            argv[2]);
     execvp(argv[2], argv + 2);
     die(argv[2], errno);
 }

@@ -24,8 +24,8 @@ struct CameraSection {
 struct DisplaySection {
     std::string uri = "kms";
     hal::DisplayConfig device;
-    bool inset = true;          // the mirrored camera image beside the avatar
-    double insetScale = 0.25;   // its width as a share of the screen's
+    bool inset = true;         // the mirrored camera image beside the avatar
+    double insetScale = 0.25;  // its width as a share of the screen's
 };
 
 struct ButtonSection {
@@ -34,10 +34,10 @@ struct ButtonSection {
 };
 
 struct TrackerSection {
-    int detectEvery = 3;      // in SEARCH, the detector runs on every Nth frame
-    double focalPx = 500;     // camera focal length in pixels
-    double headRadiusMm = 80; // cylinder radius of the head model
-    int eigenCount = 10;      // eigenfaces used to verify a face candidate
+    int detectEvery = 3;       // in SEARCH, the detector runs on every Nth frame
+    double focalPx = 500;      // camera focal length in pixels
+    double headRadiusMm = 80;  // cylinder radius of the head model
+    int eigenCount = 10;       // eigenfaces used to verify a face candidate
 };
 
 // The feature points' smoothing (a One Euro filter on each point's dv, feature_tracker.h).
@@ -57,10 +57,10 @@ struct AvatarSection {
     Colour eyes{0.25, 0.42, 0.55};
     Colour lips{0.72, 0.38, 0.38};
     Colour background{0.10, 0.12, 0.16};
-    bool mirror = true;             // the avatar moves as the visitor's mirror image
-    double expressionGain = 1.0;    // scales every feature's displacement
-    double blinkIntervalS = 4.0;    // idle blinking (0: none)
-    double breathPeriodS = 4.5;     // idle breathing (0: none)
+    bool mirror = true;           // the avatar moves as the visitor's mirror image
+    double expressionGain = 1.0;  // scales every feature's displacement
+    double blinkIntervalS = 4.0;  // idle blinking (0: none)
+    double breathPeriodS = 4.5;   // idle breathing (0: none)
 };
 
 struct LogSection {

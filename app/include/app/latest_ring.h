@@ -32,8 +32,8 @@ public:
         const uint32_t previous = middle_.exchange(back_ | kFresh, std::memory_order_acq_rel);
         back_ = previous & kIndexMask;
         sequence_.fetch_add(1, std::memory_order_release);
-        syscall(SYS_futex, reinterpret_cast<uint32_t*>(&sequence_), FUTEX_WAKE_PRIVATE, 1,
-                nullptr, nullptr, 0);
+        syscall(SYS_futex, reinterpret_cast<uint32_t*>(&sequence_), FUTEX_WAKE_PRIVATE, 1, nullptr,
+                nullptr, 0);
         return (previous & kFresh) == 0;
     }
 
@@ -60,8 +60,8 @@ public:
     // Wakes a consumer sleeping in waitConsume() without publishing (for shutdown).
     void wake() {
         sequence_.fetch_add(1, std::memory_order_release);
-        syscall(SYS_futex, reinterpret_cast<uint32_t*>(&sequence_), FUTEX_WAKE_PRIVATE, 1,
-                nullptr, nullptr, 0);
+        syscall(SYS_futex, reinterpret_cast<uint32_t*>(&sequence_), FUTEX_WAKE_PRIVATE, 1, nullptr,
+                nullptr, 0);
     }
 
     // The consumer's slot: valid after consume() returned true; only the consumer touches it.
@@ -73,10 +73,10 @@ private:
     static_assert(sizeof(std::atomic<uint32_t>) == sizeof(uint32_t));
 
     T slots_[3]{};
-    uint32_t back_ = 0;                   // producer only
-    uint32_t front_ = 1;                  // consumer only
-    std::atomic<uint32_t> middle_{2};     // shared: index | kFresh
-    std::atomic<uint32_t> sequence_{0};   // futex word: bumped on each publish
+    uint32_t back_ = 0;                  // producer only
+    uint32_t front_ = 1;                 // consumer only
+    std::atomic<uint32_t> middle_{2};    // shared: index | kFresh
+    std::atomic<uint32_t> sequence_{0};  // futex word: bumped on each publish
 };
 
 }  // namespace am::app

@@ -11,8 +11,8 @@
 namespace am::app {
 
 struct RunLimits {
-    long frames = 0;         // stop after this many processed frames (0: no limit)
-    std::string trackCsv;    // empty: none
+    long frames = 0;       // stop after this many processed frames (0: no limit)
+    std::string trackCsv;  // empty: none
 };
 
 // Exit codes of the process.
@@ -25,7 +25,7 @@ enum ExitCode : int { kExitOk = 0, kExitFailure = 1, kExitUsage = 2 };
 struct Reload {
     std::atomic<bool>* requested = nullptr;  // set by the signal handler; nullptr: no reload
     std::function<Result<Config>()> load;
-    std::string path;                        // the file, for the log and the status file
+    std::string path;  // the file, for the log and the status file
 };
 
 // Runs until the clip ends, the frame limit is reached, stop is set (a signal) or a fatal
