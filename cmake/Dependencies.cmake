@@ -15,6 +15,8 @@ find_library(LIBYUV_LIBRARY yuv REQUIRED)
 add_library(libyuv::libyuv UNKNOWN IMPORTED)
 set_target_properties(libyuv::libyuv PROPERTIES IMPORTED_LOCATION "${LIBYUV_LIBRARY}"
                       INTERFACE_INCLUDE_DIRECTORIES "${LIBYUV_INCLUDE_DIR}")
+# tinygltf (libtinygltf-dev): its header only; render compiles the implementation itself.
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)
 
 # Optional hardware backends: each defaults to ON when its library is found.
 pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)

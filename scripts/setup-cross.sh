@@ -23,7 +23,7 @@ arm64_packages=(
   libtomlplusplus-dev libstb-dev libyuv-dev
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
   libegl-dev libgles-dev libgbm-dev libdrm-dev libegl-mesa0 libgl1-mesa-dri
-  libcamera-dev libgpiod-dev libturbojpeg0-dev libsystemd-dev libtinyobjloader-dev
+  libcamera-dev libgpiod-dev libturbojpeg0-dev libsystemd-dev libtinyobjloader-dev libtinygltf-dev
   libgtest-dev libgmock-dev
 )
 

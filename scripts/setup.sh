@@ -12,6 +12,7 @@ packages=(
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
   libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri libgbm-dev libdrm-dev
   libcamera-dev libgpiod-dev libturbojpeg0-dev libsystemd-dev libtinyobjloader-dev
+  libtinygltf-dev  # its header only: render compiles the implementation (render/CMakeLists.txt)
   # tests and benchmarks (references and tools, never linked into the firmware)
   googletest libgtest-dev libgmock-dev libbenchmark-dev ffmpeg
   libopencv-core-dev libopencv-imgproc-dev libopencv-video-dev libopencv-objdetect-dev opencv-data
