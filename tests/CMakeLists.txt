@@ -64,7 +64,7 @@ target_link_libraries(am_avatar_demo PUBLIC am_render)
 
 am_test_module(core am_core)
 am_test_module(vision am_vision ${AM_TEST_OPENCV})
-am_test_module(render am_render am_hal am_avatar_demo)
+am_test_module(render am_render am_hal am_avatar_demo PkgConfig::STB PkgConfig::NLOHMANN_JSON)
 am_test_module(hal am_hal)
 am_test_module(app am_app)
 am_test_module(tools am_core am_vision)
