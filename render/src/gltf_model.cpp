@@ -86,6 +86,21 @@ int jsonDepth(std::string_view text) {
     return deepest;
 }
 
+// Text from the file (URIs, tinygltf's messages, which quote names) as it may appear in a
+// one-line message: control bytes become '?', and it is cut after `maxChars`.
+std::string printable(std::string_view text, size_t maxChars) {
+    std::string out(text.substr(0, maxChars));
+    for (char& c : out)
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7F) c = '?';
+    if (text.size() > maxChars) out += "...";
+    return out;
+}
+
+std::string quote(std::string_view uri) {
+    constexpr size_t kMaxQuoted = 80;
+    return "'" + printable(uri, kMaxQuoted) + "'";
+}
+
 std::string firstLine(const std::string& text) {
     const size_t start = text.find_first_not_of("\n ");
     if (start == std::string::npos) return "";
@@ -118,21 +133,23 @@ bool hasScheme(const std::string& uri) {
 std::string expandPath(const std::string& joined, void* user) {
     FileAccess& access = *static_cast<FileAccess*>(user);
     if (access.baseDir.empty()) {
-        refuse(access, "URI '" + joined + "' names a file, and a model read from memory has none");
+        refuse(access,
+               "URI " + quote(joined) + " names a file, and a model read from memory has none");
         return "";
     }
     const std::string prefix = access.baseDir + "/";
     if (joined.compare(0, prefix.size(), prefix) != 0) return "";
     const std::string uri = joined.substr(prefix.size());
     if (hasScheme(uri)) {
-        refuse(access, "URI '" + uri + "' is refused (only data: URIs and files beside the model)");
+        refuse(access,
+               "URI " + quote(uri) + " is refused (only data: URIs and files beside the model)");
         return "";
     }
     std::error_code ec;
     const fs::path resolved = fs::weakly_canonical(fs::path(prefix) / uri, ec);
     const std::string r = resolved.string();
     if (ec || uri.empty() || uri[0] == '/' || r.compare(0, prefix.size(), prefix) != 0) {
-        refuse(access, "URI '" + uri + "' is outside the model's folder");
+        refuse(access, "URI " + quote(uri) + " is outside the model's folder");
         return "";
     }
     return r;
@@ -142,7 +159,7 @@ bool fileExists(const std::string& path, void* user) {
     if (path.empty()) return false;
     std::error_code ec;
     if (fs::is_regular_file(path, ec)) return true;
-    refuse(*static_cast<FileAccess*>(user), "'" + path + "' is not a file");
+    refuse(*static_cast<FileAccess*>(user), quote(path) + " is not a file");
     return false;
 }
 
@@ -412,7 +429,10 @@ struct StbFree {
     void operator()(unsigned char* p) const { stbi_image_free(p); }
 };
 
-Result<GltfTexture> decodeImage(const tinygltf::Model& m, int index, const FileAccess& access) {
+// Decodes image `index` to RGBA; `budget` is how many decoded bytes may still be made, and
+// is reduced by this image's.
+Result<GltfTexture> decodeImage(const tinygltf::Model& m, int index, const FileAccess& access,
+                                size_t& budget) {
     const tinygltf::Image& image = m.images[size_t(index)];
     const std::string what = "image " + std::to_string(index);
     std::span<const uint8_t> bytes(image.image.data(), image.image.size());
@@ -422,7 +442,7 @@ Result<GltfTexture> decodeImage(const tinygltf::Model& m, int index, const FileA
         bytes = *view;
     } else if (bytes.empty()) {
         if (!access.refused.empty()) return fail(what + ": " + access.refused);
-        return fail(what + " ('" + image.uri + "') cannot be read");
+        return fail(what + " (" + quote(image.uri) + ") cannot be read");
     }
     if (!isPng(bytes) && !isJpeg(bytes)) return fail(what + " is neither PNG nor JPEG");
     if (bytes.size() > kGltfMaxBufferBytes)
@@ -435,6 +455,11 @@ Result<GltfTexture> decodeImage(const tinygltf::Model& m, int index, const FileA
     if (w > kGltfMaxTextureSide || h > kGltfMaxTextureSide)
         return fail(what + " is " + std::to_string(w) + "x" + std::to_string(h) + ", larger than " +
                     std::to_string(kGltfMaxTextureSide) + " on a side");
+    const size_t decodedBytes = size_t(w) * size_t(h) * 4;
+    if (decodedBytes > budget)
+        return fail(what + ": the textures decode to more than " +
+                    formatBytes(kGltfMaxTextureBytes) + " in all");
+    budget -= decodedBytes;
     std::unique_ptr<unsigned char, StbFree> pixels(
         stbi_load_from_memory(bytes.data(), size, &w, &h, &n, 4));
     if (!pixels) return fail(what + " does not decode: " + stbi_failure_reason());
@@ -457,6 +482,7 @@ Result<GltfModel> convert(const tinygltf::Model& m, const FileAccess& access) {
 
     // Materials, and the images their base colours use (each decoded once).
     std::map<int, int> textureOfImage;
+    size_t textureBudget = kGltfMaxTextureBytes;
     for (size_t i = 0; i < m.materials.size(); ++i) {
         const tinygltf::Material& mat = m.materials[i];
         const std::string what = "material " + str(i);
@@ -481,7 +507,7 @@ Result<GltfModel> convert(const tinygltf::Model& m, const FileAccess& access) {
                             std::to_string(source) + ", which does not exist");
             auto found = textureOfImage.find(source);
             if (found == textureOfImage.end()) {
-                auto texture = decodeImage(m, source, access);
+                auto texture = decodeImage(m, source, access, textureBudget);
                 if (!texture) return Error{texture.error()};
                 found = textureOfImage.emplace(source, int(out.textures.size())).first;
                 out.textures.push_back(std::move(*texture));
@@ -681,7 +707,8 @@ Result<GltfModel> parse(std::span<const uint8_t> bytes, const std::string& baseD
     }
     if (!ok) {
         if (!access.refused.empty()) return fail(access.refused);
-        const std::string line = firstLine(err);
+        constexpr size_t kMaxReason = 200;
+        const std::string line = printable(firstLine(err), kMaxReason);
         return fail("cannot parse glTF: " + (line.empty() ? std::string("unknown error") : line));
     }
     try {
@@ -698,7 +725,8 @@ Result<GltfModel> loadGltfFromMemory(std::span<const uint8_t> bytes, const std::
     std::string base = baseDir;
     while (base.size() > 1 && base.back() == '/') base.pop_back();
     auto model = parse(bytes, base);
-    if (!model) return fail(name + ": " + model.error());
+    constexpr size_t kMaxMessage = 400;
+    if (!model) return fail(name + ": " + printable(model.error(), kMaxMessage));
     return model;
 }
 

@@ -299,6 +299,10 @@ TEST(GltfModel, UrisOutsideTheFolderAreRefused) {
         big.put('\0');
     }
     expectError(withBufferUri("big.bin"), modelDir, "big.gltf", "larger than 16 MiB");
+    // Control bytes of a URI do not reach the message (a fuzzer's find).
+    auto control = loadBytes(withBufferUri("a\nb\rc.bin"), "mem.gltf");
+    ASSERT_FALSE(control.ok());
+    EXPECT_NE(control.error().find("URI 'a?b?c.bin'"), std::string::npos) << control.error();
     // From memory, no URI may name a file.
     auto memory = loadBytes(withBufferUri("avatar.bin"), "mem.gltf");
     ASSERT_FALSE(memory.ok());
@@ -308,7 +312,8 @@ TEST(GltfModel, UrisOutsideTheFolderAreRefused) {
 
 // The fuzz seeds (tests/fuzz/corpus/gltf) are written by this test when
 // AM_WRITE_GLTF_SEEDS=1 is set; every run checks that each loads, so the fuzzer starts from
-// inside the parser.
+// inside the parser, and that each regress_* input (what the fuzzer once found) fails with
+// one line.
 TEST(GltfModel, FuzzSeedsLoad) {
     const std::string corpus = std::string(AM_SOURCE_DIR) + "/tests/fuzz/corpus/gltf";
     if (std::getenv("AM_WRITE_GLTF_SEEDS")) {
@@ -336,6 +341,11 @@ TEST(GltfModel, FuzzSeedsLoad) {
     for (const auto& entry : std::filesystem::directory_iterator(corpus)) {
         const std::string bytes = test::readFile(entry.path());
         auto model = loadBytes(bytes, entry.path().string());
+        if (entry.path().filename().string().rfind("regress_", 0) == 0) {
+            EXPECT_FALSE(model.ok()) << entry.path();
+            EXPECT_EQ(model.error().find('\n'), std::string::npos) << model.error();
+            continue;
+        }
         EXPECT_TRUE(model.ok()) << model.error();
         EXPECT_LT(bytes.size(), 2048u) << entry.path();
         ++seeds;

@@ -27,6 +27,7 @@ constexpr int kGltfMaxIndices = 3 * kGltfMaxVertices;     // over all primitives
 constexpr size_t kGltfMaxBufferBytes = size_t{16} << 20;  // each buffer and each image file
 constexpr size_t kGltfMaxFileBytes = size_t{64} << 20;    // the .glb or .gltf itself
 constexpr int kGltfMaxTextureSide = 4096;
+constexpr size_t kGltfMaxTextureBytes = size_t{64} << 20;  // all decoded RGBA textures
 
 // A decoded base-colour texture: width * height RGBA8 pixels, rows top first.
 struct GltfTexture {
