@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 
 namespace am {
@@ -43,6 +44,10 @@ Result<std::string> readRegularFile(const std::string& path, size_t maxBytes) {
     Status status = ::fstat(fd, &st) == 0
                         ? regularOrFail(path, st)
                         : Status(fail(path + ": cannot open: " + std::strerror(errno)));
+    // A file already larger than the bound is refused without reading it; the bound is
+    // still kept while reading, as the file may grow.
+    if (status && static_cast<uint64_t>(st.st_size) > maxBytes)
+        status = fail(path + ": larger than " + formatBytes(maxBytes));
     std::string text;
     if (status) {
         char buf[16384];
