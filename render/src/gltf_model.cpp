@@ -473,14 +473,17 @@ Result<GltfTexture> decodeImage(const tinygltf::Model& m, int index, const FileA
 
 // --- the model ---
 
-Result<GltfModel> convert(const tinygltf::Model& m, const FileAccess& access) {
+Status checkBufferSizes(const tinygltf::Model& m) {
     for (size_t b = 0; b < m.buffers.size(); ++b)
         if (m.buffers[b].data.size() > kGltfMaxBufferBytes)
             return fail("buffer " + str(b) + " is " + formatBytes(m.buffers[b].data.size()) +
                         ", more than " + formatBytes(kGltfMaxBufferBytes));
-    GltfModel out;
+    return {};
+}
 
-    // Materials, and the images their base colours use (each decoded once).
+// The file's materials into out.materials, and the images their base colours use into
+// out.textures (each image decoded once).
+Status readMaterials(const tinygltf::Model& m, const FileAccess& access, GltfModel& out) {
     std::map<int, int> textureOfImage;
     size_t textureBudget = kGltfMaxTextureBytes;
     for (size_t i = 0; i < m.materials.size(); ++i) {
@@ -516,132 +519,175 @@ Result<GltfModel> convert(const tinygltf::Model& m, const FileAccess& access) {
         }
         out.materials.push_back(std::move(material));
     }
-    int defaultMaterial = -1;
+    return {};
+}
 
+// Vertices and indices read so far, against kGltfMaxVertices and kGltfMaxIndices.
+struct Totals {
+    size_t vertices = 0;
+    size_t indices = 0;
+};
+
+// A primitive as the file holds it (its node's space): positions, the file's normals
+// (empty when it has none), UVs and triangle indices.
+struct LocalPrimitive {
+    std::vector<Eigen::Vector3f> positions;
+    std::vector<Eigen::Vector3f> normals;
+    std::vector<Eigen::Vector2f> uvs;
+    std::vector<uint32_t> indices;
+};
+
+Result<LocalPrimitive> readPrimitive(const tinygltf::Model& m, const tinygltf::Primitive& prim,
+                                     const std::string& what, Totals& totals) {
+    if (prim.mode != -1 && prim.mode != TINYGLTF_MODE_TRIANGLES)
+        return fail(what + " has mode " + std::to_string(prim.mode) + ", not triangles (4)");
+    constexpr int kAbsent = -2;  // tinygltf's "no accessor" is -1, which a file can also say
+    auto attribute = [&](const char* name) {
+        auto it = prim.attributes.find(name);
+        return it == prim.attributes.end() ? kAbsent : it->second;
+    };
+    LocalPrimitive out;
+
+    const int positionAccessor = attribute("POSITION");
+    if (positionAccessor == kAbsent) return fail(what + " has no POSITION");
+    auto pos = stream(m, positionAccessor, what + " POSITION", size_t(kGltfMaxVertices));
+    if (!pos) return Error{pos.error()};
+    if (pos->componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || pos->components != 3)
+        return fail(what + " POSITION is not float VEC3");
+    const size_t count = pos->count;
+    if (count > size_t(kGltfMaxVertices) - totals.vertices)
+        return fail(what + " brings the vertices to more than " + std::to_string(kGltfMaxVertices) +
+                    " in all");
+    totals.vertices += count;
+    auto positions = readVectors<3>(*pos, what + " POSITION");
+    if (!positions) return Error{positions.error()};
+    out.positions = std::move(*positions);
+
+    if (const int a = attribute("NORMAL"); a != kAbsent) {
+        auto s = stream(m, a, what + " NORMAL", count);
+        if (!s) return Error{s.error()};
+        if (s->componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || s->components != 3 ||
+            s->count != count)
+            return fail(what + " NORMAL is not float VEC3 with one per vertex");
+        auto v = readVectors<3>(*s, what + " NORMAL");
+        if (!v) return Error{v.error()};
+        out.normals = std::move(*v);
+    }
+    if (const int a = attribute("TEXCOORD_0"); a != kAbsent) {
+        auto s = stream(m, a, what + " TEXCOORD_0", count);
+        if (!s) return Error{s.error()};
+        const bool type =
+            s->componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+            (s->normalized && (s->componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                               s->componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT));
+        if (!type || s->components != 2 || s->count != count)
+            return fail(what + " TEXCOORD_0 is not VEC2 (float or normalized) with one per vertex");
+        auto v = readVectors<2>(*s, what + " TEXCOORD_0");
+        if (!v) return Error{v.error()};
+        out.uvs = std::move(*v);
+    }
+
+    if (prim.indices >= 0) {
+        auto s = stream(m, prim.indices, what + " indices", size_t(kGltfMaxIndices));
+        if (!s) return Error{s.error()};
+        if (s->components != 1 || (s->componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+                                   s->componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+                                   s->componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
+            return fail(what + " indices are not unsigned integer scalars");
+        if (s->count > size_t(kGltfMaxIndices) - totals.indices)
+            return fail(what + " brings the indices to more than " +
+                        std::to_string(kGltfMaxIndices) + " in all");
+        out.indices.resize(s->count);
+        for (size_t i = 0; i < s->count; ++i) {
+            const uint32_t v = indexAt(*s, i);
+            if (v >= count)
+                return fail(what + " index " + str(i) + " is " + std::to_string(v) +
+                            ", out of range of its " + str(count) + " vertices");
+            out.indices[i] = v;
+        }
+    } else {  // non-indexed: the vertices in order
+        if (count > size_t(kGltfMaxIndices) - totals.indices)
+            return fail(what + " brings the indices to more than " +
+                        std::to_string(kGltfMaxIndices) + " in all");
+        out.indices.resize(count);
+        for (size_t i = 0; i < count; ++i) out.indices[i] = uint32_t(i);
+    }
+    if (out.indices.size() % 3 != 0)
+        return fail(what + " has " + str(out.indices.size()) + " indices, not a multiple of 3");
+    totals.indices += out.indices.size();
+    return out;
+}
+
+// `local` placed by `world` into `out`. A mirroring transform turns the winding, so it is
+// turned back; normals go through the inverse transpose, or are computed from the placed
+// triangles when the file has none (or the transform is singular).
+void placePrimitive(LocalPrimitive&& local, const Eigen::Matrix4f& world, GltfPrimitive& out) {
+    const Eigen::Matrix3f linear = world.topLeftCorner<3, 3>();
+    const Eigen::Vector3f shift = world.topRightCorner<3, 1>();
+    const size_t count = local.positions.size();
+    out.world = world;
+    out.uvs = std::move(local.uvs);
+    out.indices = std::move(local.indices);
+    out.positions.resize(count);
+    for (size_t i = 0; i < count; ++i) out.positions[i] = linear * local.positions[i] + shift;
+    const float det = linear.determinant();
+    if (det < 0)
+        for (size_t t = 0; t + 2 < out.indices.size(); t += 3)
+            std::swap(out.indices[t + 1], out.indices[t + 2]);
+    out.normals.resize(count);
+    if (!local.normals.empty() && std::abs(det) > std::numeric_limits<float>::min()) {
+        const Eigen::Matrix3f normalMatrix = linear.inverse().transpose();
+        for (size_t i = 0; i < count; ++i) {
+            const Eigen::Vector3f n = normalMatrix * local.normals[i];
+            const float len = n.norm();
+            out.normals[i] = len > 1e-12f ? Eigen::Vector3f(n / len) : local.normals[i];
+        }
+    } else {
+        computeNormals(out.positions, out.indices, out.normals);
+    }
+}
+
+// The primitive's material in out.materials; glTF's default one is appended on first use.
+Result<int> materialOf(const tinygltf::Primitive& prim, const std::string& what,
+                       size_t fileMaterials, GltfModel& out) {
+    if (prim.material >= 0) {
+        if (size_t(prim.material) >= fileMaterials)
+            return fail(what + " names material " + std::to_string(prim.material) +
+                        ", which does not exist");
+        return prim.material;
+    }
+    if (out.materials.size() == fileMaterials) {
+        GltfMaterial fallback;
+        fallback.name = "default";
+        out.materials.push_back(std::move(fallback));
+    }
+    return int(fileMaterials);
+}
+
+Result<GltfModel> convert(const tinygltf::Model& m, const FileAccess& access) {
+    if (auto s = checkBufferSizes(m); !s) return Error{s.error()};
+    GltfModel out;
+    if (auto s = readMaterials(m, access, out); !s) return Error{s.error()};
+    const size_t fileMaterials = out.materials.size();
     auto placed = placeMeshes(m);
     if (!placed) return Error{placed.error()};
-    size_t vertices = 0, indices = 0;
+    Totals totals;
     for (const PlacedMesh& at : *placed) {
         const tinygltf::Node& node = m.nodes[size_t(at.node)];
         const tinygltf::Mesh& mesh = m.meshes[size_t(node.mesh)];
         for (size_t p = 0; p < mesh.primitives.size(); ++p) {
             const tinygltf::Primitive& prim = mesh.primitives[p];
             const std::string what = "mesh " + std::to_string(node.mesh) + " primitive " + str(p);
-            if (prim.mode != -1 && prim.mode != TINYGLTF_MODE_TRIANGLES)
-                return fail(what + " has mode " + std::to_string(prim.mode) +
-                            ", not triangles (4)");
-            GltfPrimitive out1;
-            out1.meshName = mesh.name;
-            out1.nodeName = node.name;
-            out1.world = at.world;
-
-            auto attribute = [&](const char* name) {
-                auto it = prim.attributes.find(name);
-                return it == prim.attributes.end() ? -2 : it->second;
-            };
-            const int positionAccessor = attribute("POSITION");
-            if (positionAccessor == -2) return fail(what + " has no POSITION");
-            auto pos = stream(m, positionAccessor, what + " POSITION",
-                              size_t(kGltfMaxVertices) - vertices);
-            if (!pos) return Error{pos.error()};
-            if (pos->componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || pos->components != 3)
-                return fail(what + " POSITION is not float VEC3");
-            auto positions = readVectors<3>(*pos, what + " POSITION");
-            if (!positions) return Error{positions.error()};
-            const size_t count = pos->count;
-            vertices += count;
-
-            std::vector<Eigen::Vector3f> normals;
-            if (const int a = attribute("NORMAL"); a != -2) {
-                auto s = stream(m, a, what + " NORMAL", count);
-                if (!s) return Error{s.error()};
-                if (s->componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || s->components != 3 ||
-                    s->count != count)
-                    return fail(what + " NORMAL is not float VEC3 with one per vertex");
-                auto v = readVectors<3>(*s, what + " NORMAL");
-                if (!v) return Error{v.error()};
-                normals = std::move(*v);
-            }
-            if (const int a = attribute("TEXCOORD_0"); a != -2) {
-                auto s = stream(m, a, what + " TEXCOORD_0", count);
-                if (!s) return Error{s.error()};
-                const bool type =
-                    s->componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
-                    (s->normalized && (s->componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
-                                       s->componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT));
-                if (!type || s->components != 2 || s->count != count)
-                    return fail(what + " TEXCOORD_0 is not VEC2 (float or normalized) with " +
-                                "one per vertex");
-                auto v = readVectors<2>(*s, what + " TEXCOORD_0");
-                if (!v) return Error{v.error()};
-                out1.uvs = std::move(*v);
-            }
-
-            if (prim.indices >= 0) {
-                auto s =
-                    stream(m, prim.indices, what + " indices", size_t(kGltfMaxIndices) - indices);
-                if (!s) return Error{s.error()};
-                if (s->components != 1 ||
-                    (s->componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
-                     s->componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-                     s->componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
-                    return fail(what + " indices are not unsigned integer scalars");
-                out1.indices.resize(s->count);
-                for (size_t i = 0; i < s->count; ++i) {
-                    const uint32_t v = indexAt(*s, i);
-                    if (v >= count)
-                        return fail(what + " index " + str(i) + " is " + std::to_string(v) +
-                                    ", out of range of its " + str(count) + " vertices");
-                    out1.indices[i] = v;
-                }
-            } else {
-                if (count > size_t(kGltfMaxIndices) - indices)
-                    return fail(what + " has more than " + std::to_string(kGltfMaxIndices) +
-                                " indices in all");
-                out1.indices.resize(count);
-                for (size_t i = 0; i < count; ++i) out1.indices[i] = uint32_t(i);
-            }
-            if (out1.indices.size() % 3 != 0)
-                return fail(what + " has " + str(out1.indices.size()) +
-                            " indices, not a multiple of 3");
-            indices += out1.indices.size();
-
-            if (prim.material >= 0) {
-                if (size_t(prim.material) >= out.materials.size())
-                    return fail(what + " names material " + std::to_string(prim.material) +
-                                ", which does not exist");
-                out1.material = prim.material;
-            } else {
-                if (defaultMaterial < 0) {
-                    defaultMaterial = int(out.materials.size());
-                    GltfMaterial fallback;
-                    fallback.name = "default";
-                    out.materials.push_back(std::move(fallback));
-                }
-                out1.material = defaultMaterial;
-            }
-
-            // To world space. A mirroring transform turns the winding, so it is turned back.
-            const Eigen::Matrix3f linear = at.world.topLeftCorner<3, 3>();
-            const Eigen::Vector3f shift = at.world.topRightCorner<3, 1>();
-            out1.positions.resize(count);
-            for (size_t i = 0; i < count; ++i) out1.positions[i] = linear * (*positions)[i] + shift;
-            const float det = linear.determinant();
-            if (det < 0)
-                for (size_t t = 0; t + 2 < out1.indices.size(); t += 3)
-                    std::swap(out1.indices[t + 1], out1.indices[t + 2]);
-            out1.normals.resize(count);
-            if (!normals.empty() && std::abs(det) > std::numeric_limits<float>::min()) {
-                const Eigen::Matrix3f normalMatrix = linear.inverse().transpose();
-                for (size_t i = 0; i < count; ++i) {
-                    const Eigen::Vector3f n = normalMatrix * normals[i];
-                    const float len = n.norm();
-                    out1.normals[i] = len > 1e-12f ? Eigen::Vector3f(n / len) : normals[i];
-                }
-            } else {
-                computeNormals(out1.positions, out1.indices, out1.normals);
-            }
-            out.primitives.push_back(std::move(out1));
+            auto local = readPrimitive(m, prim, what, totals);
+            if (!local) return Error{local.error()};
+            auto material = materialOf(prim, what, fileMaterials, out);
+            if (!material) return Error{material.error()};
+            GltfPrimitive primitive;
+            primitive.meshName = mesh.name;
+            primitive.nodeName = node.name;
+            primitive.material = *material;
+            placePrimitive(std::move(*local), at.world, primitive);
+            out.primitives.push_back(std::move(primitive));
         }
     }
     if (out.primitives.empty()) return fail("no mesh in the scene to draw");

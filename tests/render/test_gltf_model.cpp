@@ -236,6 +236,19 @@ TEST(GltfModel, BrokenBuffersAndAccessorsGiveOneLine) {
     }
 }
 
+TEST(GltfModel, VerticesOverTheLimitInAllGiveOneLine) {
+    // One mesh of 600,000 vertices placed by two nodes: each accessor is within the limit,
+    // the two together are not.
+    const std::string dir = test::scratchDir("gltf_total");
+    GlbWriter w;
+    const size_t count = 600000;
+    const int pos = w.addAccessor(std::vector<float>(count * 3, 0.f), 5126, "VEC3", count);
+    w.json["meshes"] = {{{"primitives", {{{"attributes", {{"POSITION", pos}}}}}}}};
+    w.json["nodes"] = {{{"mesh", 0}}, {{"mesh", 0}}};
+    expectError(w.glb(), dir, "total.glb",
+                "mesh 0 primitive 0 brings the vertices to more than 1048576 in all");
+}
+
 TEST(GltfModel, IndicesOutOfRangeGiveOneLine) {
     const std::string dir = test::scratchDir("gltf_indices");
     GlbWriter w = avatarGlb();
