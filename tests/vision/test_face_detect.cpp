@@ -372,6 +372,33 @@ TEST_F(FaceDetect, GreyCopiesOfThePhotos) {
     EXPECT_EQ(s.dogFalses, 0);
 }
 
+// The takeover's search (detectElsewhere): the blobs of a face already tracked are left out,
+// the other faces of the picture are still found, and a grey frame gives nothing.
+TEST_F(FaceDetect, ElsewhereLeavesTheTrackedFaceOut) {
+    auto det =
+        FaceDetector::load(kAssets + "/skin_ht.bin", kAssets + "/eigenfaces.bin", DetectorParams{});
+    ASSERT_TRUE(det.ok()) << det.error();
+    const TestImage* group = nullptr;
+    for (const TestImage& img : *images_)
+        if (img.path.find("2008_001322") != std::string::npos) group = &img;
+    ASSERT_NE(group, nullptr);
+    std::array<Detection, 8> all, others;
+    const int n = det->detect(group->yuv.view(), all);
+    ASSERT_GE(n, 3) << "the three faces of 2008_001322.jpg";
+    const Box tracked = all[0].box;
+    const int m = det->detectElsewhere(group->yuv.view(), others, tracked);
+    EXPECT_EQ(m, n - 1);
+    for (int i = 0; i < m; ++i) {
+        EXPECT_LT(iou(others[i].box, tracked), 0.1f) << "the tracked face was searched again";
+        bool found = false;
+        for (int k = 1; k < n; ++k) found = found || iou(others[i].box, all[k].box) > 0.9f;
+        EXPECT_TRUE(found) << "a face the full search did not give";
+    }
+    TestImage grey;
+    grayToYuv420(group->yuv.y.view(), grey.yuv);
+    EXPECT_EQ(det->detectElsewhere(grey.yuv.view(), others, tracked), 0);
+}
+
 TEST_F(FaceDetect, LoadNamesTheBadFile) {
     auto det = FaceDetector::load(kAssets + "/eigenfaces.bin", kAssets + "/eigenfaces.bin",
                                   DetectorParams{});

@@ -389,6 +389,15 @@ bool FaceDetector::useMotion(const MotionMap& motion) {
 
 int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier,
                          const MotionMap* motion) {
+    return detect(frame, out, verifier, motion, nullptr);
+}
+
+int FaceDetector::detectElsewhere(const YuvView& frame, std::span<Detection> out, const Box& face) {
+    return detect(frame, out, nullptr, nullptr, &face);
+}
+
+int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier,
+                         const MotionMap* motion, const Box* elsewhere) {
     windowsScored_ = 0;
     blobBoxes_.clear();
     kept_.clear();
@@ -399,6 +408,18 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, Landmar
     buildMask();
     maskCellPx_ = 2 * maskStep_;
     findBlobs();
+    if (elsewhere != nullptr) {
+        // The blobs of the face already known (its centre inside, or inside it) are not
+        // searched again.
+        auto inside = [](const Box& b, int x, int y) {
+            return x >= b.x && x < b.x + b.w && y >= b.y && y < b.y + b.h;
+        };
+        const Box& f = *elsewhere;
+        std::erase_if(blobBoxes_, [&](const Box& b) {
+            return inside(b, f.x + f.w / 2, f.y + f.h / 2) ||
+                   inside(f, b.x + b.w / 2, b.y + b.h / 2);
+        });
+    }
     // A colourless frame has no skin: where the video moves takes the skin blobs' place, and
     // without motion (a still, or a visitor holding still) the whole frame is scanned.
     const bool colourless =

@@ -169,10 +169,9 @@ void Tracker::checkTakeover(const YuvView& frame) {
         t - lastTakeoverCheckUs_ < static_cast<int64_t>(params_.takeoverCheckMs) * 1000)
         return;
     lastTakeoverCheckUs_ = t;
-    // Colour only: without a verifier the detector gives a grey frame nothing.
-    std::array<Detection, kMaxCandidates> found;
-    const int n = detector_.detect(frame, found);
     const Box tracked = result_.face;
+    std::array<Detection, kMaxCandidates> found;
+    const int n = detector_.detectElsewhere(frame, found, tracked);
     const Detection* nearer = nullptr;
     // The skin and detector boxes are 10-30 % off a face's width either way: candidates are
     // taken loosely here and measured by their landmarks below.

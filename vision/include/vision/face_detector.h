@@ -137,6 +137,9 @@ public:
                const MotionMap* motion = nullptr);
     std::optional<Detection> detectBest(const YuvView& frame, LandmarkDetector* verifier = nullptr,
                                         const MotionMap* motion = nullptr);
+    // detect() in a colour frame, leaving out the skin blobs of `face` (a face already
+    // tracked): the other faces in the picture. A grey frame gives none.
+    int detectElsewhere(const YuvView& frame, std::span<Detection> out, const Box& face);
 
     // Scores one box of a frame (for tests and tools): the same resampling and distances
     // the detector uses.
@@ -161,6 +164,8 @@ private:
         float score;
     };
 
+    int detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier,
+               const MotionMap* motion, const Box* elsewhere);
     void prepareLuma(const YuvView& frame);
     void buildMask();
     // Open then close of mask_ (DetectorParams::morphRadius).
