@@ -188,9 +188,9 @@ void Tracker::checkTakeover(const YuvView& frame) {
     if (takeoverSinceUs_ < 0 || !sameFace(nearer->box, takeoverBox_)) takeoverSinceUs_ = t;
     takeoverBox_ = nearer->box;
     if (t - takeoverSinceUs_ < static_cast<int64_t>(params_.takeoverAfterMs) * 1000) return;
-    // A face that has stayed: its landmarks must be a face's (as a start's are) and their box,
-    // the convention the tracked box keeps, the nearer one's, before the tracked face is let
-    // go.
+    // A face that has stayed. Before the tracked face is let go, the newcomer's fitted
+    // landmarks must be a face's (eyes darker than nose and cheeks, as at a start) and their
+    // box, the tracked box's convention, takeoverSizeRatio times the tracked face's width.
     const Box box = fitToSkin(nearer->box, frame.y.width());
     if (!landmarks_.fit(frame.y, box, candidateShape_) ||
         eyeContrast(frame.y, candidateShape_) < params_.minEyeContrast ||

@@ -9,8 +9,8 @@
 //
 // The luma is averaged over cell x cell blocks (which takes most of the sensor noise out)
 // and compared with the previous frame's; each cell keeps a decaying maximum of its absolute
-// change (the motion energy), so a face that moved in the last second or so stays marked
-// while it holds still for a moment. A cell moves when its energy is well above the frame's
+// change (the motion energy), so a face that moved a few frames ago stays marked while it
+// holds still for a moment. A cell moves when its energy is well above the frame's
 // noise, estimated as the median energy (most of a kiosk's picture is still background).
 // Frames further apart than maxGapUs (the tracker held the face in between, or frames were
 // lost) start the map again. Allocation-free once it has held a frame of the size.
@@ -22,6 +22,7 @@
 
 namespace am::vision {
 
+// The tracker uses the defaults; a test may set others.
 struct MotionParams {
     // Energy kept per frame (at 30 fps, 0.9 halves it in about 0.2 s).
     float decay = 0.9f;
