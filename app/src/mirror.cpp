@@ -766,7 +766,7 @@ private:
             const int64_t t1 = monotonicUs();
             counters_.track.add(t1 - t0);
             windows_[kStageTrack].add(t1, t1 - t0);
-            windows_[kStageCaptureToTrack].add(t1, t1 - frame->timestampUs);
+            windows_[kStageCaptureToTrack].add(t1, t1 - frame->latencyOriginUs());
             reportFace(result);
             countVisitor(result, t1);
             if (auto s = csv_.write(result); !s) {
@@ -923,7 +923,7 @@ private:
                 if (!in.frame) continue;
                 const vision::YuvView yuv = adapter.adapt(*in.frame);
                 quad.upload(yuv.y, yuv.u, yuv.v);
-                captureUs = in.frame->timestampUs;
+                captureUs = in.frame->latencyOriginUs();
                 imageW = in.frame->width;
                 imageH = in.frame->height;
                 last = in.result;

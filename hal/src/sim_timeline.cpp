@@ -132,6 +132,7 @@ void SimTimeline::deliver(Frame& frame, double fps) {
         damage(frame);
     frame.sequence = static_cast<uint64_t>(delivered_++);
     frame.timestampUs = monotonicUs();
+    frame.deliveredUs = frame.timestampUs;
     if (consumerPace_) {
         if (firstUs_ < 0) firstUs_ = frame.timestampUs;
         frame.timestampUs =

@@ -408,6 +408,38 @@ TEST(MirrorProcessStatus, IsWholeJsonOnceASecondAndPrintedByStatus) {
     // Exited: the file stays, and --status says it is old once it is.
 }
 
+// A consumer-paced camera (the synthetic camera's default) stamps frames with the clip's own
+// time, which runs ahead of the clock here (a 15 fps scenario delivered as fast as the
+// display takes it): latency is counted from the frame's delivery, so capture-to-track is at
+// least the tracker's own time and capture-to-present at least the present's, not 0 (or, for
+// a clip running behind, seconds).
+TEST(MirrorProcessStatus, AConsumerPacedCamerasLatencyStartsAtDelivery) {
+    const std::string dir = test::scratchDir("mirror_status_consumer");
+    const std::string path = dir + "/status.json";
+    writeFile(dir + "/mirror.toml",
+              "[camera]\nuri = \"synthetic:" + test::dataPath("synthetic/turns_60s.toml") +
+                  "\"\n[display]\nuri = \"headless:" + dir +
+                  "/out\"\nsnapshot_every = 0\n[button]\nuri = \"none\"\n[log]\nstatus = \"" +
+                  path + "\"\n");
+    const auto r =
+        test::runProcess({AM_MIRROR_EXE, "--config", dir + "/mirror.toml", "--frames", "60"}, 120);
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const app::JsonValue s = status(path);
+    const double track = number(s, "latency_ms.track.p50"),
+                 toTrack = number(s, "latency_ms.capture_to_track.p50"),
+                 present = number(s, "latency_ms.present.p50"),
+                 toPresent = number(s, "latency_ms.capture_to_present.p50"),
+                 toPresent99 = number(s, "latency_ms.capture_to_present.p99");
+    std::printf(
+        "p50 ms: track %.2f, capture to track %.2f, present %.2f, capture to present "
+        "%.2f (p99 %.2f)\n",
+        track, toTrack, present, toPresent, toPresent99);
+    EXPECT_GT(track, 0);
+    EXPECT_GE(toTrack, track);
+    EXPECT_GE(toPresent, present);
+    EXPECT_LT(toPresent99, 1000) << "counted from the clip's clock";
+}
+
 // A status path that cannot be written is one warning, not one a second, and the mirror
 // runs on; --status without a configured file, or with no file there, says so.
 TEST(MirrorProcessStatus, AnUnwritablePathIsOneLine) {

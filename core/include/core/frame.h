@@ -55,11 +55,19 @@ public:
     int planeCount = 0;
     uint64_t sequence = 0;    // as the camera counts, gaps mean dropped frames
     int64_t timestampUs = 0;  // capture time, CLOCK_MONOTONIC
-    bool corrupt = false;     // the device flagged this buffer as damaged
+    // A simulated camera's delivery time, CLOCK_MONOTONIC (0 for a real camera). Under
+    // pace=consumer its timestampUs is the clip's own time, which runs ahead of or behind the
+    // clock: latency is counted from here then (latencyOriginUs()).
+    int64_t deliveredUs = 0;
+    bool corrupt = false;  // the device flagged this buffer as damaged
 
     Frame() = default;
     Frame(const Frame&) = delete;
     Frame& operator=(const Frame&) = delete;
+
+    // Where capture-to-track and capture-to-present latency start: the capture time, or a
+    // simulated camera's delivery.
+    int64_t latencyOriginUs() const { return deliveredUs > 0 ? deliveredUs : timestampUs; }
 
     // Binds this slot to the owner that gets it back; done once when the slot is made.
     void setOwner(FrameOwner* owner) { owner_ = owner; }
