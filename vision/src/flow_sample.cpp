@@ -6,33 +6,6 @@
 
 namespace am::vision {
 
-BilinearTap bilinearTap(double x, double y) {
-    // x * 256 is exact, so a fused multiply-add gives the same result: bit-identical on
-    // every target.
-    const int64_t fx = static_cast<int64_t>(std::floor(x * kSubpixelOne + 0.5));
-    const int64_t fy = static_cast<int64_t>(std::floor(y * kSubpixelOne + 0.5));
-    return bilinearTapFixed(fx, fy);
-}
-
-BilinearTap bilinearTapFixed(int64_t fx, int64_t fy) {
-    BilinearTap t;
-    t.x = static_cast<int>(fx >> kSubpixelBits);
-    t.y = static_cast<int>(fy >> kSubpixelBits);
-    const int ax = static_cast<int>(fx & (kSubpixelOne - 1));
-    const int ay = static_cast<int>(fy & (kSubpixelOne - 1));
-    const int bx = kSubpixelOne - ax, by = kSubpixelOne - ay;
-    int w[4] = {(bx * by + 128) >> 8, (ax * by + 128) >> 8, (bx * ay + 128) >> 8,
-                (ax * ay + 128) >> 8};
-    const int rest = kSubpixelOne - (w[0] + w[1] + w[2] + w[3]);
-    int* largest = std::max_element(w, w + 4);
-    *largest += rest;
-    t.w00 = static_cast<uint16_t>(w[0]);
-    t.w01 = static_cast<uint16_t>(w[1]);
-    t.w10 = static_cast<uint16_t>(w[2]);
-    t.w11 = static_cast<uint16_t>(w[3]);
-    return t;
-}
-
 namespace {
 
 // One output row: 16-bit arithmetic is exact (weights sum to 256, pixels <= 255).

@@ -32,6 +32,15 @@ constexpr double kMadToSigma = 1.4826;
 constexpr double kMinSigmaGrey = 2.0;
 // the mean residual reported when no point could be judged: far above any LOST threshold.
 constexpr double kNoFitGrey = 1e9;
+// the median's histogram: buckets of 16 I32 units (half a grey level), the last one open;
+constexpr int kMedianBucket = 16;
+constexpr size_t kMedianBuckets = 512;
+
+inline size_t medianBucket(float absResidual) {
+    return absResidual < static_cast<float>(kMedianBucket * kMedianBuckets)
+               ? static_cast<size_t>(absResidual) / kMedianBucket
+               : kMedianBuckets - 1;
+}
 
 double rotationAngleDeg(const Mat3& a, const Mat3& b) {
     const double c = std::clamp(((a.transpose() * b).trace() - 1.0) * 0.5, -1.0, 1.0);
@@ -84,6 +93,7 @@ HeadPoseTracker::HeadPoseTracker(const HeadPoseParams& params) : params_(params)
     residual_.resize(n);
     weight_.resize(n);
     sortScratch_.resize(n);
+    histogram_.resize(kMedianBuckets);
     cam_.resize(n);
 }
 
@@ -305,16 +315,34 @@ bool HeadPoseTracker::weighAndMatch(const Template& t, const Pose& pose,
 
 double HeadPoseTracker::robustResiduals(const std::vector<int16_t>& templ, int stride, int n,
                                         const BrightnessMatch& match, int& m) {
+    // The median |residual| is selected exactly, but not over all m points: a histogram of
+    // the values (kMedianBucket I32 units wide, the last bucket open-ended) finds the bucket
+    // that holds it, and the selection runs over that bucket's values alone.
+    std::fill(histogram_.begin(), histogram_.end(), 0);
     m = 0;
     for (int k = 0; k < n; ++k) {
         const size_t i = static_cast<size_t>(k);
         if (weight_[i] <= 0) continue;
         residual_[i] = static_cast<float>(
             sampled_[i] - (match.gain * templ[static_cast<size_t>(k * stride)] + match.bias));
-        sortScratch_[static_cast<size_t>(m++)] = std::abs(residual_[i]);
+        const float a = std::abs(residual_[i]);
+        sortScratch_[static_cast<size_t>(m++)] = a;
+        ++histogram_[medianBucket(a)];
     }
-    std::nth_element(sortScratch_.begin(), sortScratch_.begin() + m / 2, sortScratch_.begin() + m);
-    return std::max(kMadToSigma * sortScratch_[static_cast<size_t>(m / 2)], kMinSigmaGrey * kI32);
+    if (m == 0) return kMinSigmaGrey * kI32;
+    const int k = m / 2;  // the median's rank, as nth_element(begin + m / 2) takes it
+    size_t bucket = 0;
+    int below = 0;
+    while (below + histogram_[bucket] <= k) below += histogram_[bucket++];
+    int inBucket = 0;
+    for (int j = 0; j < m; ++j) {
+        const float a = sortScratch_[static_cast<size_t>(j)];
+        if (medianBucket(a) == bucket) sortScratch_[static_cast<size_t>(inBucket++)] = a;
+    }
+    const auto first = sortScratch_.begin();
+    std::nth_element(first, first + (k - below), first + inBucket);
+    return std::max(kMadToSigma * sortScratch_[static_cast<size_t>(k - below)],
+                    kMinSigmaGrey * kI32);
 }
 
 HeadPoseTracker::NormalEquations HeadPoseTracker::normalEquations(int n, double huber,
@@ -335,10 +363,13 @@ HeadPoseTracker::NormalEquations HeadPoseTracker::normalEquations(int n, double 
         }
         const double w = weight_[i] * (ares <= huber ? 1.0 : huber / ares);
         const Vec6 J = intensityJacobian(cam_[i].cast<double>(), gx_[i], gy_[i], fl);
+        // Unrolled whole, so the 27 sums stay in registers (each in the same order as a loop).
         int e = 0;
+#pragma GCC unroll 6
         for (int p = 0; p < 6; ++p) {
             const double wj = w * J[p];
             g6[p] += wj * res;
+#pragma GCC unroll 6
             for (int q = p; q < 6; ++q) h[e++] += wj * J[q];
         }
     }

@@ -171,6 +171,11 @@ bool LandmarkDetector::prepareCrop(GrayView grey, const Frame& frame) {
     const int sw = (x1 - x0 + k) / k, sh = (y1 - y0 + k) / k;
     const size_t need = static_cast<size_t>(sw) * sh;
     if (need > shrunk_.size()) shrunk_.resize(need);  // only a rotated training frame gets here
+    // Each block's sum is its k (or fewer) rows summed column by column first, then its k
+    // (or fewer) column sums.
+    const int span = x1 - x0 + 1;
+    if (static_cast<size_t>(span) > columnSums_.size()) columnSums_.resize(static_cast<size_t>(span));
+    uint32_t* __restrict colSum = columnSums_.data();
     for (int j = 0; j < sh; ++j) {
         const int ya = y0 + j * k, yb = std::min(ya + k, y1 + 1);
         uint8_t* dst = shrunk_.data() + static_cast<size_t>(j) * sw;
@@ -178,13 +183,15 @@ bool LandmarkDetector::prepareCrop(GrayView grey, const Frame& frame) {
             std::copy_n(grey.row(ya) + x0, sw, dst);
             continue;
         }
+        std::fill_n(colSum, span, 0u);
+        for (int y = ya; y < yb; ++y) {
+            const uint8_t* __restrict row = grey.row(y) + x0;
+            for (int x = 0; x < span; ++x) colSum[x] += row[x];
+        }
         for (int i = 0; i < sw; ++i) {
-            const int xa = x0 + i * k, xb = std::min(xa + k, x1 + 1);
+            const int xa = i * k, xb = std::min(xa + k, span);
             uint32_t sum = 0;
-            for (int y = ya; y < yb; ++y) {
-                const uint8_t* row = grey.row(y);
-                for (int x = xa; x < xb; ++x) sum += row[x];
-            }
+            for (int x = xa; x < xb; ++x) sum += colSum[x];
             const uint32_t n = static_cast<uint32_t>((yb - ya) * (xb - xa));
             dst[i] = static_cast<uint8_t>((sum + n / 2) / n);
         }

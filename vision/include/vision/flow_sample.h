@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -31,10 +32,36 @@ struct BilinearTap {
     uint16_t w00 = 256, w01 = 0, w10 = 0, w11 = 0;  // (x,y) (x+1,y) (x,y+1) (x+1,y+1)
 };
 
-// The tap of position (x, y) in pixels (|x|, |y| < 2^22).
-BilinearTap bilinearTap(double x, double y);
-// The tap of a position already in fixed point: (fx, fy) in 1/256 pixel.
-BilinearTap bilinearTapFixed(int64_t fx, int64_t fy);
+// The tap of a position already in fixed point: (fx, fy) in 1/256 pixel. Inline: the
+// samplers call it once a point, in their innermost loop.
+inline BilinearTap bilinearTapFixed(int64_t fx, int64_t fy) {
+    BilinearTap t;
+    t.x = static_cast<int>(fx >> kSubpixelBits);
+    t.y = static_cast<int>(fy >> kSubpixelBits);
+    const int ax = static_cast<int>(fx & (kSubpixelOne - 1));
+    const int ay = static_cast<int>(fy & (kSubpixelOne - 1));
+    const int bx = kSubpixelOne - ax, by = kSubpixelOne - ay;
+    int w[4] = {(bx * by + 128) >> 8, (ax * by + 128) >> 8, (bx * ay + 128) >> 8,
+                (ax * ay + 128) >> 8};
+    // The rounding remainder goes to the largest weight (the first of equals).
+    int largest = 0;
+    for (int k = 1; k < 4; ++k)
+        if (w[k] > w[largest]) largest = k;
+    w[largest] += kSubpixelOne - (w[0] + w[1] + w[2] + w[3]);
+    t.w00 = static_cast<uint16_t>(w[0]);
+    t.w01 = static_cast<uint16_t>(w[1]);
+    t.w10 = static_cast<uint16_t>(w[2]);
+    t.w11 = static_cast<uint16_t>(w[3]);
+    return t;
+}
+
+// The tap of position (x, y) in pixels (|x|, |y| < 2^22). x * 256 is exact, so a fused
+// multiply-add gives the same result: bit-identical on every target.
+inline BilinearTap bilinearTap(double x, double y) {
+    const int64_t fx = static_cast<int64_t>(std::floor(x * kSubpixelOne + 0.5));
+    const int64_t fy = static_cast<int64_t>(std::floor(y * kSubpixelOne + 0.5));
+    return bilinearTapFixed(fx, fy);
+}
 
 // Samples `image` at n positions: outI[i] = I32 at pts[i]. A position whose 2x2 neighbourhood
 // is not inside the image is sampled with the border replicated and gets valid[i] = 0 (else 1).

@@ -228,6 +228,7 @@ private:
     std::vector<int16_t> sampled_, gx_, gy_;
     std::vector<uint8_t> valid_;
     std::vector<float> residual_, weight_, sortScratch_;
+    std::vector<int> histogram_;  // robustResiduals' median buckets
     std::vector<Eigen::Vector3f> cam_;
 };
 
