@@ -173,14 +173,14 @@ private:
     std::vector<float> mean_;  // 136, box units
     std::vector<Stage> stages_;
     // Scratch (sized at load; fit() never resizes).
-    std::vector<uint8_t> shrunk_;    // area-averaged region of the image
+    std::vector<uint8_t> shrunk_;       // area-averaged region of the image
     std::vector<uint32_t> columnSums_;  // one block row's column sums, for shrunk_
-    std::vector<uint8_t> crop_;      // cropSize()^2
-    std::vector<float> integral_;    // (cropSize() + 1)^2 x bins_, channel-interleaved
-    std::vector<float> descriptor_;  // descriptorSize()
-    std::vector<float> modes_;       // largest stage's modes
-    std::vector<float> shape_;       // 136
-    std::vector<float> rawNorm_;     // 68
+    std::vector<uint8_t> crop_;         // cropSize()^2
+    std::vector<float> integral_;       // (cropSize() + 1)^2 x bins_, channel-interleaved
+    std::vector<float> descriptor_;     // descriptorSize()
+    std::vector<float> modes_;          // largest stage's modes
+    std::vector<float> shape_;          // 136
+    std::vector<float> rawNorm_;        // 68
 };
 
 }  // namespace am::vision
