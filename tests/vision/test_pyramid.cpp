@@ -1,6 +1,7 @@
 // Pyramid, Scharr gradients and fixed-point sampling (vision/pyramid.h, vision/flow_sample.h).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -171,6 +172,29 @@ TEST(SampleTest, TapWeightsSumTo256AndFollowThePosition) {
         ASSERT_NEAR(cx, x, 1.5 / 256) << x;
         ASSERT_NEAR(cy, y, 1.5 / 256) << y;
     }
+}
+
+// Every 1/256 sub-pixel position against the convention of flow_sample.h written out:
+// each weight round(256 * area), the remainder added to the largest (the first of equals).
+TEST(SampleTest, TapWeightsAreRoundedAreasWithTheRemainderOnTheFirstLargest) {
+    for (int ay = 0; ay < 256; ++ay)
+        for (int ax = 0; ax < 256; ++ax) {
+            const int bx = 256 - ax, by = 256 - ay;
+            int w[4] = {(bx * by + 128) >> 8, (ax * by + 128) >> 8, (bx * ay + 128) >> 8,
+                        (ax * ay + 128) >> 8};
+            *std::max_element(w, w + 4) += 256 - (w[0] + w[1] + w[2] + w[3]);
+            const BilinearTap t = bilinearTapFixed(5 * 256 + ax, -3 * 256 + ay);
+            ASSERT_EQ(t.x, 5);
+            ASSERT_EQ(t.y, -3);
+            ASSERT_EQ(t.w00, w[0]) << ax << "," << ay;
+            ASSERT_EQ(t.w01, w[1]) << ax << "," << ay;
+            ASSERT_EQ(t.w10, w[2]) << ax << "," << ay;
+            ASSERT_EQ(t.w11, w[3]) << ax << "," << ay;
+        }
+    // Rounding to the nearest 1/256 on both sides of zero.
+    EXPECT_EQ(bilinearTap(-0.5 / 256, 0).x, 0);
+    EXPECT_EQ(bilinearTap(-0.51 / 256, 0).x, -1);
+    EXPECT_EQ(bilinearTap(-1.0, 2.999 / 256).w10, 3);
 }
 
 TEST(SampleTest, IntensityAndGradientsMatchExactBilinear) {

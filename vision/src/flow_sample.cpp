@@ -74,13 +74,22 @@ inline int interp(const ImageView<const T>& img, const Corners& c, const Bilinea
 int sampleIntensity(GrayView image, std::span<const Vec2f> pts, std::span<int16_t> outI,
                     std::span<uint8_t> valid) {
     if (image.empty() || outI.size() < pts.size() || valid.size() < pts.size()) return 0;
+    const int cols = image.width(), rows = image.height();
+    const std::ptrdiff_t stride = image.stride();
     int count = 0;
     for (size_t i = 0; i < pts.size(); ++i) {
         const BilinearTap t = bilinearTap(pts[i].x(), pts[i].y());
-        const Corners c = corners(t, image.width(), image.height());
+        if (t.x >= 0 && t.y >= 0 && t.x + 1 < cols && t.y + 1 < rows) {
+            const uint8_t* p = image.row(t.y) + t.x;
+            outI[i] = static_cast<int16_t>(
+                (t.w00 * p[0] + t.w01 * p[1] + t.w10 * p[stride] + t.w11 * p[stride + 1] + 4) >> 3);
+            valid[i] = 1;
+            ++count;
+            continue;
+        }
+        const Corners c = corners(t, cols, rows);
         outI[i] = static_cast<int16_t>((interp(image, c, t) + 4) >> 3);
-        valid[i] = c.inside ? 1 : 0;
-        count += c.inside;
+        valid[i] = 0;
     }
     return count;
 }
@@ -93,15 +102,28 @@ int sampleIntensityGradients(GrayView image, GradView gx, GradView gy, std::span
         gy.width() != image.width() || gy.height() != image.height() || outI.size() < n ||
         outGx.size() < n || outGy.size() < n || valid.size() < n)
         return 0;
+    const int cols = image.width(), rows = image.height();
+    const std::ptrdiff_t sI = image.stride(), sX = gx.stride(), sY = gy.stride();
     int count = 0;
     for (size_t i = 0; i < n; ++i) {
         const BilinearTap t = bilinearTap(pts[i].x(), pts[i].y());
-        const Corners c = corners(t, image.width(), image.height());
+        if (t.x >= 0 && t.y >= 0 && t.x + 1 < cols && t.y + 1 < rows) {
+            // Inside: the 2x2 neighbourhood without clamping (the same sums as interp).
+            const auto at = [&t](const auto* p, std::ptrdiff_t stride) {
+                return t.w00 * p[0] + t.w01 * p[1] + t.w10 * p[stride] + t.w11 * p[stride + 1];
+            };
+            outI[i] = static_cast<int16_t>((at(image.row(t.y) + t.x, sI) + 4) >> 3);
+            outGx[i] = static_cast<int16_t>((at(gx.row(t.y) + t.x, sX) + 128) >> 8);
+            outGy[i] = static_cast<int16_t>((at(gy.row(t.y) + t.x, sY) + 128) >> 8);
+            valid[i] = 1;
+            ++count;
+            continue;
+        }
+        const Corners c = corners(t, cols, rows);
         outI[i] = static_cast<int16_t>((interp(image, c, t) + 4) >> 3);
         outGx[i] = static_cast<int16_t>((interp(gx, c, t) + 128) >> 8);
         outGy[i] = static_cast<int16_t>((interp(gy, c, t) + 128) >> 8);
-        valid[i] = c.inside ? 1 : 0;
-        count += c.inside;
+        valid[i] = 0;
     }
     return count;
 }

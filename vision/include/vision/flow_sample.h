@@ -41,26 +41,35 @@ inline BilinearTap bilinearTapFixed(int64_t fx, int64_t fy) {
     const int ax = static_cast<int>(fx & (kSubpixelOne - 1));
     const int ay = static_cast<int>(fy & (kSubpixelOne - 1));
     const int bx = kSubpixelOne - ax, by = kSubpixelOne - ay;
-    int w[4] = {(bx * by + 128) >> 8, (ax * by + 128) >> 8, (bx * ay + 128) >> 8,
-                (ax * ay + 128) >> 8};
+    int w00 = (bx * by + 128) >> 8, w01 = (ax * by + 128) >> 8, w10 = (bx * ay + 128) >> 8,
+        w11 = (ax * ay + 128) >> 8;
     // The rounding remainder goes to the largest weight (the first of equals).
-    int largest = 0;
-    for (int k = 1; k < 4; ++k)
-        if (w[k] > w[largest]) largest = k;
-    w[largest] += kSubpixelOne - (w[0] + w[1] + w[2] + w[3]);
-    t.w00 = static_cast<uint16_t>(w[0]);
-    t.w01 = static_cast<uint16_t>(w[1]);
-    t.w10 = static_cast<uint16_t>(w[2]);
-    t.w11 = static_cast<uint16_t>(w[3]);
+    const int rest = kSubpixelOne - (w00 + w01 + w10 + w11);
+    if (w00 >= w01 && w00 >= w10 && w00 >= w11)
+        w00 += rest;
+    else if (w01 >= w10 && w01 >= w11)
+        w01 += rest;
+    else if (w10 >= w11)
+        w10 += rest;
+    else
+        w11 += rest;
+    t.w00 = static_cast<uint16_t>(w00);
+    t.w01 = static_cast<uint16_t>(w01);
+    t.w10 = static_cast<uint16_t>(w10);
+    t.w11 = static_cast<uint16_t>(w11);
     return t;
 }
 
 // The tap of position (x, y) in pixels (|x|, |y| < 2^22). x * 256 is exact, so a fused
 // multiply-add gives the same result: bit-identical on every target.
 inline BilinearTap bilinearTap(double x, double y) {
-    const int64_t fx = static_cast<int64_t>(std::floor(x * kSubpixelOne + 0.5));
-    const int64_t fy = static_cast<int64_t>(std::floor(y * kSubpixelOne + 0.5));
-    return bilinearTapFixed(fx, fy);
+    // floor() without the library call (x86-64 before SSE4.1 has no rounding instruction):
+    // truncate, then step down where truncation went up.
+    const auto floorToInt = [](double v) {
+        const int64_t i = static_cast<int64_t>(v);
+        return static_cast<double>(i) > v ? i - 1 : i;
+    };
+    return bilinearTapFixed(floorToInt(x * kSubpixelOne + 0.5), floorToInt(y * kSubpixelOne + 0.5));
 }
 
 // Samples `image` at n positions: outI[i] = I32 at pts[i]. A position whose 2x2 neighbourhood
