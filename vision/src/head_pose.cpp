@@ -32,9 +32,11 @@ constexpr double kMadToSigma = 1.4826;
 constexpr double kMinSigmaGrey = 2.0;
 // the mean residual reported when no point could be judged: far above any LOST threshold.
 constexpr double kNoFitGrey = 1e9;
-// the median's histogram: buckets of 16 I32 units (half a grey level), the last one open;
-constexpr int kMedianBucket = 16;
-constexpr size_t kMedianBuckets = 512;
+// the median's histogram: buckets of 4 I32 units (1/8 grey level, so that the bucket holding
+// the median holds few values) up to 256 grey levels, the last one open; four copies of it;
+constexpr int kMedianBucket = 4;
+constexpr size_t kMedianBuckets = 2048;
+constexpr size_t kMedianLanes = 4;
 
 inline size_t medianBucket(float absResidual) {
     return absResidual < static_cast<float>(kMedianBucket * kMedianBuckets)
@@ -93,7 +95,7 @@ HeadPoseTracker::HeadPoseTracker(const HeadPoseParams& params) : params_(params)
     residual_.resize(n);
     weight_.resize(n);
     sortScratch_.resize(n);
-    histogram_.resize(kMedianBuckets);
+    histogram_.resize(kMedianLanes * kMedianBuckets);
     cam_.resize(n);
 }
 
@@ -317,7 +319,9 @@ double HeadPoseTracker::robustResiduals(const std::vector<int16_t>& templ, int s
                                         const BrightnessMatch& match, int& m) {
     // The median |residual| is selected exactly, but not over all m points: a histogram of
     // the values (kMedianBucket I32 units wide, the last bucket open-ended) finds the bucket
-    // that holds it, and the selection runs over that bucket's values alone.
+    // that holds it, and the selection runs over that bucket's values alone. The histogram
+    // is kept in kMedianLanes interleaved copies, so that residuals of one size, which come
+    // in runs, do not wait on each other's counts.
     std::fill(histogram_.begin(), histogram_.end(), 0);
     m = 0;
     for (int k = 0; k < n; ++k) {
@@ -326,18 +330,26 @@ double HeadPoseTracker::robustResiduals(const std::vector<int16_t>& templ, int s
         residual_[i] = static_cast<float>(
             sampled_[i] - (match.gain * templ[static_cast<size_t>(k * stride)] + match.bias));
         const float a = std::abs(residual_[i]);
+        const size_t lane = static_cast<size_t>(m % kMedianLanes) * kMedianBuckets;
         sortScratch_[static_cast<size_t>(m++)] = a;
-        ++histogram_[medianBucket(a)];
+        ++histogram_[lane + medianBucket(a)];
     }
     if (m == 0) return kMinSigmaGrey * kI32;
     const int k = m / 2;  // the median's rank, as nth_element(begin + m / 2) takes it
+    const auto count = [this](size_t b) {
+        int c = 0;
+        for (size_t lane = 0; lane < kMedianLanes; ++lane)
+            c += histogram_[lane * kMedianBuckets + b];
+        return c;
+    };
     size_t bucket = 0;
     int below = 0;
-    while (below + histogram_[bucket] <= k) below += histogram_[bucket++];
+    for (int c = count(0); below + c <= k; c = count(++bucket)) below += c;
     int inBucket = 0;
-    for (int j = 0; j < m; ++j) {
+    for (int j = 0; j < m; ++j) {  // without branches: about one value in ten is kept
         const float a = sortScratch_[static_cast<size_t>(j)];
-        if (medianBucket(a) == bucket) sortScratch_[static_cast<size_t>(inBucket++)] = a;
+        sortScratch_[static_cast<size_t>(inBucket)] = a;
+        inBucket += medianBucket(a) == bucket;
     }
     const auto first = sortScratch_.begin();
     std::nth_element(first, first + (k - below), first + inBucket);

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -43,16 +44,16 @@ inline BilinearTap bilinearTapFixed(int64_t fx, int64_t fy) {
     const int bx = kSubpixelOne - ax, by = kSubpixelOne - ay;
     int w00 = (bx * by + 128) >> 8, w01 = (ax * by + 128) >> 8, w10 = (bx * ay + 128) >> 8,
         w11 = (ax * ay + 128) >> 8;
-    // The rounding remainder goes to the largest weight (the first of equals).
+    // The rounding remainder goes to the largest weight (the first of equals). Without
+    // branches: which weight is largest follows the sub-pixel position, which is random.
     const int rest = kSubpixelOne - (w00 + w01 + w10 + w11);
-    if (w00 >= w01 && w00 >= w10 && w00 >= w11)
-        w00 += rest;
-    else if (w01 >= w10 && w01 >= w11)
-        w01 += rest;
-    else if (w10 >= w11)
-        w10 += rest;
-    else
-        w11 += rest;
+    const int top = std::max(std::max(w00, w01), std::max(w10, w11));
+    const bool to00 = w00 == top, to01 = !to00 && w01 == top;
+    const bool to10 = !to00 && !to01 && w10 == top, to11 = !to00 && !to01 && !to10;
+    w00 += to00 * rest;
+    w01 += to01 * rest;
+    w10 += to10 * rest;
+    w11 += to11 * rest;
     t.w00 = static_cast<uint16_t>(w00);
     t.w01 = static_cast<uint16_t>(w01);
     t.w10 = static_cast<uint16_t>(w10);
