@@ -78,22 +78,22 @@ TEST_P(IndependentClip, TracksWithinTheBounds) {
     }
 }
 
-// Measured (docs/accuracy.md), yaw / pitch / roll: salley 2.46 / 1.65 / 1.14 relative,
-// 3.15 / 2.30 / 0.64 absolute; savage 1.30 / 1.40 / 0.64 both ways (it starts frontal); both
+// Measured (docs/accuracy.md), yaw / pitch / roll: salley 2.57 / 1.23 / 0.98 relative,
+// 2.48 / 2.18 / 0.50 absolute; savage 1.32 / 1.45 / 0.63 both ways (it starts frontal); both
 // tracked on every frame from the first. shimkus_grey (no colour: found where the video
 // moves) 4.83 / 4.23 / 4.57 relative, 4.96 / 4.40 / 4.42 absolute, first TRACK at frame 15,
 // 89 % tracked (lost three times at the turns and found again). The bounds are those + 25 %.
 INSTANTIATE_TEST_SUITE_P(
     MirrorProcess, IndependentClip,
-    ::testing::Values(ClipBounds{"salley", 10, 0.97, 3.1, 2.1, 1.45, 3.95, 2.9, 0.8},
-                      ClipBounds{"savage", 10, 0.97, 1.65, 1.75, 0.8, 1.65, 1.75, 0.8},
+    ::testing::Values(ClipBounds{"salley", 10, 0.97, 3.2, 1.55, 1.25, 3.1, 2.75, 0.65},
+                      ClipBounds{"savage", 10, 0.97, 1.65, 1.8, 0.8, 1.65, 1.8, 0.8},
                       ClipBounds{"shimkus_grey", 20, 0.8, 6.05, 5.3, 5.75, 6.2, 5.5, 5.55}),
     [](const auto& p) { return std::string(p.param.name); });
 
 // The pose must not depend on the frame rate: the clip fed at half its rate (skip=1, every
 // other frame, as a Pi under load or a long exposure gives) against the full-rate track at the
 // same frames. The target is 2 deg MAE per angle; measured, yaw / pitch / roll: salley
-// 1.53 / 0.34 / 0.31, savage 0.66 / 0.27 / 0.18. The bounds are those + 25 %.
+// 1.69 / 0.78 / 0.39, savage 0.65 / 0.27 / 0.18. The bounds are those + 25 %.
 struct RateBounds {
     const char* name;
     double yaw, pitch, roll;
@@ -146,7 +146,7 @@ TEST_P(HalfRateClip, GivesTheFullRatePose) {
 }
 
 INSTANTIATE_TEST_SUITE_P(MirrorProcess, HalfRateClip,
-                         ::testing::Values(RateBounds{"salley", 1.91, 0.43, 0.39},
+                         ::testing::Values(RateBounds{"salley", 2.1, 0.98, 0.49},
                                            RateBounds{"savage", 0.83, 0.34, 0.23}),
                          [](const auto& p) { return std::string(p.param.name); });
 

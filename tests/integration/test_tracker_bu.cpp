@@ -133,9 +133,9 @@ TEST(TrackerOnTheBuClip, CoveredFaceIsLostAndFoundAgain) {
 // The clip has no pose truth; its second opinion is the landmark pose, fitted on every frame
 // where the last fit was (as the tracker's checks do) and posed against the mean face. Both
 // are taken relative to their first common frame, as avatar-tool eval does. The issue's
-// target is 5 deg MAE per angle between the two. Measured (release build): yaw 5.21, pitch
-// 5.36, roll 1.90 over 197 frames, and at the first turn's extreme (frames 25-75) the tracker
-// +40.1 deg from its first frame where the landmarks read +31.4; the bounds are those + 25 %.
+// target is 5 deg MAE per angle between the two. Measured (release build): yaw 4.94, pitch
+// 5.35, roll 1.84 over 197 frames, and at the first turn's extreme (frames 25-75) the tracker
+// +40.0 deg from its first frame where the landmarks read +31.4; the bounds are those + 25 %.
 // The landmarks' pitch is the weak one (their vertical proportions are the mean face's).
 TEST(TrackerOnTheBuClip, PoseAgreesWithTheLandmarkPose) {
     std::string error;
@@ -193,9 +193,9 @@ TEST(TrackerOnTheBuClip, PoseAgreesWithTheLandmarkPose) {
     EXPECT_GE(n, 190);
     EXPECT_GT(peakModel, 10);  // both see the turn
     EXPECT_GT(peakMarks, 10);
-    EXPECT_LT(yaw, 6.5);
+    EXPECT_LT(yaw, 6.2);
     EXPECT_LT(pitch, 6.7);
-    EXPECT_LT(roll, 2.4);
+    EXPECT_LT(roll, 2.3);
     EXPECT_LT(peakModel - peakMarks, 11);
 }
 

@@ -392,7 +392,8 @@ HeadPoseTracker::NormalEquations HeadPoseTracker::normalEquations(int n, double 
     return ne;
 }
 
-PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Template& t, Pose& pose) {
+PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Template& t, Pose& pose,
+                                             int levelsUsed) {
     PoseUpdate result;
     const GrayView image0 = frame.level(0);
     const double f = params_.focalPx;
@@ -404,7 +405,7 @@ PoseUpdate HeadPoseTracker::registerTemplate(const Pyramid& frame, const Templat
     // face's outline, a face gone from the picture matched the background at 0.69.
     view.cosCore =
         static_cast<float>(std::max(view.cosMax, std::cos(params_.coreNormalAngleDeg * kDeg)));
-    const int levels = std::min(params_.levels, frame.levels());
+    const int levels = std::min(levelsUsed, frame.levels());
     const double stepTolRad = params_.stepTolDeg * kDeg, stepTolMm = params_.stepTolMm;
     for (int level = levels - 1; level >= 0; --level) {
         const double scale = 1.0 / (1 << level);
@@ -457,14 +458,15 @@ void HeadPoseTracker::reregister(const Pyramid& frame, const Mat3& R) {
 PoseUpdate HeadPoseTracker::track(const Pyramid& frame) {
     if (!initialised_) return {false, LostReason::TooFewPoints};
     Pose pose = pose_;
-    PoseUpdate update = registerTemplate(frame, current_, pose);
+    PoseUpdate update = registerTemplate(frame, current_, pose, params_.levels);
 
     // Drift control: against the start's key frame when the head is back near its pose.
     const bool key =
         useKeyframe_ && rotationAngleDeg(pose.R, keyframe_.pose.R) < params_.keyframeNearDeg;
     if (key) {
         Pose refined = pose;
-        const PoseUpdate byKey = registerTemplate(frame, keyframe_, refined);
+        const PoseUpdate byKey = registerTemplate(frame, keyframe_, refined,
+                                                  std::min(params_.keyframeLevels, params_.levels));
         // Taken whenever it is a good registration by the LOST criteria. The key frame is
         // older than the dynamic template, so it matches the frame less well (lighting,
         // self-occlusion) even when its pose is better: requiring 0.9 of the dynamic

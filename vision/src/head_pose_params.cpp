@@ -30,6 +30,7 @@ constexpr ParamRange<P> kHeadPoseRanges[] = {
     {"minCorrelation", &P::minCorrelation, 0, 1},
     {"keyframeNearDeg", &P::keyframeNearDeg, 0, 45},
     {"maxKeyframeStepDeg", &P::maxKeyframeStepDeg, 0.1, 45},
+    {"keyframeLevels", &P::keyframeLevels, 1, 5},
 };
 
 }  // namespace

@@ -174,8 +174,8 @@ bool LandmarkDetector::prepareCrop(GrayView grey, const Frame& frame) {
     // Each block's sum is its k (or fewer) rows summed column by column first, then its k
     // (or fewer) column sums.
     const int span = x1 - x0 + 1;
-    if (static_cast<size_t>(span) > columnSums_.size())
-        columnSums_.resize(static_cast<size_t>(span));
+    // Sized by the image's width, not this region's, so that a larger box allocates nothing.
+    if (static_cast<size_t>(W) > columnSums_.size()) columnSums_.resize(static_cast<size_t>(W));
     uint32_t* __restrict colSum = columnSums_.data();
     for (int j = 0; j < sh; ++j) {
         const int ya = y0 + j * k, yb = std::min(ya + k, y1 + 1);

@@ -79,6 +79,10 @@ struct HeadPoseParams {
     double keyframeNearDeg = 20;  //                                         [0, 45]
     double maxKeyframeStepDeg =
         2;  // a key frame moves the pose at most this much a frame [0.1, 45]
+    // The key frame's registration starts at the dynamic template's result, a few tenths of
+    // a degree off, so it runs on the finest levels only: coarser ones add nothing there but
+    // the chance of another minimum.
+    int keyframeLevels = 1;  // pyramid levels of the key frame's registration [1, 5]
 };
 
 // Fails naming the first field outside its range (the ranges in brackets above) and the
@@ -175,9 +179,9 @@ private:
     void allocate(Template& t) const;
     // Ray-casts a grid over the visible face part of the cylinder at pose_ and samples it.
     void sampleTemplate(const Pyramid& frame, Template& t);
-    // Gauss-Newton of template `t` against `frame`, starting at and updating `pose`.
-    // Returns the level-0 statistics.
-    PoseUpdate registerTemplate(const Pyramid& frame, const Template& t, Pose& pose);
+    // Gauss-Newton of template `t` against `frame` on its `levels` finest pyramid levels,
+    // coarse to fine, starting at and updating `pose`. Returns the level-0 statistics.
+    PoseUpdate registerTemplate(const Pyramid& frame, const Template& t, Pose& pose, int levels);
     // registerTemplate's steps, each over the first n points (every stride-th of `t`).
     struct LevelCamera {
         double f, cx, cy;  // focal length and principal point in the level's pixels
