@@ -368,7 +368,9 @@ struct PlacedMesh {
 
 // The nodes of the default scene (or of every root when the file has no scene) that carry a
 // mesh, with their world transforms, in depth-first order.
-Result<std::vector<PlacedMesh>> placeMeshes(const tinygltf::Model& m) {
+// Every visited node's name and world origin go to `nodes`.
+Result<std::vector<PlacedMesh>> placeMeshes(const tinygltf::Model& m,
+                                            std::vector<GltfNode>& nodes) {
     const size_t n = m.nodes.size();
     std::vector<int> roots;
     if (!m.scenes.empty()) {
@@ -402,6 +404,7 @@ Result<std::vector<PlacedMesh>> placeMeshes(const tinygltf::Model& m) {
         auto local = localTransform(node, what);
         if (!local) return Error{local.error()};
         const Eigen::Matrix4f world = top.world * *local;
+        nodes.push_back({node.name, world.topRightCorner<3, 1>()});
         if (node.mesh >= 0) {
             if (size_t(node.mesh) >= m.meshes.size())
                 return fail(what + " names mesh " + std::to_string(node.mesh) +
@@ -669,7 +672,7 @@ Result<GltfModel> convert(const tinygltf::Model& m, const FileAccess& access) {
     GltfModel out;
     if (auto s = readMaterials(m, access, out); !s) return Error{s.error()};
     const size_t fileMaterials = out.materials.size();
-    auto placed = placeMeshes(m);
+    auto placed = placeMeshes(m, out.nodes);
     if (!placed) return Error{placed.error()};
     Totals totals;
     for (const PlacedMesh& at : *placed) {

@@ -254,6 +254,15 @@ void RbfDeformer::displacements(const FeatureDisplacements& dv, std::span<Vec3f>
     for (int v = 0; v < n; ++v) out[v].noalias() = dvT * w_.row(v).transpose();
 }
 
+RbfDeformer RbfDeformer::fromWeights(std::vector<Vec3f> rest, Weights w, std::vector<int> labels) {
+    RbfDeformer d;
+    d.rest_ = std::move(rest);
+    d.w_ = std::move(w);
+    d.labels_ = std::move(labels);
+    if (d.w_.rows() > 0) d.amplification_ = d.w_.cwiseAbs().rowwise().sum().maxCoeff();
+    return d;
+}
+
 void RbfDeformer::deform(const FeatureDisplacements& dv, std::span<Vec3f> out) const {
     const int n = std::min<int>(static_cast<int>(out.size()), vertexCount());
     const Eigen::Matrix<float, 3, kFeatureCount> dvT = dv.transpose();

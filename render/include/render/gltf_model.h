@@ -58,6 +58,13 @@ struct GltfPrimitive {
     int triangleCount() const { return static_cast<int>(indices.size() / 3); }
 };
 
+// A node of the default scene: its name and the origin of its world transform (a marker
+// node, e.g. one named after a feature point, places a point this way).
+struct GltfNode {
+    std::string name;
+    Eigen::Vector3f position = Eigen::Vector3f::Zero();  // world space
+};
+
 struct GltfModel {
     // One entry per drawn (node, primitive) pair of the default scene, in node order.
     std::vector<GltfPrimitive> primitives;
@@ -65,6 +72,7 @@ struct GltfModel {
     // material (white, untextured, named "default"), appended last.
     std::vector<GltfMaterial> materials;
     std::vector<GltfTexture> textures;
+    std::vector<GltfNode> nodes;  // every node of the default scene, depth-first
 
     int vertexCount() const;
     int triangleCount() const;

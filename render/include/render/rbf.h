@@ -70,6 +70,10 @@ public:
                                      const FeatureMap& controls, const KMeansResult& regions,
                                      const RbfParams& params);
 
+    // A deformer from weights built before (a prepared avatar, avatar_asset.h): `w` has one
+    // row per rest vertex, `labels` each vertex's region. sigma() and rbfResidual() are 0.
+    static RbfDeformer fromWeights(std::vector<Vec3f> rest, Weights w, std::vector<int> labels);
+
     // out[i] = rest[i] + sum_f W(i, f) * dv.row(f). out.size() == vertexCount(). Allocates
     // nothing.
     void deform(const FeatureDisplacements& dv, std::span<Vec3f> out) const;

@@ -1,0 +1,354 @@
+#include "render/avatar_prepare.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <unordered_map>
+
+#include "core/input_file.h"
+#include "render/kmeans.h"
+#include "render/retarget.h"
+
+namespace am::render {
+namespace {
+
+constexpr size_t kMaxFeatureJsonBytes = 64 * 1024;
+
+// Vertices that share a position, merged: weld[v] is v's welded vertex.
+struct Welded {
+    std::vector<Vec3f> positions;
+    std::vector<int> weld;
+    std::vector<uint32_t> triangles;  // over the welded vertices, degenerate ones dropped
+};
+
+Welded weldVertices(std::span<const Vec3f> positions, std::span<const AvatarAssetDraw> draws) {
+    struct Key {
+        uint32_t x, y, z;
+        bool operator==(const Key&) const = default;
+    };
+    struct Hash {
+        size_t operator()(const Key& k) const {
+            return (size_t{k.x} * 0x9E3779B1u) ^ (size_t{k.y} * 0x85EBCA77u) ^
+                   (size_t{k.z} * 0xC2B2AE3Du);
+        }
+    };
+    auto bits = [](float f) {
+        if (f == 0.f) f = 0.f;  // -0 and +0 are one position
+        uint32_t u;
+        std::memcpy(&u, &f, 4);
+        return u;
+    };
+    Welded w;
+    w.weld.resize(positions.size());
+    std::unordered_map<Key, int, Hash> seen;
+    seen.reserve(positions.size());
+    for (size_t v = 0; v < positions.size(); ++v) {
+        const Vec3f& p = positions[v];
+        const Key k{bits(p.x()), bits(p.y()), bits(p.z())};
+        auto [it, added] = seen.try_emplace(k, static_cast<int>(w.positions.size()));
+        if (added) w.positions.push_back(p);
+        w.weld[v] = it->second;
+    }
+    for (const AvatarAssetDraw& d : draws)
+        for (size_t t = 0; t + 2 < d.indices.size(); t += 3) {
+            const uint32_t a = uint32_t(w.weld[d.indices[t]]),
+                           b = uint32_t(w.weld[d.indices[t + 1]]),
+                           c = uint32_t(w.weld[d.indices[t + 2]]);
+            if (a == b || b == c || a == c) continue;
+            w.triangles.insert(w.triangles.end(), {a, b, c});
+        }
+    return w;
+}
+
+// The box around an opening's feature points, widened by a quarter of its width.
+struct Box {
+    Vec3f lo, hi;
+    bool contains(const Vec3f& p) const {
+        return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
+    }
+};
+
+std::array<Box, 3> openingBoxes(std::span<const Vec3f> pos, const FeatureMap& map) {
+    const std::array<std::array<Feature, 4>, 3> sets = {{
+        {Feature::REyeOuter, Feature::REyeInner, Feature::REyeTop, Feature::REyeBottom},
+        {Feature::LEyeOuter, Feature::LEyeInner, Feature::LEyeTop, Feature::LEyeBottom},
+        {Feature::MouthRight, Feature::MouthLeft, Feature::LipTop, Feature::LipBottom},
+    }};
+    std::array<Box, 3> boxes;
+    for (size_t o = 0; o < 3; ++o) {
+        Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
+        for (Feature f : sets[o]) {
+            const Vec3f& p = pos[size_t(map.vertex[size_t(f)])];
+            lo = lo.cwiseMin(p);
+            hi = hi.cwiseMax(p);
+        }
+        const float margin = 0.25f * (hi.x() - lo.x()) + 0.5f;
+        boxes[o] = {lo - Vec3f::Constant(margin), hi + Vec3f::Constant(margin)};
+    }
+    return boxes;
+}
+
+// Boundary edges of the welded mesh inside each opening's box.
+std::array<std::vector<std::array<int, 2>>, 3> openingEdges(const Welded& w,
+                                                            const FeatureMap& weldedMap) {
+    const auto boxes = openingBoxes(w.positions, weldedMap);
+    std::array<std::vector<std::array<int, 2>>, 3> out;
+    for (const auto& e : boundaryEdges(w.triangles)) {
+        const Vec3f mid = 0.5f * (w.positions[size_t(e[0])] + w.positions[size_t(e[1])]);
+        for (size_t o = 0; o < 3; ++o)
+            if (boxes[o].contains(mid)) {
+                out[o].push_back(e);
+                break;
+            }
+    }
+    return out;
+}
+
+FeatureMap weldedFeatures(const FeatureMap& map, const Welded& w) {
+    FeatureMap out;
+    for (int f = 0; f < kFeatureCount; ++f)
+        out.vertex[size_t(f)] = w.weld[size_t(map.vertex[size_t(f)])];
+    return out;
+}
+
+}  // namespace
+
+Result<FeatureMap> featuresFromNodes(const GltfModel& model, const std::string& name) {
+    FeatureMap map;
+    for (int f = 0; f < kFeatureCount; ++f) {
+        const std::string_view feature = kFeatureNames[size_t(f)];
+        const GltfNode* node = nullptr;
+        for (const GltfNode& n : model.nodes)
+            if (n.name == feature) {
+                if (node) return fail(name + ": two nodes are named " + std::string(feature));
+                node = &n;
+            }
+        if (!node)
+            return fail(name + ": no node named " + std::string(feature) +
+                        " (give the feature points with --features FILE.json)");
+        float best = std::numeric_limits<float>::max();
+        int index = 0, best_index = -1;
+        for (const GltfPrimitive& p : model.primitives)
+            for (const Eigen::Vector3f& v : p.positions) {
+                const float d = (v - node->position).squaredNorm();
+                if (d < best) {
+                    best = d;
+                    best_index = index;
+                }
+                ++index;
+            }
+        if (best_index < 0) return fail(name + ": the model has no vertices");
+        map.vertex[size_t(f)] = best_index;
+    }
+    return map;
+}
+
+Result<FeatureMap> parseFeatureJson(std::string_view text, const std::string& name,
+                                    int vertexCount) {
+    const nlohmann::json doc = nlohmann::json::parse(text, nullptr, false);
+    if (doc.is_discarded()) return fail(name + ": not valid JSON");
+    if (!doc.is_object() || !doc.contains("points") || !doc["points"].is_object())
+        return fail(name + ": expected {\"points\": {\"FEATURE\": VERTEX, ...}}");
+    FeatureMap map;
+    std::array<bool, kFeatureCount> seen{};
+    for (const auto& [key, value] : doc["points"].items()) {
+        const auto feature = featureFromName(key);
+        if (!feature) return fail(name + ": points." + key + ": not a feature point name");
+        if (!value.is_number_integer())
+            return fail(name + ": points." + key + ": not an integer vertex index");
+        const int64_t v = value.get<int64_t>();
+        if (v < 0 || v >= vertexCount)
+            return fail(name + ": points." + key + ": vertex " + std::to_string(v) +
+                        " is not in 0 .. " + std::to_string(vertexCount - 1));
+        const auto f = static_cast<size_t>(*feature);
+        seen[f] = true;
+        map.vertex[f] = static_cast<int>(v);
+    }
+    for (int f = 0; f < kFeatureCount; ++f)
+        if (!seen[size_t(f)])
+            return fail(name + ": points." + std::string(kFeatureNames[size_t(f)]) + ": missing");
+    return map;
+}
+
+Result<FeatureMap> loadFeatureJson(const std::string& path, int vertexCount) {
+    auto text = readRegularFile(path, kMaxFeatureJsonBytes);
+    if (!text) return Error{text.error()};
+    return parseFeatureJson(*text, path, vertexCount);
+}
+
+Result<AvatarAsset> prepareAvatar(const GltfModel& model, const FeatureMap& features,
+                                  const PrepareOptions& options, PrepareReport* report) {
+    AvatarAsset a;
+    // Vertices of all primitives, one draw per material.
+    std::vector<int> drawOfMaterial(model.materials.size(), -1);
+    for (const GltfPrimitive& p : model.primitives) {
+        const uint32_t base = static_cast<uint32_t>(a.positions.size());
+        for (size_t v = 0; v < p.positions.size(); ++v) {
+            a.positions.push_back(gltfToHeadMm(p.positions[v]));
+            const Eigen::Vector3f& n = p.normals[v];
+            a.normals.emplace_back(n.x(), -n.y(), -n.z());
+            a.uvs.push_back(p.uvs.empty() ? Vec2f::Zero() : Vec2f(p.uvs[v]));
+        }
+        int& d = drawOfMaterial[size_t(p.material)];
+        if (d < 0) {
+            d = static_cast<int>(a.draws.size());
+            a.draws.push_back({static_cast<uint32_t>(p.material), {}});
+        }
+        for (uint32_t i : p.indices) a.draws[size_t(d)].indices.push_back(base + i);
+    }
+    const int n = a.vertexCount();
+    if (n == 0) return fail("prepare: the model has no vertices");
+    if (static_cast<uint32_t>(n) > kAvatarAssetMaxVertices)
+        return fail("prepare: " + std::to_string(n) + " vertices, more than an avatar may have (" +
+                    std::to_string(kAvatarAssetMaxVertices) + ")");
+    for (int v : features.vertex)
+        if (v < 0 || v >= n) return fail("prepare: a feature vertex is out of range");
+    for (const GltfMaterial& m : model.materials)
+        a.materials.push_back({m.baseColorFactor, m.baseColorTexture});
+    for (const GltfTexture& t : model.textures)
+        a.textures.push_back(
+            {static_cast<uint32_t>(t.width), static_cast<uint32_t>(t.height), t.rgba});
+    if (a.textures.size() > kAvatarAssetMaxTextures)
+        return fail("prepare: " + std::to_string(a.textures.size()) + " textures, more than " +
+                    std::to_string(kAvatarAssetMaxTextures));
+    if (a.materials.size() > kAvatarAssetMaxMaterials)
+        return fail("prepare: " + std::to_string(a.materials.size()) + " materials, more than " +
+                    std::to_string(kAvatarAssetMaxMaterials));
+    a.features = features;
+
+    // Regions and weights over the welded mesh.
+    const Welded w = weldVertices(a.positions, a.draws);
+    const FeatureMap wf = weldedFeatures(features, w);
+    for (int f = 0; f < kFeatureCount; ++f)
+        for (int g = 0; g < f; ++g)
+            if (wf.vertex[size_t(f)] == wf.vertex[size_t(g)])
+                return fail("prepare: " + std::string(kFeatureNames[size_t(f)]) + " and " +
+                            std::string(kFeatureNames[size_t(g)]) + " are the same vertex");
+    const KMeansResult regions = avatarRegions(w.positions, wf, options.regionControlWeight);
+    if (options.sigmaWeights.empty()) return fail("prepare: no sigma weight to try");
+    Result<RbfDeformer> rbf = Error{};
+    RbfParams params = options.rbf;
+    for (float s : options.sigmaWeights) {
+        params.sigmaWeight = s;
+        rbf = RbfDeformer::build(w.positions, w.triangles, wf, regions, params);
+        if (rbf) break;
+    }
+    if (!rbf) return fail("prepare: " + rbf.error());
+    a.weights.resize(n, kFeatureCount);
+    a.regions.resize(size_t(n));
+    for (int v = 0; v < n; ++v) {
+        const int wv = w.weld[size_t(v)];
+        a.weights.row(v) = rbf->weights().row(wv);
+        a.regions[size_t(v)] = static_cast<uint8_t>(regions.labels[size_t(wv)]);
+    }
+    const std::array<std::pair<Feature, Feature>, 2> lids = {
+        {{Feature::REyeTop, Feature::REyeBottom}, {Feature::LEyeTop, Feature::LEyeBottom}}};
+    for (size_t e = 0; e < 2; ++e)
+        a.eyeOpeningMm[e] =
+            std::max(0.1f, a.positions[size_t(features.vertex[size_t(lids[e].second)])].y() -
+                               a.positions[size_t(features.vertex[size_t(lids[e].first)])].y());
+    if (report) {
+        report->weldedVertices = static_cast<int>(w.positions.size());
+        const auto edges = openingEdges(w, wf);
+        for (size_t o = 0; o < 3; ++o) report->openingEdges[o] = static_cast<int>(edges[o].size());
+        report->sigmaWeight = params.sigmaWeight;
+        report->rbfResidual = rbf->rbfResidual();
+        report->amplification = rbf->amplification();
+    }
+    return a;
+}
+
+RgbImage drawRegions(const AvatarAsset& a, int width, int height) {
+    RgbImage img;
+    img.width = width;
+    img.height = height;
+    img.pixels.assign(size_t(width) * size_t(height) * 3, 24);
+    if (a.positions.empty() || width <= 0 || height <= 0) return img;
+    // Orthographic, frontal: head x and y (y down) to pixels, the nearest surface (smallest
+    // z: the face looks toward -z) kept.
+    Vec3f lo = a.positions[0], hi = lo;
+    for (const Vec3f& p : a.positions) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    const float span = std::max({hi.x() - lo.x(), hi.y() - lo.y(), 1e-3f});
+    const float scale = 0.9f * std::min(width, height) / span;
+    const Vec2f centre(0.5f * (lo.x() + hi.x()), 0.5f * (lo.y() + hi.y()));
+    auto toPixel = [&](const Vec3f& p) {
+        return Vec2f(0.5f * width + scale * (p.x() - centre.x()),
+                     0.5f * height + scale * (p.y() - centre.y()));
+    };
+    static const uint8_t palette[kGroupCount][3] = {
+        {220, 90, 80}, {80, 170, 230}, {230, 190, 60}, {110, 200, 110}};
+    std::vector<float> depth(size_t(width) * size_t(height), std::numeric_limits<float>::max());
+    for (const AvatarAssetDraw& d : a.draws)
+        for (size_t t = 0; t + 2 < d.indices.size(); t += 3) {
+            const uint32_t ids[3] = {d.indices[t], d.indices[t + 1], d.indices[t + 2]};
+            Vec2f q[3];
+            for (int k = 0; k < 3; ++k) q[k] = toPixel(a.positions[ids[k]]);
+            const float area =
+                (q[1] - q[0]).x() * (q[2] - q[0]).y() - (q[1] - q[0]).y() * (q[2] - q[0]).x();
+            if (std::abs(area) < 1e-9f) continue;
+            const int x0 = std::max(0, int(std::floor(std::min({q[0].x(), q[1].x(), q[2].x()}))));
+            const int x1 =
+                std::min(width - 1, int(std::ceil(std::max({q[0].x(), q[1].x(), q[2].x()}))));
+            const int y0 = std::max(0, int(std::floor(std::min({q[0].y(), q[1].y(), q[2].y()}))));
+            const int y1 =
+                std::min(height - 1, int(std::ceil(std::max({q[0].y(), q[1].y(), q[2].y()}))));
+            for (int y = y0; y <= y1; ++y)
+                for (int x = x0; x <= x1; ++x) {
+                    const Vec2f p(float(x) + 0.5f, float(y) + 0.5f);
+                    float b[3];
+                    for (int k = 0; k < 3; ++k) {
+                        const Vec2f& e0 = q[(k + 1) % 3];
+                        const Vec2f& e1 = q[(k + 2) % 3];
+                        b[k] = ((e1 - e0).x() * (p - e0).y() - (e1 - e0).y() * (p - e0).x()) / area;
+                    }
+                    if (b[0] < 0 || b[1] < 0 || b[2] < 0) continue;
+                    float z = 0;
+                    Vec3f nrm = Vec3f::Zero();
+                    for (int k = 0; k < 3; ++k) {
+                        z += b[k] * a.positions[ids[k]].z();
+                        nrm += b[k] * a.normals[ids[k]];
+                    }
+                    const size_t at = size_t(y) * size_t(width) + size_t(x);
+                    if (z >= depth[at]) continue;
+                    depth[at] = z;
+                    // The nearest corner's region; lit from the viewer (-z).
+                    const int k = b[0] >= b[1] && b[0] >= b[2] ? 0 : (b[1] >= b[2] ? 1 : 2);
+                    const uint8_t* c = palette[a.regions[ids[k]] % kGroupCount];
+                    const float light = 0.35f + 0.65f * std::clamp(-nrm.normalized().z(), 0.f, 1.f);
+                    for (int ch = 0; ch < 3; ++ch)
+                        img.pixels[3 * at + size_t(ch)] = static_cast<uint8_t>(c[ch] * light);
+                }
+        }
+    auto plot = [&](int x, int y, const uint8_t* c) {
+        if (x < 0 || y < 0 || x >= width || y >= height) return;
+        std::copy_n(c, 3, &img.pixels[3 * (size_t(y) * size_t(width) + size_t(x))]);
+    };
+    // Opening edges (the welded mesh's boundary around the eyes and mouth) in white.
+    const Welded w = weldVertices(a.positions, a.draws);
+    static const uint8_t white[3] = {255, 255, 255}, yellow[3] = {255, 240, 0};
+    for (const auto& edges : openingEdges(w, weldedFeatures(a.features, w)))
+        for (const auto& e : edges) {
+            const Vec2f p0 = toPixel(w.positions[size_t(e[0])]),
+                        p1 = toPixel(w.positions[size_t(e[1])]);
+            const int steps = 1 + int((p1 - p0).norm());
+            for (int s = 0; s <= steps; ++s) {
+                const Vec2f p = p0 + (p1 - p0) * (float(s) / float(steps));
+                plot(int(p.x()), int(p.y()), white);
+            }
+        }
+    for (int v : a.features.vertex) {
+        const Vec2f p = toPixel(a.positions[size_t(v)]);
+        for (int k = -4; k <= 4; ++k) {
+            plot(int(p.x()) + k, int(p.y()), yellow);
+            plot(int(p.x()), int(p.y()) + k, yellow);
+        }
+    }
+    return img;
+}
+
+}  // namespace am::render

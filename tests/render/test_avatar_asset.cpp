@@ -1,0 +1,323 @@
+// Preparing a glTF head as an avatar (render/avatar_prepare.h) and the prepared file
+// (render/avatar_asset.h): regions, weights, round trip, and one line for each bad file.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "head_glb.h"
+#include "process.h"
+#include "render/avatar_asset.h"
+#include "render/avatar_prepare.h"
+#include "render/kmeans.h"
+#include "test_data.h"
+
+namespace am::render {
+namespace {
+
+GltfModel headModel() {
+    const std::string glb = test::headGlb().glb();
+    auto model = loadGltfFromMemory(
+        std::span(reinterpret_cast<const uint8_t*>(glb.data()), glb.size()), "head.glb");
+    EXPECT_TRUE(model.ok()) << model.error();
+    return model.ok() ? std::move(model.value()) : GltfModel{};
+}
+
+// The head prepared once for all tests (the RBF build is the slow part).
+struct Prepared {
+    GltfModel model;
+    FeatureMap features;
+    AvatarAsset asset;
+    PrepareReport report;
+};
+
+const Prepared& prepared() {
+    static const Prepared p = [] {
+        Prepared out;
+        out.model = headModel();
+        auto f = featuresFromNodes(out.model, "head.glb");
+        EXPECT_TRUE(f.ok()) << f.error();
+        if (f.ok()) out.features = *f;
+        auto a = prepareAvatar(out.model, out.features, {}, &out.report);
+        EXPECT_TRUE(a.ok()) << a.error();
+        if (a.ok()) out.asset = std::move(a.value());
+        return out;
+    }();
+    return p;
+}
+
+TEST(AvatarPrepare, FeaturesFromNodesAreTheNearestVertices) {
+    const Prepared& p = prepared();
+    ASSERT_EQ(p.asset.vertexCount(), p.model.vertexCount());
+    for (int f = 0; f < kFeatureCount; ++f) {
+        const auto& q = test::headFeaturePointsMm()[size_t(f)];
+        // The features lie on the 5 mm grid, so the nearest vertex is the point itself.
+        const Vec3f expected(q[0], -q[1], -test::headZMm(q[0], q[1]));
+        EXPECT_LT((p.asset.positions[size_t(p.features.vertex[size_t(f)])] - expected).norm(),
+                  1e-3f)
+            << kFeatureNames[size_t(f)];
+    }
+}
+
+TEST(AvatarPrepare, EachFeatureIsInItsOwnGroupsRegion) {
+    const Prepared& p = prepared();
+    for (int f = 0; f < kFeatureCount; ++f)
+        EXPECT_EQ(p.asset.regions[size_t(p.features.vertex[size_t(f)])], kFeatureGroup[size_t(f)])
+            << kFeatureNames[size_t(f)];
+    // Every region holds vertices beyond its controls.
+    std::array<int, kGroupCount> count{};
+    for (uint8_t r : p.asset.regions) ++count[r];
+    for (int r = 0; r < kGroupCount; ++r) EXPECT_GT(count[size_t(r)], 50) << "region " << r;
+}
+
+TEST(AvatarPrepare, FindsTheOpeningsAndOneDrawPerMaterial) {
+    const Prepared& p = prepared();
+    for (int o = 0; o < 3; ++o) EXPECT_GT(p.report.openingEdges[size_t(o)], 4) << o;
+    // Two face halves share the x = 0 column: welded, one column of 33 rows fewer.
+    EXPECT_EQ(p.report.weldedVertices, p.asset.vertexCount() - 33);
+    ASSERT_EQ(p.asset.draws.size(), 2u);
+    EXPECT_EQ(p.asset.draws[0].material, 0u);
+    EXPECT_EQ(p.asset.draws[1].material, 1u);
+    EXPECT_EQ(p.asset.draws[1].indices.size(), 6u);
+    ASSERT_EQ(p.asset.textures.size(), 1u);
+    EXPECT_EQ(p.asset.textures[0].rgba, test::avatarTexturePixels());  // stored decoded
+    EXPECT_EQ(p.asset.materials[0].texture, 0);
+    EXPECT_FLOAT_EQ(p.asset.materials[1].baseColor[2], 0.3f);
+    // The rest lids are 10 mm apart (eye top and bottom at y 25 and 15 mm).
+    EXPECT_NEAR(p.asset.eyeOpeningMm[0], 10.f, 1e-3f);
+    EXPECT_NEAR(p.asset.eyeOpeningMm[1], 10.f, 1e-3f);
+}
+
+TEST(AvatarPrepare, WeightsReproduceTheControlDisplacements) {
+    const AvatarAsset& a = prepared().asset;
+    // W's row at feature f's control vertex is the unit row e_f: D = W * dv moves it by dv_f.
+    for (int f = 0; f < kFeatureCount; ++f) {
+        const int v = a.features.vertex[size_t(f)];
+        for (int g = 0; g < kFeatureCount; ++g)
+            EXPECT_NEAR(a.weights(v, g), f == g ? 1.f : 0.f, 1e-4f)
+                << kFeatureNames[size_t(f)] << " / " << kFeatureNames[size_t(g)];
+    }
+    FeatureDisplacements dv;
+    for (int f = 0; f < kFeatureCount; ++f)
+        dv.row(f) << 0.5f * float(f), -1.f, 2.f - 0.1f * float(f);
+    const Eigen::MatrixXf d = a.weights * dv;
+    for (int f = 0; f < kFeatureCount; ++f)
+        EXPECT_LT((d.row(a.features.vertex[size_t(f)]) - dv.row(f)).norm(), 1e-3f)
+            << kFeatureNames[size_t(f)];
+    // The eye plate is not connected to the face: it does not move.
+    for (uint32_t i : a.draws[1].indices) EXPECT_EQ(d.row(i).norm(), 0.f);
+    // Welded duplicates share their row of W.
+    const Prepared& p = prepared();
+    const int leftCount = p.model.primitives[0].vertexCount();
+    const int cols = leftCount / 33;
+    for (int j = 0; j < 33; ++j) {
+        const int l = j * cols + cols - 1,
+                  r = leftCount + j * (p.model.primitives[1].vertexCount() / 33);
+        EXPECT_EQ(a.positions[size_t(l)], a.positions[size_t(r)]);
+        EXPECT_EQ(a.weights.row(l), a.weights.row(r));
+    }
+}
+
+TEST(AvatarPrepare, NeutralDvGivesTheRestMesh) {
+    const AvatarAsset& a = prepared().asset;
+    const RbfDeformer def = RbfDeformer::fromWeights(
+        a.positions, a.weights, std::vector<int>(a.regions.begin(), a.regions.end()));
+    std::vector<Vec3f> out(size_t(a.vertexCount()), Vec3f::Constant(7.f));
+    def.deform(FeatureDisplacements::Zero(), out);
+    for (int v = 0; v < a.vertexCount(); ++v)
+        ASSERT_EQ(out[size_t(v)], a.positions[size_t(v)]) << v;
+}
+
+TEST(AvatarAsset, WriteThenReadIsBitExact) {
+    const AvatarAsset& a = prepared().asset;
+    const std::vector<uint8_t> bytes = serializeAvatarAsset(a);
+    auto back = parseAvatarAsset(bytes, "mem.bin");
+    ASSERT_TRUE(back.ok()) << back.error();
+    EXPECT_EQ(serializeAvatarAsset(*back), bytes);
+    EXPECT_EQ(back->positions, a.positions);
+    EXPECT_EQ(back->normals, a.normals);
+    EXPECT_EQ(back->uvs, a.uvs);
+    EXPECT_EQ(back->regions, a.regions);
+    EXPECT_EQ(back->features.vertex, a.features.vertex);
+    EXPECT_EQ(back->weights, a.weights);
+    EXPECT_EQ(back->textures[0].rgba, a.textures[0].rgba);
+    ASSERT_EQ(back->draws.size(), a.draws.size());
+    for (size_t d = 0; d < a.draws.size(); ++d)
+        EXPECT_EQ(back->draws[d].indices, a.draws[d].indices);
+
+    const std::string dir = test::scratchDir("avatar_asset_roundtrip");
+    ASSERT_TRUE(writeAvatarAsset(dir + "/a.bin", a).ok());
+    auto file = loadAvatarAsset(dir + "/a.bin");
+    ASSERT_TRUE(file.ok()) << file.error();
+    EXPECT_EQ(serializeAvatarAsset(*file), bytes);
+}
+
+TEST(AvatarAsset, Crc32IsZlibs) {
+    const std::string s = "123456789";
+    EXPECT_EQ(crc32(std::span(reinterpret_cast<const uint8_t*>(s.data()), s.size())), 0xCBF43926u);
+}
+
+// A small valid asset: one triangle.
+AvatarAsset tinyAsset() {
+    AvatarAsset a;
+    a.positions = {Vec3f(0, 0, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0)};
+    a.normals.assign(3, Vec3f(0, 0, -1));
+    a.uvs.assign(3, Vec2f::Zero());
+    a.regions = {0, 1, 2};
+    a.draws = {{0, {0, 1, 2}}};
+    a.materials = {{}};
+    a.weights = RbfDeformer::Weights::Zero(3, kFeatureCount);
+    return a;
+}
+
+void putLe32(std::vector<uint8_t>& b, size_t at, uint32_t v) {
+    for (int i = 0; i < 4; ++i) b[at + size_t(i)] = static_cast<uint8_t>(v >> (8 * i));
+}
+
+// Rewrites the header's checksum after the payload was edited.
+void reseal(std::vector<uint8_t>& b) {
+    putLe32(b, 12, crc32(std::span(b).subspan(kAvatarAssetHeaderBytes)));
+}
+
+std::string errorOf(const std::vector<uint8_t>& bytes) {
+    auto a = parseAvatarAsset(bytes, "bad.bin");
+    EXPECT_FALSE(a.ok());
+    if (a.ok()) return "";
+    EXPECT_EQ(a.error().find('\n'), std::string::npos) << a.error();
+    EXPECT_EQ(a.error().rfind("bad.bin: ", 0), 0u) << a.error();
+    return a.error();
+}
+
+TEST(AvatarAsset, BadFilesGiveOneLineEach) {
+    const std::vector<uint8_t> good = serializeAvatarAsset(tinyAsset());
+    ASSERT_TRUE(parseAvatarAsset(good, "good.bin").ok());
+    auto edit = [&](auto change) {
+        std::vector<uint8_t> b = good;
+        change(b);
+        return b;
+    };
+    EXPECT_EQ(errorOf(edit([](auto& b) { b[0] = 'X'; })), "bad.bin: not a prepared avatar (magic)");
+    EXPECT_EQ(errorOf(edit([](auto& b) { putLe32(b, 4, 2); })),
+              "bad.bin: version 2 (this build reads 1)");
+    EXPECT_EQ(errorOf({good.begin(), good.begin() + 10}),
+              "bad.bin: truncated: 10 bytes, less than the 16-byte header");
+    EXPECT_NE(errorOf({good.begin(), good.end() - 1}).find("truncated: the header says"),
+              std::string::npos);
+    EXPECT_NE(errorOf(edit([](auto& b) { b.push_back(0); })).find("1 bytes after the payload"),
+              std::string::npos);
+    EXPECT_EQ(errorOf(edit([](auto& b) { b[40] ^= 1; })),
+              "bad.bin: checksum mismatch (damaged file)");
+    // Payload offsets: 16 + (0 vertices, 4 draws, 8 materials, 12 textures, 16 features...).
+    EXPECT_EQ(
+        errorOf(edit([](auto& b) { putLe32(b, 16, kAvatarAssetMaxVertices + 1), reseal(b); })),
+        "bad.bin: 1048577 vertices (1 .. 1048576)");
+    EXPECT_EQ(errorOf(edit([](auto& b) { putLe32(b, 24, 1000), reseal(b); })),
+              "bad.bin: 1000 materials (1 .. 64)");
+    EXPECT_EQ(errorOf(edit([](auto& b) { putLe32(b, 28, 17), reseal(b); })),
+              "bad.bin: 17 textures (at most 16)");
+    EXPECT_EQ(errorOf(edit([](auto& b) { putLe32(b, 32 + 4 * 5, 3), reseal(b); })),
+              "bad.bin: feature l_eye_inner is vertex 3, beyond the 3 vertices");
+    // The draw's indices follow features (68 bytes), eye openings (8), one material (20),
+    // the draw's material and count (8).
+    const size_t firstIndex = 32 + 68 + 8 + 20 + 8;
+    EXPECT_EQ(errorOf(edit([&](auto& b) { putLe32(b, firstIndex + 4, 3), reseal(b); })),
+              "bad.bin: draw 0: index 3 beyond the 3 vertices");
+    EXPECT_EQ(errorOf(edit([&](auto& b) { putLe32(b, firstIndex - 4, 4), reseal(b); })),
+              "bad.bin: draw 0: 4 indices, not triangles");
+    EXPECT_EQ(errorOf(edit([&](auto& b) { putLe32(b, firstIndex - 4, 3u << 22), reseal(b); })),
+              "bad.bin: more than 3145728 indices");
+    // A region beyond the four groups: the first vertex's region byte.
+    EXPECT_EQ(errorOf(edit([&](auto& b) { b[firstIndex + 12 + 32] = 9, reseal(b); })),
+              "bad.bin: vertex 0 has region 9 of 4");
+    // Every cut of the file is refused, none crashes.
+    for (size_t n = 0; n < good.size(); ++n) errorOf({good.begin(), good.begin() + long(n)});
+}
+
+TEST(AvatarAsset, MissingFileIsOneLine) {
+    auto a = loadAvatarAsset("/nonexistent/avatar.bin");
+    ASSERT_FALSE(a.ok());
+    EXPECT_EQ(a.error().rfind("/nonexistent/avatar.bin: ", 0), 0u) << a.error();
+}
+
+TEST(AvatarPrepare, FeatureJsonErrorsNameTheFileAndKey) {
+    std::string all;
+    for (int f = 0; f < kFeatureCount; ++f)
+        all += (f ? ", \"" : "\"") + std::string(kFeatureNames[size_t(f)]) +
+               "\": " + std::to_string(f);
+    auto ok = parseFeatureJson("{\"points\": {" + all + "}}", "f.json", 100);
+    ASSERT_TRUE(ok.ok()) << ok.error();
+    EXPECT_EQ(ok->vertex[16], 16);
+    auto err = [](const std::string& text) {
+        auto r = parseFeatureJson(text, "f.json", 100);
+        EXPECT_FALSE(r.ok()) << text;
+        return r.ok() ? std::string() : r.error();
+    };
+    EXPECT_EQ(err("{"), "f.json: not valid JSON");
+    EXPECT_EQ(err("[1]"), "f.json: expected {\"points\": {\"FEATURE\": VERTEX, ...}}");
+    EXPECT_EQ(err("{\"points\": {" + all + ", \"chin\": 3}}"),
+              "f.json: points.chin: not a feature point name");
+    EXPECT_EQ(err("{\"points\": {\"r_eye_outer\": \"x\"}}"),
+              "f.json: points.r_eye_outer: not an integer vertex index");
+    EXPECT_EQ(err("{\"points\": {\"nose_tip\": 100}}"),
+              "f.json: points.nose_tip: vertex 100 is not in 0 .. 99");
+    EXPECT_EQ(err("{\"points\": {\"nose_tip\": -1}}"),
+              "f.json: points.nose_tip: vertex -1 is not in 0 .. 99");
+    EXPECT_EQ(err("{\"points\": {\"nose_tip\": 1}}"), "f.json: points.r_eye_outer: missing");
+}
+
+TEST(AvatarPrepare, MissingMarkerNodeIsOneLine) {
+    GltfModel model = prepared().model;
+    std::erase_if(model.nodes, [](const GltfNode& n) { return n.name == "lip_top"; });
+    auto f = featuresFromNodes(model, "head.glb");
+    ASSERT_FALSE(f.ok());
+    EXPECT_EQ(
+        f.error(),
+        "head.glb: no node named lip_top (give the feature points with --features FILE.json)");
+}
+
+TEST(AvatarPrepare, ToolWritesTheAssetAndTheDebugPicture) {
+    const std::string dir = test::scratchDir("prepare_avatar_tool");
+    std::ofstream(dir + "/head.glb", std::ios::binary) << test::headGlb().glb();
+    const auto r = test::runProcess({AM_TOOL_EXE, "prepare-avatar", dir + "/head.glb", "--out",
+                                     dir + "/head.bin", "--debug-png", dir + "/head.png"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_EQ(r.err, "");
+    auto a = loadAvatarAsset(dir + "/head.bin");
+    ASSERT_TRUE(a.ok()) << a.error();
+    EXPECT_EQ(serializeAvatarAsset(*a), serializeAvatarAsset(prepared().asset));
+    EXPECT_GT(std::filesystem::file_size(dir + "/head.png"), 1000u);
+
+    // The features from JSON give the same asset.
+    std::string json = "{\"points\": {";
+    for (int f = 0; f < kFeatureCount; ++f)
+        json += (f ? ", \"" : "\"") + std::string(kFeatureNames[size_t(f)]) +
+                "\": " + std::to_string(prepared().features.vertex[size_t(f)]);
+    std::ofstream(dir + "/f.json") << json << "}}";
+    const auto j = test::runProcess({AM_TOOL_EXE, "prepare-avatar", dir + "/head.glb", "--features",
+                                     dir + "/f.json", "--out", dir + "/j.bin"});
+    ASSERT_EQ(j.exitCode, 0) << j.err;
+    EXPECT_EQ(test::readFile(dir + "/j.bin"), test::readFile(dir + "/head.bin"));
+
+    std::ofstream(dir + "/bad.json") << "{\"points\": {\"nose\": 1}}";
+    const auto bad = test::runProcess({AM_TOOL_EXE, "prepare-avatar", dir + "/head.glb",
+                                       "--features", dir + "/bad.json", "--out", dir + "/b.bin"});
+    EXPECT_EQ(bad.exitCode, 1);
+    EXPECT_EQ(bad.err, "avatar-tool prepare-avatar: " + dir +
+                           "/bad.json: points.nose: not a feature point name\n");
+}
+
+TEST(AvatarPrepare, DebugPictureShowsTheRegions) {
+    const AvatarAsset& a = prepared().asset;
+    const RgbImage img = drawRegions(a, 128, 128);
+    ASSERT_EQ(img.pixels.size(), 128u * 128u * 3u);
+    // The nose tip's pixel neighbourhood is drawn (not the background) and at least four
+    // distinct colours appear beside the background.
+    int drawn = 0;
+    for (size_t i = 0; i < img.pixels.size(); i += 3)
+        if (img.pixels[i] != 24 || img.pixels[i + 1] != 24 || img.pixels[i + 2] != 24) ++drawn;
+    EXPECT_GT(drawn, 128 * 128 / 3);
+}
+
+}  // namespace
+}  // namespace am::render
