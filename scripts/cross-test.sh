@@ -26,7 +26,7 @@ cmake --preset aarch64 -DAM_WERROR=ON >/dev/null
 # The executables whose tests the aarch64 preset runs (test_render and test_integration
 # hold only GL-labelled tests, which it leaves out).
 cmake --build --preset aarch64 --target avatar-mirror avatar-tool test_core test_vision test_hal \
-  test_app test_tools fuzz_config fuzz_y4m fuzz_uri fuzz_status fuzz_gltf
+  test_app test_tools fuzz_config fuzz_y4m fuzz_uri fuzz_status fuzz_gltf fuzz_avatar_asset
 built=$SECONDS
 echo "cross-test: aarch64 build: $((built - start)) s"
 

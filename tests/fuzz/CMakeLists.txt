@@ -1,12 +1,13 @@
 # Fuzz targets: libFuzzer programs with clang (-DAM_FUZZ=ON), otherwise the deterministic
 # driver, run by ctest on the seed corpus plus seeded mutations.
 option(AM_FUZZ "Build the fuzz targets as libFuzzer programs (clang)" OFF)
-set(AM_FUZZ_TARGETS config y4m uri status gltf)
+set(AM_FUZZ_TARGETS config y4m uri status gltf avatar_asset)
 set(AM_FUZZ_LIBS_config am_app)
 set(AM_FUZZ_LIBS_status am_app)
 set(AM_FUZZ_LIBS_y4m am_hal)
 set(AM_FUZZ_LIBS_uri am_hal)
 set(AM_FUZZ_LIBS_gltf am_render)
+set(AM_FUZZ_LIBS_avatar_asset am_render)
 foreach(target ${AM_FUZZ_TARGETS})
   if(AM_FUZZ)
     add_executable(fuzz_${target} fuzz_${target}.cpp)
