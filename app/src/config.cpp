@@ -74,6 +74,8 @@ std::vector<ConfigField> configFields(Config& c) {
          "idle: mean time between blinks (0: none)"},
         {"avatar", "breath_period_s", &c.avatar.breathPeriodS, 0, 10, {},
          "idle: breathing period (0: none)"},
+        {"avatar", "model", &c.avatar.model, 0, 0, {},
+         "prepared avatar file (avatar-tool prepare-avatar); empty: the built-in head"},
         {"log", "level", &c.log.level, 0, 0, levels, "error, warn, info or debug"},
         {"log", "stats_every_s", &c.log.statsEveryS, 0, 3600, {},
          "a line of per-stage timings every N seconds (0: never)"},

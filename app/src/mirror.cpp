@@ -281,6 +281,13 @@ private:
         render::AvatarOptions options;
         options.motion.blinkIntervalS = static_cast<float>(a.blinkIntervalS);
         options.motion.breathPeriodS = static_cast<float>(a.breathPeriodS);
+        if (!a.model.empty()) {
+            auto prepared = render::Avatar::loadPrepared(a.model, look, retarget, options);
+            if (prepared) return prepared;
+            // A venue's avatar that cannot be drawn must not take the mirror down.
+            log(LogLevel::Warn, "avatar.model: %s; drawing the built-in head",
+                prepared.error().c_str());
+        }
         return render::Avatar::load(dir, look, retarget, options);
     }
 

@@ -11,6 +11,8 @@ namespace am::render {
 
 extern const char* const kAvatarVertexShader;
 extern const char* const kAvatarFragmentShader;
+extern const char* const kPreparedVertexShader;
+extern const char* const kPreparedFragmentShader;
 
 namespace {
 
@@ -47,6 +49,20 @@ struct Avatar::Gl {
         GLint modelView, proj, mode, skin, hair, lips, teeth, other, iris, spec, occlusion,
             eyeCentre, eyeRadii, lidY, hairPlane;
     } u{};
+
+    // A prepared avatar: dynamic positions + normals (faceDynamicVbo), static UVs and
+    // indices, one index range and texture per material.
+    GLuint preparedUvVbo = 0;
+    struct Draw {
+        Range range;
+        Eigen::Vector4f colour;
+        GLuint texture = 0;  // 0: untextured
+    };
+    std::vector<Draw> draws;
+    std::vector<GLuint> textures;
+    struct {
+        GLint modelView, proj, colour, hasTexture, texture;
+    } pu{};
 };
 
 Result<std::unique_ptr<Avatar>> Avatar::load(const std::string& assetsDir, const AvatarLook& look,
@@ -95,6 +111,48 @@ Result<std::unique_ptr<Avatar>> Avatar::load(const std::string& assetsDir, const
             std::max(0.1f, a->face_.positions[bottom].y() - a->face_.positions[top].y());
     }
     a->retargeter_ = Retargeter(retarget, a->eyeDistanceMm_, a->mouthWidthMm_, a->restEyeOpening_);
+    return a;
+}
+
+Result<std::unique_ptr<Avatar>> Avatar::loadPrepared(const std::string& path,
+                                                     const AvatarLook& look,
+                                                     const RetargetParams& retarget,
+                                                     const AvatarOptions& options) {
+    auto asset = loadAvatarAsset(path);
+    if (!asset) return fail("avatar: " + asset.error());
+    auto p = std::make_unique<AvatarAsset>(std::move(asset.value()));
+    std::unique_ptr<Avatar> a(new Avatar());
+    a->look_ = look;
+    a->options_ = options;
+    a->face_.positions = p->positions;
+    a->face_.uvs = p->uvs;
+    for (const AvatarAssetDraw& d : p->draws)
+        a->face_.indices.insert(a->face_.indices.end(), d.indices.begin(), d.indices.end());
+    a->features_ = p->features;
+    a->regions_.labels.assign(p->regions.begin(), p->regions.end());
+    a->rbf_ = RbfDeformer::fromWeights(p->positions, std::move(p->weights), a->regions_.labels);
+    p->weights.resize(0, kFeatureCount);  // moved into rbf_
+    a->eyeDistanceMm_ = eyeDistance(a->face_.positions, a->features_);
+    a->mouthWidthMm_ = mouthWidth(a->face_.positions, a->features_);
+    // Framing: the view centres on the middle of the model's box; the head turns about the
+    // middle of its lowest edge (the top of a neck, if it has one).
+    Vec3f lo = p->positions[0], hi = lo;
+    for (const Vec3f& v : p->positions) {
+        lo = lo.cwiseMin(v);
+        hi = hi.cwiseMax(v);
+    }
+    const Vec3f mid = 0.5f * (lo + hi);
+    a->parts_.lookCentre = mid;
+    a->parts_.pivot = Vec3f(mid.x(), hi.y(), mid.z());
+    a->drawIndices_ = a->face_.indices;
+    const size_t n = p->positions.size();
+    a->deformed_.assign(n, Vec3f::Zero());
+    a->normals_.assign(n, Vec3f::Zero());
+    a->restComputedNormals_.assign(n, Vec3f::Zero());
+    computeNormals(a->face_.positions, a->drawIndices_, a->restComputedNormals_);
+    for (size_t e = 0; e < 2; ++e) a->restEyeOpening_[e] = std::max(0.1f, p->eyeOpeningMm[e]);
+    a->retargeter_ = Retargeter(retarget, a->eyeDistanceMm_, a->mouthWidthMm_, a->restEyeOpening_);
+    a->prepared_ = std::move(p);
     return a;
 }
 
@@ -216,9 +274,89 @@ AvatarMatrices Avatar::matrices(const AvatarFrame& frame, float aspect) const {
     return m;
 }
 
+Status Avatar::initPreparedGl(Gl& g) {
+    auto program = buildProgram("prepared avatar", kPreparedVertexShader, kPreparedFragmentShader);
+    if (!program) return fail("avatar: " + program.error());
+    g.program = *program;
+    g.pu.modelView = glGetUniformLocation(g.program, "uModelView");
+    g.pu.proj = glGetUniformLocation(g.program, "uProj");
+    g.pu.colour = glGetUniformLocation(g.program, "uColour");
+    g.pu.hasTexture = glGetUniformLocation(g.program, "uHasTexture");
+    g.pu.texture = glGetUniformLocation(g.program, "uTexture");
+    const AvatarAsset& p = *prepared_;
+
+    // Textures are stored decoded: upload and build mipmaps, nothing to decode.
+    g.textures.assign(p.textures.size(), 0);
+    if (!g.textures.empty())
+        glGenTextures(static_cast<GLsizei>(g.textures.size()), g.textures.data());
+    for (size_t t = 0; t < p.textures.size(); ++t) {
+        glBindTexture(GL_TEXTURE_2D, g.textures[t]);
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, static_cast<GLsizei>(p.textures[t].width),
+                     static_cast<GLsizei>(p.textures[t].height), 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                     p.textures[t].rgba.data());
+        glGenerateMipmap(GL_TEXTURE_2D);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+    }
+    glBindTexture(GL_TEXTURE_2D, 0);
+    GLsizei first = 0;
+    for (const AvatarAssetDraw& d : p.draws) {
+        const AvatarAssetMaterial& m = p.materials[d.material];
+        Gl::Draw draw;
+        draw.range = {first, static_cast<GLsizei>(d.indices.size())};
+        draw.colour = m.baseColor;
+        draw.texture = m.texture >= 0 ? g.textures[size_t(m.texture)] : 0;
+        g.draws.push_back(draw);
+        first += draw.range.count;
+    }
+
+    g.faceDynamic.assign(deformed_.size() * 6, 0.f);
+    g.faceIndexCount = static_cast<GLsizei>(drawIndices_.size());
+    glGenVertexArrays(1, &g.faceVao);
+    glBindVertexArray(g.faceVao);
+    glGenBuffers(1, &g.faceDynamicVbo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.faceDynamicVbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(g.faceDynamic.size() * sizeof(float)),
+                 nullptr, GL_DYNAMIC_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
+                          reinterpret_cast<const void*>(3 * sizeof(float)));
+    static_assert(sizeof(Vec2f) == 2 * sizeof(float), "Vec2f must be tightly packed");
+    glGenBuffers(1, &g.preparedUvVbo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.preparedUvVbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(p.uvs.size() * sizeof(Vec2f)),
+                 p.uvs.data(), GL_STATIC_DRAW);
+    glEnableVertexAttribArray(2);
+    glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, sizeof(Vec2f), nullptr);
+    glGenBuffers(1, &g.faceIbo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.faceIbo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(drawIndices_.size() * sizeof(uint32_t)),
+                 drawIndices_.data(), GL_STATIC_DRAW);
+    glBindVertexArray(0);
+    glBindBuffer(GL_ARRAY_BUFFER, 0);
+    return {};
+}
+
 Status Avatar::initGl() {
     if (gl_) return {};
     glGetError();  // drop errors of whoever used the context before
+    if (prepared_) {
+        auto g = std::make_unique<Gl>();
+        const Status s = initPreparedGl(*g);
+        gl_ = std::move(g);
+        const std::string err = s ? glErrors("avatar: GL setup") : s.error();
+        if (!err.empty()) {
+            releaseGl();
+            return fail(err);
+        }
+        return {};
+    }
     auto program = buildProgram("avatar", kAvatarVertexShader, kAvatarFragmentShader);
     if (!program) return fail("avatar: " + program.error());
     auto g = std::make_unique<Gl>();
@@ -317,9 +455,11 @@ Status Avatar::initGl() {
 void Avatar::releaseGl() {
     if (!gl_) return;
     Gl& g = *gl_;
-    const GLuint buffers[] = {g.faceDynamicVbo, g.faceMaterialVbo, g.faceIbo, g.partsVbo,
-                              g.partsIbo};
-    glDeleteBuffers(5, buffers);
+    const GLuint buffers[] = {g.faceDynamicVbo, g.faceMaterialVbo, g.faceIbo,
+                              g.partsVbo,       g.partsIbo,        g.preparedUvVbo};
+    glDeleteBuffers(6, buffers);
+    if (!g.textures.empty())
+        glDeleteTextures(static_cast<GLsizei>(g.textures.size()), g.textures.data());
     const GLuint vaos[] = {g.faceVao, g.partsVao};
     glDeleteVertexArrays(2, vaos);
     if (g.program) glDeleteProgram(g.program);
@@ -332,6 +472,10 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
 
     // CPU: animate, deform, normals, skirt.
     const AvatarFrame frame = animate(input);
+    if (prepared_) {
+        drawPrepared(frame, viewportX, viewportY, w, h);
+        return;
+    }
     const size_t nFace = face_.positions.size();
     rbf_.deform(frame.dv, std::span<Vec3f>(deformed_).first(nFace));
     for (size_t k = 0; k < parts_.shellParent.size(); ++k) {
@@ -422,6 +566,65 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     surface(0, 0.12f, 18.f, 1.f);
     glDrawElements(GL_TRIANGLES, g.faceIndexCount, GL_UNSIGNED_INT, nullptr);
 
+    glBindVertexArray(0);
+    glBindBuffer(GL_ARRAY_BUFFER, 0);
+    glUseProgram(0);
+    glDisable(GL_SCISSOR_TEST);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glFrontFace(GL_CCW);
+}
+
+void Avatar::drawPrepared(const AvatarFrame& frame, int viewportX, int viewportY, int w, int h) {
+    Gl& g = *gl_;
+    // CPU: D = W * dv, then each normal turned by its computed normal's change.
+    rbf_.deform(frame.dv, deformed_);
+    computeNormals(deformed_, drawIndices_, normals_);
+    const std::vector<Vec3f>& fileNormals = prepared_->normals;
+    for (size_t v = 0; v < deformed_.size(); ++v) {
+        Vec3f nrm = fileNormals[v] + normals_[v] - restComputedNormals_[v];
+        const float len = nrm.norm();
+        nrm = len > 1e-6f ? Vec3f(nrm / len) : fileNormals[v];
+        std::copy_n(deformed_[v].data(), 3, &g.faceDynamic[6 * v]);
+        std::copy_n(nrm.data(), 3, &g.faceDynamic[6 * v + 3]);
+    }
+    const AvatarMatrices mats = matrices(frame, static_cast<float>(w) / static_cast<float>(h));
+
+    glViewport(viewportX, viewportY, w, h);
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(viewportX, viewportY, w, h);
+    glClearColor(look_.background.r, look_.background.g, look_.background.b, 1.f);
+    glClearDepthf(1.f);
+    glDepthMask(GL_TRUE);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LEQUAL);
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+    glFrontFace(mats.mirrored ? GL_CW : GL_CCW);  // a reflection turns the winding over
+    glDisable(GL_BLEND);
+
+    glUseProgram(g.program);
+    glUniformMatrix4fv(g.pu.proj, 1, GL_FALSE, mats.projection.data());
+    glUniformMatrix4fv(g.pu.modelView, 1, GL_FALSE, mats.headModelView.data());
+    glUniform1i(g.pu.texture, 0);
+    glActiveTexture(GL_TEXTURE0);
+    glBindVertexArray(g.faceVao);
+    glBindBuffer(GL_ARRAY_BUFFER, g.faceDynamicVbo);
+    glBufferSubData(GL_ARRAY_BUFFER, 0,
+                    static_cast<GLsizeiptr>(g.faceDynamic.size() * sizeof(float)),
+                    g.faceDynamic.data());
+    // One draw call per material.
+    for (const Gl::Draw& d : g.draws) {
+        glUniform4f(g.pu.colour, d.colour[0], d.colour[1], d.colour[2], d.colour[3]);
+        glUniform1i(g.pu.hasTexture, d.texture != 0 ? 1 : 0);
+        glBindTexture(GL_TEXTURE_2D, d.texture);
+        glDrawElements(
+            GL_TRIANGLES, d.range.count, GL_UNSIGNED_INT,
+            reinterpret_cast<const void*>(static_cast<size_t>(d.range.first) * sizeof(uint32_t)));
+    }
+
+    glBindTexture(GL_TEXTURE_2D, 0);
     glBindVertexArray(0);
     glBindBuffer(GL_ARRAY_BUFFER, 0);
     glUseProgram(0);

@@ -6,6 +6,8 @@ namespace am::render {
 
 extern const char* const kAvatarVertexShader;
 extern const char* const kAvatarFragmentShader;
+extern const char* const kPreparedVertexShader;
+extern const char* const kPreparedFragmentShader;
 
 const char* const kAvatarVertexShader = R"(#version 300 es
 layout(location = 0) in vec3 aPos;
@@ -105,6 +107,62 @@ void main() {
         specular += lightCol[i] * spec * pow(max(dot(n, h), 0.0), shininess) * step(0.0, ndl);
     }
     vec3 color = (albedo * (ambient + diffuse) + specular) * uOcclusion;
+    color = color / (1.0 + 0.12 * color);
+    fragColor = vec4(pow(color, vec3(1.0 / 2.2)), 1.0);
+}
+)";
+
+// A prepared avatar (avatar_asset.h): the glTF base colour (linear factor times the sRGB
+// texture), lit by the same key, fill, rim and ambient lights as the built-in head.
+const char* const kPreparedVertexShader = R"(#version 300 es
+layout(location = 0) in vec3 aPos;
+layout(location = 1) in vec3 aNormal;
+layout(location = 2) in vec2 aUv;
+uniform mat4 uModelView;
+uniform mat4 uProj;
+out vec3 vViewPos;
+out vec3 vNormal;
+out vec2 vUv;
+void main() {
+    vec4 p = uModelView * vec4(aPos, 1.0);
+    vViewPos = p.xyz;
+    vNormal = mat3(uModelView) * aNormal;
+    vUv = aUv;
+    gl_Position = uProj * p;
+}
+)";
+
+const char* const kPreparedFragmentShader = R"(#version 300 es
+precision highp float;
+in vec3 vViewPos;
+in vec3 vNormal;
+in vec2 vUv;
+uniform vec4 uColour;         // linear base colour factor
+uniform int uHasTexture;
+uniform sampler2D uTexture;   // sRGB base colour
+out vec4 fragColor;
+
+void main() {
+    vec3 n = normalize(vNormal);
+    if (!gl_FrontFacing) n = -n;
+    vec3 albedo = uColour.rgb;
+    if (uHasTexture != 0) albedo *= pow(texture(uTexture, vUv).rgb, vec3(2.2));
+    vec3 v = normalize(-vViewPos);
+    vec3 ambient = mix(vec3(0.10, 0.09, 0.09), vec3(0.22, 0.24, 0.28), 0.5 + 0.5 * n.y);
+    vec3 lightDir[3];
+    vec3 lightCol[3];
+    lightDir[0] = normalize(vec3(-0.45, 0.55, 0.75)); lightCol[0] = vec3(1.00, 0.95, 0.88);
+    lightDir[1] = normalize(vec3(0.75, 0.05, 0.55));  lightCol[1] = vec3(0.28, 0.32, 0.40);
+    lightDir[2] = normalize(vec3(0.30, 0.60, -0.75)); lightCol[2] = vec3(0.45, 0.45, 0.50);
+    vec3 diffuse = vec3(0.0);
+    vec3 specular = vec3(0.0);
+    for (int i = 0; i < 3; ++i) {
+        float ndl = dot(n, lightDir[i]);
+        diffuse += lightCol[i] * max((ndl + 0.25) / 1.25, 0.0);
+        vec3 h = normalize(lightDir[i] + v);
+        specular += lightCol[i] * 0.12 * pow(max(dot(n, h), 0.0), 18.0) * step(0.0, ndl);
+    }
+    vec3 color = albedo * (ambient + diffuse) + specular;
     color = color / (1.0 + 0.12 * color);
     fragColor = vec4(pow(color, vec3(1.0 / 2.2)), 1.0);
 }

@@ -8,6 +8,7 @@
 
 #include "head_glb.h"
 #include "process.h"
+#include "render/avatar.h"
 #include "render/avatar_asset.h"
 #include "render/avatar_prepare.h"
 #include "render/kmeans.h"
@@ -317,6 +318,52 @@ TEST(AvatarPrepare, DebugPictureShowsTheRegions) {
     for (size_t i = 0; i < img.pixels.size(); i += 3)
         if (img.pixels[i] != 24 || img.pixels[i + 1] != 24 || img.pixels[i + 2] != 24) ++drawn;
     EXPECT_GT(drawn, 128 * 128 / 3);
+}
+
+// The firmware's side: the prepared file loaded into an Avatar deforms as W says.
+TEST(AvatarPrepared, LoadedAvatarDeformsByItsWeights) {
+    const AvatarAsset& a = prepared().asset;
+    const std::string dir = test::scratchDir("avatar_prepared_load");
+    ASSERT_TRUE(writeAvatarAsset(dir + "/head.bin", a).ok());
+    auto avatar = Avatar::loadPrepared(dir + "/head.bin", AvatarLook{}, RetargetParams{});
+    ASSERT_TRUE(avatar.ok()) << avatar.error();
+    ASSERT_NE((*avatar)->preparedAsset(), nullptr);
+    EXPECT_EQ((*avatar)->faceMesh().positions, a.positions);
+    EXPECT_EQ((*avatar)->features().vertex, a.features.vertex);
+
+    FeatureDisplacements dv = FeatureDisplacements::Zero();
+    dv(static_cast<int>(Feature::LipBottom), 1) = 6.f;    // mouth opens (y down)
+    dv(static_cast<int>(Feature::RBrowInner), 1) = -3.f;  // right brow up
+    std::vector<Vec3f> out(size_t(a.vertexCount()));
+    (*avatar)->deformAvatar(dv, out);
+    const Eigen::MatrixXf d = a.weights * dv;
+    for (int v = 0; v < a.vertexCount(); ++v)
+        ASSERT_LT((out[size_t(v)] - a.positions[size_t(v)] - d.row(v).transpose()).norm(), 1e-4f)
+            << v;
+    const int lip = a.features.vertex[static_cast<int>(Feature::LipBottom)];
+    EXPECT_NEAR(out[size_t(lip)].y() - a.positions[size_t(lip)].y(), 6.f, 1e-3f);
+    const int top = a.features.vertex[static_cast<int>(Feature::LipTop)];
+    EXPECT_LT((out[size_t(top)] - a.positions[size_t(top)]).norm(), 1e-3f);
+    // The eye openness of the rest mesh is 1 (its lids at the file's rest opening).
+    EXPECT_NEAR((*avatar)->eyeOpenness(a.positions, 0), 1.f, 1e-4f);
+
+    // The visitor's dv goes through the retargeting: scaled by the avatar's mouth width over
+    // the visitor's (50 mm wide corner to corner on this head, as on the default visitor).
+    std::array<Vec3, kFeatureCount> visitor = AvatarInput::zeroDv();
+    visitor[static_cast<int>(Feature::LipBottom)] = Vec3(0, 5, 0);
+    (*avatar)->deform(visitor, out);
+    const float scale = (*avatar)->retargeter().mouthScale();
+    EXPECT_NEAR(scale, mouthWidth(a.positions, a.features) / 50.f, 1e-5f);
+    EXPECT_NEAR(out[size_t(lip)].y() - a.positions[size_t(lip)].y(), 5.f * scale, 1e-3f);
+}
+
+TEST(AvatarPrepared, ABadFileIsOneLineNamingIt) {
+    const std::string dir = test::scratchDir("avatar_prepared_bad");
+    std::ofstream(dir + "/bad.bin", std::ios::binary) << "AMAV not really, no";
+    auto avatar = Avatar::loadPrepared(dir + "/bad.bin", AvatarLook{}, RetargetParams{});
+    ASSERT_FALSE(avatar.ok());
+    EXPECT_EQ(avatar.error(),
+              "avatar: " + dir + "/bad.bin: version 1953459744 (this build reads 1)");
 }
 
 }  // namespace

@@ -17,7 +17,9 @@
 #include "ci_skip.h"
 #include "core/image_io.h"
 #include "hal/display.h"
+#include "head_glb.h"
 #include "render/avatar.h"
+#include "render/avatar_prepare.h"
 #include "test_data.h"
 
 namespace am::render {
@@ -302,6 +304,39 @@ TEST(AvatarGl, DrawsAHeadAndLeavesNoGlError) {
     const uint8_t* corner = recoloured.row(2) + 3 * 2;
     EXPECT_NEAR(corner[0], 204, 2);
     EXPECT_NEAR(corner[1], 26, 2);
+}
+
+// A prepared avatar (the generated test head of tests/common/head_glb.h) is drawn: lit,
+// textured, with the background around it, and its mouth opens with lip_bottom's dv.
+TEST(AvatarGl, DrawsAPreparedAvatar) {
+    Headless h;
+    OPEN_HEADLESS_OR_SKIP(h, "avatar_prepared");
+    const std::string glb = test::headGlb().glb();
+    auto model = loadGltfFromMemory(
+        std::span(reinterpret_cast<const uint8_t*>(glb.data()), glb.size()), "head.glb");
+    ASSERT_TRUE(model.ok()) << model.error();
+    auto features = featuresFromNodes(*model, "head.glb");
+    ASSERT_TRUE(features.ok()) << features.error();
+    auto asset = prepareAvatar(*model, *features);
+    ASSERT_TRUE(asset.ok()) << asset.error();
+    const std::string path = test::scratchDir("avatar_prepared_file") + "/head.bin";
+    ASSERT_TRUE(writeAvatarAsset(path, *asset).ok());
+    auto avatar = Avatar::loadPrepared(path, AvatarLook{}, RetargetParams{});
+    ASSERT_TRUE(avatar.ok()) << avatar.error();
+    ASSERT_TRUE((*avatar)->initGl().ok());
+    AvatarInput in = neutral();
+    const RgbImage rest = h.draw(**avatar, in);
+    EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+    const std::string out = std::string(AM_BINARY_DIR) + "/test-scratch/avatar_prepared_file";
+    (void)savePng(out + "/prepared_rest.png", rest);
+    const double c = coverage(rest, AvatarLook{}.background);
+    EXPECT_GT(c, 0.2);
+    EXPECT_LT(c, 0.9);
+    in.dv[static_cast<int>(Feature::LipBottom)] = Vec3(0, 10, 0);
+    const RgbImage open = h.draw(**avatar, in);
+    (void)savePng(out + "/prepared_mouth_open.png", open);
+    EXPECT_LT(psnr(rest, open), 40.0);
+    EXPECT_TRUE(h.display().present().ok());
 }
 
 TEST(AvatarGl, DrawsOnlyIntoItsViewport) {

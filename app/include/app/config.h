@@ -61,6 +61,7 @@ struct AvatarSection {
     double expressionGain = 1.0;  // scales every feature's displacement
     double blinkIntervalS = 4.0;  // idle blinking (0: none)
     double breathPeriodS = 4.5;   // idle breathing (0: none)
+    std::string model;  // a prepared avatar (avatar-tool prepare-avatar); empty: the built-in head
 };
 
 struct LogSection {

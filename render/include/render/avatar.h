@@ -28,6 +28,7 @@
 #include "core/features.h"
 #include "core/pose.h"
 #include "core/result.h"
+#include "render/avatar_asset.h"
 #include "render/avatar_geometry.h"
 #include "render/kmeans.h"
 #include "render/mesh.h"
@@ -102,6 +103,14 @@ public:
                                                 const AvatarLook& look,
                                                 const RetargetParams& retarget,
                                                 const AvatarOptions& options = {});
+    // Reads a prepared avatar (avatar-tool prepare-avatar, avatar_asset.h): its mesh,
+    // materials, decoded textures, feature vertices, regions and weights W come from the file
+    // (nothing is solved or decoded here); no head parts are generated, and draw() draws its
+    // primitives, one draw call per material. The error is one line naming the file. No GL.
+    static Result<std::unique_ptr<Avatar>> loadPrepared(const std::string& path,
+                                                        const AvatarLook& look,
+                                                        const RetargetParams& retarget,
+                                                        const AvatarOptions& options = {});
     ~Avatar();
     Avatar(const Avatar&) = delete;
     Avatar& operator=(const Avatar&) = delete;
@@ -141,6 +150,8 @@ public:
     const KMeansResult& regions() const { return regions_; }
     const Retargeter& retargeter() const { return retargeter_; }
     const HeadParts& headParts() const { return parts_; }
+    // The prepared avatar's materials, textures and draws (null: the built-in head).
+    const AvatarAsset* preparedAsset() const { return prepared_.get(); }
     // 0 (closed) .. 1 (rest opening) for the right (0) and left (1) eye of deformed vertices.
     float eyeOpenness(std::span<const Vec3f> deformed, int eye) const;
 
@@ -173,6 +184,14 @@ private:
     bool started_ = false;
 
     std::unique_ptr<Gl> gl_;
+
+    // A prepared avatar's draw data (its positions and W live in face_ and rbf_), and the
+    // normals computed over its rest mesh: a frame's normal is the file's normal turned by
+    // the change of the computed one, so authored normals and seams survive deformation.
+    std::unique_ptr<AvatarAsset> prepared_;
+    std::vector<Vec3f> restComputedNormals_;
+    Status initPreparedGl(Gl& g);
+    void drawPrepared(const AvatarFrame& frame, int viewportX, int viewportY, int w, int h);
 };
 
 }  // namespace am::render
