@@ -66,7 +66,8 @@ am_test_module(core am_core)
 am_test_module(vision am_vision ${AM_TEST_OPENCV})
 am_test_module(render am_render am_hal am_avatar_demo PkgConfig::STB PkgConfig::NLOHMANN_JSON)
 am_test_module(hal am_hal)
-am_test_module(app am_app)
+# The app tests write glTF heads (common/head_glb.h: stb_image_write, nlohmann-json).
+am_test_module(app am_app PkgConfig::STB PkgConfig::NLOHMANN_JSON)
 am_test_module(tools am_core am_vision)
 # Whole stages together on the synthetic camera (it draws with Mesa).
 am_test_module(integration am_hal am_vision am_render)

@@ -17,6 +17,7 @@
 #include "done_line.h"
 #include "eval_output.h"
 #include "hal/camera.h"
+#include "head_glb.h"
 #include "process.h"
 #include "test_data.h"
 
@@ -170,6 +171,48 @@ TEST(MirrorProcess, DrawsTheAvatarWithTheCameraInset) {
         }
     EXPECT_LT(err / n, 20.0) << "mean abs difference of the inset against the mirrored frame";
     EXPECT_LT(err, errUnmirrored * 0.7);
+}
+
+// [avatar] model: a prepared avatar is drawn instead of the built-in head; a file that cannot
+// be loaded is one warning line naming it, and the built-in head is drawn.
+TEST(MirrorProcess, DrawsThePreparedAvatarOrFallsBackToTheBuiltInHead) {
+    const std::string dir = test::scratchDir("mirror_prepared_avatar");
+    std::ofstream(dir + "/head.glb", std::ios::binary) << test::headGlb().glb();
+    const auto prep = test::runProcess(
+        {AM_TOOL_EXE, "prepare-avatar", dir + "/head.glb", "--out", dir + "/head.bin"});
+    ASSERT_EQ(prep.exitCode, 0) << prep.err;
+    auto run = [&](const std::string& name, const std::string& model) {
+        const std::string out = dir + "/" + name;
+        std::filesystem::create_directories(out);
+        const std::string config =
+            writeFile(dir, name + ".toml",
+                      "[display]\nwidth = 320\nheight = 240\nsnapshot_every = 5\ninset = false\n"
+                      "[avatar]\nmodel = \"" +
+                          model + "\"\n");
+        auto r = mirror({"--config", config, "--camera", "file:" + kClip + "?pace=consumer",
+                         "--display", "headless:" + out, "--frames", "6"});
+        auto shown = loadRgb(out + "/frame_000005.png");
+        EXPECT_TRUE(shown.ok()) << shown.error();
+        return std::make_pair(r, shown.ok() ? shown.value() : RgbImage{});
+    };
+    const auto [missing, builtIn] = run("missing", dir + "/none.bin");
+    ASSERT_EQ(missing.exitCode, 0) << missing.err;
+    int warnings = 0;
+    for (const std::string& line : lines(missing.err))
+        if (line.find("avatar.model") != std::string::npos) {
+            ++warnings;
+            EXPECT_NE(line.find("avatar.model: avatar: " + dir + "/none.bin: cannot open"),
+                      std::string::npos)
+                << line;
+            EXPECT_NE(line.find("; drawing the built-in head"), std::string::npos) << line;
+        }
+    EXPECT_EQ(warnings, 1) << missing.err;
+
+    const auto [good, preparedShown] = run("prepared", dir + "/head.bin");
+    ASSERT_EQ(good.exitCode, 0) << good.err;
+    EXPECT_EQ(good.err.find("avatar.model"), std::string::npos) << good.err;
+    ASSERT_EQ(builtIn.width, preparedShown.width);
+    EXPECT_LT(psnr(builtIn, preparedShown), 20.0) << "the prepared head, not the built-in one";
 }
 
 // The whole program on the synthetic head turning +-45 deg: the detector finds the face,
