@@ -253,6 +253,7 @@ Result<AvatarAsset> prepareAvatar(const GltfModel& model, const FeatureMap& feat
         report->weldedVertices = static_cast<int>(w.positions.size());
         const auto edges = openingEdges(w, wf);
         for (size_t o = 0; o < 3; ++o) report->openingEdges[o] = static_cast<int>(edges[o].size());
+        report->eyeDistanceMm = eyeDistance(a.positions, features);
         report->sigmaWeight = params.sigmaWeight;
         report->rbfResidual = rbf->rbfResidual();
         report->amplification = rbf->amplification();

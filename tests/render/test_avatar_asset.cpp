@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "alloc_counter.h"
 #include "head_glb.h"
 #include "process.h"
 #include "render/avatar.h"
@@ -306,18 +307,53 @@ TEST(AvatarPrepare, ToolWritesTheAssetAndTheDebugPicture) {
     EXPECT_EQ(bad.exitCode, 1);
     EXPECT_EQ(bad.err, "avatar-tool prepare-avatar: " + dir +
                            "/bad.json: points.nose: not a feature point name\n");
+
+    // A head modelled in decimetres (a tenth of life size) is prepared with a warning.
+    test::GlbWriter small = test::headGlb();
+    nlohmann::json children = nlohmann::json::array();
+    for (size_t k = 0; k < small.json["nodes"].size(); ++k) children.push_back(k);
+    small.json["nodes"].push_back(
+        {{"name", "root"}, {"scale", {0.1, 0.1, 0.1}}, {"children", children}});
+    small.json["scenes"] = {{{"nodes", {small.json["nodes"].size() - 1}}}};
+    std::ofstream(dir + "/small.glb", std::ios::binary) << small.glb();
+    const auto tiny = test::runProcess(
+        {AM_TOOL_EXE, "prepare-avatar", dir + "/small.glb", "--out", dir + "/small.bin"});
+    EXPECT_EQ(tiny.exitCode, 0) << tiny.err;
+    EXPECT_EQ(tiny.err, "avatar-tool prepare-avatar: warning: " + dir +
+                            "/small.glb: the eyes are 6.0 mm apart (glTF is in metres; a "
+                            "life-size head has about 63 mm)\n");
 }
 
 TEST(AvatarPrepare, DebugPictureShowsTheRegions) {
     const AvatarAsset& a = prepared().asset;
     const RgbImage img = drawRegions(a, 128, 128);
     ASSERT_EQ(img.pixels.size(), 128u * 128u * 3u);
-    // The nose tip's pixel neighbourhood is drawn (not the background) and at least four
-    // distinct colours appear beside the background.
-    int drawn = 0;
-    for (size_t i = 0; i < img.pixels.size(); i += 3)
-        if (img.pixels[i] != 24 || img.pixels[i + 1] != 24 || img.pixels[i + 2] != 24) ++drawn;
-    EXPECT_GT(drawn, 128 * 128 / 3);
+    // Pixels by region colour (drawRegions' palette, shading scales all channels alike):
+    // every region shows, the right eye's (the subject's right) on the picture's left as
+    // a camera sees it, the left eye's on its right, the mouth's below the nose's.
+    const std::array<Vec3f, kGroupCount> palette = {Vec3f(220, 90, 80), Vec3f(80, 170, 230),
+                                                    Vec3f(230, 190, 60), Vec3f(110, 200, 110)};
+    std::array<int, kGroupCount> count{};
+    std::array<Vec2f, kGroupCount> mean{};
+    for (auto& m : mean) m.setZero();
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const uint8_t* p = img.row(y) + 3 * x;
+            const Vec3f c(p[0], p[1], p[2]);
+            if (c.sum() < 100) continue;  // background
+            for (int r = 0; r < kGroupCount; ++r)
+                if ((c.normalized() - palette[size_t(r)].normalized()).norm() < 0.05f) {
+                    ++count[size_t(r)];
+                    mean[size_t(r)] += Vec2f(float(x), float(y));
+                }
+        }
+    for (int r = 0; r < kGroupCount; ++r) {
+        ASSERT_GT(count[size_t(r)], 128 * 128 / 20) << "region " << r;
+        mean[size_t(r)] /= float(count[size_t(r)]);
+    }
+    EXPECT_LT(mean[0].x(), 64.f);
+    EXPECT_GT(mean[1].x(), 64.f);
+    EXPECT_GT(mean[2].y(), mean[3].y());
 }
 
 // The firmware's side: the prepared file loaded into an Avatar deforms as W says.
@@ -355,6 +391,26 @@ TEST(AvatarPrepared, LoadedAvatarDeformsByItsWeights) {
     const float scale = (*avatar)->retargeter().mouthScale();
     EXPECT_NEAR(scale, mouthWidth(a.positions, a.features) / 50.f, 1e-5f);
     EXPECT_NEAR(out[size_t(lip)].y() - a.positions[size_t(lip)].y(), 5.f * scale, 1e-3f);
+}
+
+TEST(AvatarPrepared, FrameCpuWorkAllocatesNothing) {
+    const std::string dir = test::scratchDir("avatar_prepared_alloc");
+    ASSERT_TRUE(writeAvatarAsset(dir + "/head.bin", prepared().asset).ok());
+    auto avatar = Avatar::loadPrepared(dir + "/head.bin", AvatarLook{}, RetargetParams{});
+    ASSERT_TRUE(avatar.ok()) << avatar.error();
+    std::vector<Vec3f> out((*avatar)->faceMesh().positions.size());
+    AvatarInput in;
+    in.visitorPresent = true;
+    (*avatar)->animate(in);
+    const long before = test::allocations();
+    for (int i = 0; i < 50; ++i) {
+        in.timeS = 0.04 * i;
+        in.dv[static_cast<int>(Feature::LipBottom)] = Vec3(0, 0.2 * i, 0);
+        const AvatarFrame f = (*avatar)->animate(in);
+        (*avatar)->deformAvatar(f.dv, out);
+        (*avatar)->deform(in.dv, out);
+    }
+    EXPECT_EQ(test::allocations() - before, 0);
 }
 
 TEST(AvatarPrepared, ABadFileIsOneLineNamingIt) {

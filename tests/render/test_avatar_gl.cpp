@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "alloc_counter.h"
 #include "avatar_demo.h"
 #include "ci_skip.h"
 #include "core/image_io.h"
@@ -333,6 +334,11 @@ TEST(AvatarGl, DrawsAPreparedAvatar) {
     EXPECT_GT(c, 0.2);
     EXPECT_LT(c, 0.9);
     in.dv[static_cast<int>(Feature::LipBottom)] = Vec3(0, 10, 0);
+    // The frame's own work (deformation, normals, upload, draws) allocates nothing.
+    glBindFramebuffer(GL_FRAMEBUFFER, h.display().framebuffer());
+    const long before = test::allocations();
+    (*avatar)->draw(in, 0, 0, kW, kH);
+    EXPECT_EQ(test::allocations() - before, 0);
     const RgbImage open = h.draw(**avatar, in);
     (void)savePng(out + "/prepared_mouth_open.png", open);
     EXPECT_LT(psnr(rest, open), 40.0);

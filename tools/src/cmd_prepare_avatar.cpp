@@ -83,6 +83,13 @@ int runPrepareAvatar(std::span<char*> args) {
         asset->textures.size(), report.openingEdges[0], report.openingEdges[1],
         report.openingEdges[2], static_cast<double>(report.sigmaWeight),
         static_cast<double>(report.rbfResidual), static_cast<double>(report.amplification), ms);
+    // The firmware frames a life-size head (render/avatar.cpp): a model in other units or
+    // a whole figure would be drawn too small or too large.
+    if (!(report.eyeDistanceMm >= 30.f && report.eyeDistanceMm <= 150.f))
+        std::fprintf(stderr,
+                     "%s: warning: %s: the eyes are %.1f mm apart (glTF is in metres; a "
+                     "life-size head has about 63 mm)\n",
+                     kName, model.c_str(), static_cast<double>(report.eyeDistanceMm));
     for (int o = 0; o < 3; ++o)
         if (report.openingEdges[size_t(o)] == 0)
             std::fprintf(stderr,

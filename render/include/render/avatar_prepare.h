@@ -54,7 +54,8 @@ struct PrepareReport {
     // Boundary edges around each opening (right eye, left eye, mouth): 0 means the mesh is
     // closed there, so the lids or lips stretch as one sheet instead of parting.
     std::array<int, 3> openingEdges{};
-    float sigmaWeight = 0;  // the one that built
+    float eyeDistanceMm = 0;  // between the eye centres (retarget.h), about 63 on a life-size head
+    float sigmaWeight = 0;    // the one that built
     float rbfResidual = 0;
     float amplification = 0;
 };
