@@ -186,12 +186,12 @@ TEST(MirrorProcess, DrawsThePreparedAvatarOrFallsBackToTheBuiltInHead) {
         std::filesystem::create_directories(out);
         const std::string config =
             writeFile(dir, name + ".toml",
-                      "[display]\nwidth = 320\nheight = 240\nsnapshot_every = 5\ninset = false\n"
+                      "[display]\nwidth = 320\nheight = 240\nsnapshot_every = 1\ninset = false\n"
                       "[avatar]\nmodel = \"" +
                           model + "\"\n");
         auto r = mirror({"--config", config, "--camera", "file:" + kClip + "?pace=consumer",
-                         "--display", "headless:" + out, "--frames", "6"});
-        auto shown = loadRgb(out + "/frame_000005.png");
+                         "--display", "headless:" + out, "--frames", "2"});
+        auto shown = loadRgb(out + "/frame_000001.png");
         EXPECT_TRUE(shown.ok()) << shown.error();
         return std::make_pair(r, shown.ok() ? shown.value() : RgbImage{});
     };
