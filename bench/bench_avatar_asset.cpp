@@ -81,5 +81,21 @@ void BM_AvatarAssetDeform(benchmark::State& state) {
 }
 BENCHMARK(BM_AvatarAssetDeform)->Unit(benchmark::kMicrosecond);
 
+// The CPU side of a prepared avatar's frame beyond D = W * dv: the normals of the deformed
+// mesh (render::Avatar::draw recomputes them every frame).
+void BM_AvatarAssetNormals(benchmark::State& state) {
+    const AvatarAsset a = prepareHead();
+    std::vector<uint32_t> indices;
+    for (const AvatarAssetDraw& d : a.draws)
+        indices.insert(indices.end(), d.indices.begin(), d.indices.end());
+    std::vector<Vec3f> normals(a.positions.size());
+    for (auto _ : state) {
+        computeNormals(a.positions, indices, normals);
+        benchmark::DoNotOptimize(normals.data());
+    }
+    state.counters["triangles"] = static_cast<double>(indices.size() / 3);
+}
+BENCHMARK(BM_AvatarAssetNormals)->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 }  // namespace am::render

@@ -1,5 +1,6 @@
 #include "render/avatar_asset.h"
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>

@@ -6,6 +6,7 @@
 // behind both eyes (material "eyes").
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>

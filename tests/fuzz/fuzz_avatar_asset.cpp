@@ -2,6 +2,7 @@
 // of error, never a crash or a read past the input. Each input is also parsed with its
 // header's payload size and checksum made to match, so mutations reach the payload's checks
 // instead of stopping at the checksum.
+#include <algorithm>
 #include <cstdlib>
 #include <span>
 #include <vector>

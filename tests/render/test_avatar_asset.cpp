@@ -2,6 +2,9 @@
 // (render/avatar_asset.h): regions, weights, round trip, and one line for each bad file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -94,12 +97,18 @@ TEST(AvatarPrepare, FindsTheOpeningsAndOneDrawPerMaterial) {
 TEST(AvatarPrepare, WeightsReproduceTheControlDisplacements) {
     const AvatarAsset& a = prepared().asset;
     // W's row at feature f's control vertex is the unit row e_f: D = W * dv moves it by dv_f.
+    float worst = 0;
     for (int f = 0; f < kFeatureCount; ++f) {
         const int v = a.features.vertex[size_t(f)];
-        for (int g = 0; g < kFeatureCount; ++g)
+        for (int g = 0; g < kFeatureCount; ++g) {
             EXPECT_NEAR(a.weights(v, g), f == g ? 1.f : 0.f, 1e-4f)
                 << kFeatureNames[size_t(f)] << " / " << kFeatureNames[size_t(g)];
+            worst = std::max(worst, std::abs(a.weights(v, g) - (f == g ? 1.f : 0.f)));
+        }
     }
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", static_cast<double>(worst));
+    RecordProperty("max_control_weight_error", text);
     FeatureDisplacements dv;
     for (int f = 0; f < kFeatureCount; ++f)
         dv.row(f) << 0.5f * float(f), -1.f, 2.f - 0.1f * float(f);
