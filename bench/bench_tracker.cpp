@@ -13,52 +13,28 @@
 #include <string>
 #include <vector>
 
-#include "core/frame.h"
-#include "core/image.h"
-#include "hal/camera.h"
+#include "clip_frames.h"
 #include "vision/tracker.h"
 
 namespace {
 
 using namespace am;
 
-struct Clip {
-    std::vector<GrayImage> y, u, v;
-    std::string error;
-};
-
-const Clip& clip() {
-    static const Clip c = [] {
-        Clip out;
-        auto camera = hal::openCamera(
-            std::string("file:") + AM_TEST_DATA_DIR + "/independent_clips/savage.mp4?pace=consumer",
-            hal::CameraConfig{});
-        if (!camera || !(*camera)->start()) return out.error = "cannot open the clip", out;
-        for (int i = 0; i < 120; ++i) {
-            FrameRef f;
-            if ((*camera)->capture(f, 2000) != hal::CaptureStatus::Ok ||
-                f->format != PixelFormat::I420)
-                return out.error = "cannot decode the clip as I420", out;
-            const int cw = (f->width + 1) / 2, ch = (f->height + 1) / 2;
-            auto copy = [](const Plane& p, int w, int h) {
-                GrayImage img(w, h);
-                for (int r = 0; r < h; ++r)
-                    std::copy_n(p.data + static_cast<size_t>(r) * p.stride, w, img.row(r));
-                return img;
-            };
-            out.y.push_back(copy(f->planes[0], f->width, f->height));
-            out.u.push_back(copy(f->planes[1], cw, ch));
-            out.v.push_back(copy(f->planes[2], cw, ch));
-        }
-        return out;
-    }();
-    return c;
+// The clip's first 120 frames, read once.
+const std::vector<vision::Yuv420Image>& clip(std::string& error) {
+    static std::string readError;
+    static const std::vector<vision::Yuv420Image> frames = test::readClip(
+        std::string("file:") + AM_TEST_DATA_DIR + "/independent_clips/savage.mp4?pace=consumer",
+        readError, 120);
+    error = frames.size() == 120 ? "" : "cannot read 120 frames of the clip: " + readError;
+    return frames;
 }
 
 void run(benchmark::State& state, bool landmarkChecks, bool allIterations = false,
          bool takeoverChecks = true) {
-    const Clip& c = clip();
-    if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
+    std::string error;
+    const std::vector<vision::Yuv420Image>& frames = clip(error);
+    if (!error.empty()) return state.SkipWithError(error.c_str());
     vision::TrackerParams params;
     params.focalPx = 600;
     if (!landmarkChecks) params.landmarkIntervalMs = 10000000;
@@ -66,15 +42,15 @@ void run(benchmark::State& state, bool landmarkChecks, bool allIterations = fals
     if (!takeoverChecks) params.takeoverCheckMs = 0;
     auto tracker = vision::Tracker::create(AM_SOURCE_DIR "/assets", params);
     if (!tracker) return state.SkipWithError(tracker.error().c_str());
-    const int n = static_cast<int>(c.y.size());
+    const int n = static_cast<int>(frames.size());
     uint64_t seq = 0;
     int tracked = 0;
     for (auto _ : state) {
         // 0, 1, ..., n-1, n-2, ..., 1, 0, 1, ...
         const int k = static_cast<int>(seq % static_cast<uint64_t>(2 * n - 2));
         const size_t i = static_cast<size_t>(k < n ? k : 2 * n - 2 - k);
-        vision::YuvView view{c.y[i].view(), c.u[i].view(), c.v[i].view(),
-                             static_cast<int64_t>(seq) * 33333};
+        vision::YuvView view = frames[i].view();
+        view.timestampUs = static_cast<int64_t>(seq) * 33333;
         const vision::TrackResult& r = (*tracker)->process(view, seq++);
         tracked += r.state == vision::TrackState::Track;
         benchmark::DoNotOptimize(r);

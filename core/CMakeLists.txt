@@ -1,6 +1,7 @@
 # core: the few value types every module shares (images, frames, pose, results, image files)
 # and the process log.
 add_library(am_core
+  src/crc32.cpp
   src/frame.cpp
   src/image_io.cpp
   src/input_file.cpp

@@ -16,6 +16,24 @@ extern const char* const kPreparedFragmentShader;
 
 namespace {
 
+// The viewport cleared to the background, and the depth and culling state both heads draw
+// with; a mirrored projection turns the triangles' winding over.
+void beginDraw(const Rgb& background, int x, int y, int w, int h, bool mirrored) {
+    glViewport(x, y, w, h);
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(x, y, w, h);
+    glClearColor(background.r, background.g, background.b, 1.f);
+    glClearDepthf(1.f);
+    glDepthMask(GL_TRUE);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LEQUAL);
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+    glFrontFace(mirrored ? GL_CW : GL_CCW);
+    glDisable(GL_BLEND);
+}
+
 // View: the bust stands kViewDistanceMm in front of the virtual camera; the picture shows
 // kViewHalfHeightMm above and below the look centre (more if the viewport is narrow).
 constexpr float kViewDistanceMm = 650.f;
@@ -499,19 +517,7 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     const bool mirrored = mats.mirrored;
 
     // GL.
-    glViewport(viewportX, viewportY, w, h);
-    glEnable(GL_SCISSOR_TEST);
-    glScissor(viewportX, viewportY, w, h);
-    glClearColor(look_.background.r, look_.background.g, look_.background.b, 1.f);
-    glClearDepthf(1.f);
-    glDepthMask(GL_TRUE);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LEQUAL);
-    glEnable(GL_CULL_FACE);
-    glCullFace(GL_BACK);
-    glFrontFace(mirrored ? GL_CW : GL_CCW);  // a reflection turns the winding over
-    glDisable(GL_BLEND);
+    beginDraw(look_.background, viewportX, viewportY, w, h, mirrored);
 
     glUseProgram(g.program);
     auto rgb = [](GLint loc, const Rgb& c) { glUniform3f(loc, c.r, c.g, c.b); };
@@ -590,19 +596,7 @@ void Avatar::drawPrepared(const AvatarFrame& frame, int viewportX, int viewportY
     }
     const AvatarMatrices mats = matrices(frame, static_cast<float>(w) / static_cast<float>(h));
 
-    glViewport(viewportX, viewportY, w, h);
-    glEnable(GL_SCISSOR_TEST);
-    glScissor(viewportX, viewportY, w, h);
-    glClearColor(look_.background.r, look_.background.g, look_.background.b, 1.f);
-    glClearDepthf(1.f);
-    glDepthMask(GL_TRUE);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LEQUAL);
-    glEnable(GL_CULL_FACE);
-    glCullFace(GL_BACK);
-    glFrontFace(mats.mirrored ? GL_CW : GL_CCW);  // a reflection turns the winding over
-    glDisable(GL_BLEND);
+    beginDraw(look_.background, viewportX, viewportY, w, h, mats.mirrored);
 
     glUseProgram(g.program);
     glUniformMatrix4fv(g.pu.proj, 1, GL_FALSE, mats.projection.data());

@@ -6,25 +6,13 @@
 #include <cstring>
 #include <fstream>
 
+#include "core/crc32.h"
 #include "core/input_file.h"
 
 namespace am::render {
 namespace {
 
 constexpr char kMagic[4] = {'A', 'M', 'A', 'V'};
-
-const std::array<uint32_t, 256>& crcTable() {
-    static const std::array<uint32_t, 256> table = [] {
-        std::array<uint32_t, 256> t{};
-        for (uint32_t i = 0; i < 256; ++i) {
-            uint32_t c = i;
-            for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-            t[i] = c;
-        }
-        return t;
-    }();
-    return table;
-}
 
 class Writer {
 public:
@@ -192,13 +180,6 @@ Result<AvatarAsset> parsePayload(Reader& r) {
 }
 
 }  // namespace
-
-uint32_t crc32(std::span<const uint8_t> bytes) {
-    const auto& t = crcTable();
-    uint32_t c = 0xFFFFFFFFu;
-    for (uint8_t b : bytes) c = t[(c ^ b) & 0xFF] ^ (c >> 8);
-    return c ^ 0xFFFFFFFFu;
-}
 
 std::vector<uint8_t> serializeAvatarAsset(const AvatarAsset& a) {
     Writer w;

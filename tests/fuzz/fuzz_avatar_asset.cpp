@@ -7,6 +7,7 @@
 #include <span>
 #include <vector>
 
+#include "core/crc32.h"
 #include "fuzz.h"
 #include "render/avatar_asset.h"
 
@@ -45,7 +46,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (size >= kAvatarAssetHeaderBytes) {
         std::vector<uint8_t> sealed(data, data + size);
         const uint32_t payload = static_cast<uint32_t>(size - kAvatarAssetHeaderBytes);
-        const uint32_t crc = crc32(std::span(sealed).subspan(kAvatarAssetHeaderBytes));
+        const uint32_t crc = am::crc32(std::span(sealed).subspan(kAvatarAssetHeaderBytes));
         for (int i = 0; i < 4; ++i) {
             sealed[8 + size_t(i)] = static_cast<uint8_t>(payload >> (8 * i));
             sealed[12 + size_t(i)] = static_cast<uint8_t>(crc >> (8 * i));

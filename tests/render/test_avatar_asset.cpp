@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "alloc_counter.h"
+#include "core/crc32.h"
 #include "head_glb.h"
 #include "process.h"
 #include "render/avatar.h"
@@ -162,11 +163,6 @@ TEST(AvatarAsset, WriteThenReadIsBitExact) {
     auto file = loadAvatarAsset(dir + "/a.bin");
     ASSERT_TRUE(file.ok()) << file.error();
     EXPECT_EQ(serializeAvatarAsset(*file), bytes);
-}
-
-TEST(AvatarAsset, Crc32IsZlibs) {
-    const std::string s = "123456789";
-    EXPECT_EQ(crc32(std::span(reinterpret_cast<const uint8_t*>(s.data()), s.size())), 0xCBF43926u);
 }
 
 // A small valid asset: one triangle.

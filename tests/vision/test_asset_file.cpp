@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "asset_file.h"
+#include "core/crc32.h"
 #include "test_data.h"
 #include "vision/eigenface.h"
 #include "vision/skin.h"
@@ -16,7 +17,7 @@ namespace {
 
 const std::string kAssets = std::string(AM_SOURCE_DIR) + "/assets";
 
-TEST(AssetFile, Crc32MatchesTheStandardCheckValue) {
+TEST(AssetFile, Crc32MatchesTheStandardCheckValue) {  // core/crc32.h, which both assets use
     const std::string s = "123456789";
     EXPECT_EQ(crc32(std::span(reinterpret_cast<const uint8_t*>(s.data()), s.size())), 0xCBF43926u);
     EXPECT_EQ(crc32({}), 0u);

@@ -35,9 +35,6 @@ constexpr uint32_t fourcc(char a, char b, char c, char d) {
            (static_cast<uint32_t>(static_cast<uint8_t>(d)) << 24);
 }
 
-// CRC-32 (reflected polynomial 0xEDB88320), continuing from a previous value.
-uint32_t crc32(std::span<const uint8_t> bytes, uint32_t previous = 0);
-
 // The whole file image: header, payload and checksum.
 std::vector<uint8_t> packAsset(uint32_t kind, uint32_t version, std::span<const uint8_t> payload);
 

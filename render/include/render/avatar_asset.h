@@ -1,4 +1,4 @@
-// A prepared avatar (issue 20): a glTF head with its feature vertices, K-means regions and
+// A prepared avatar: a glTF head with its feature vertices, K-means regions and
 // RBF weights W (METHOD.md section 5) computed once by `avatar-tool prepare-avatar`, stored
 // so the firmware loads it with no parsing, no image decoding and no solve.
 //
@@ -69,9 +69,6 @@ struct AvatarAsset {
 
     int vertexCount() const { return static_cast<int>(positions.size()); }
 };
-
-// CRC-32 (IEEE 802.3, reflected, as zlib's crc32()) of `bytes`.
-uint32_t crc32(std::span<const uint8_t> bytes);
 
 // The file's bytes. The asset must be consistent (the reader's checks); it is not checked here.
 std::vector<uint8_t> serializeAvatarAsset(const AvatarAsset& asset);
