@@ -571,15 +571,16 @@ Status SyntheticHeadRenderer::draw(const View& view) {
     glDisable(GL_BLEND);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LEQUAL);
-    glClearDepthf(1.f);
-    glClear(GL_DEPTH_BUFFER_BIT);
-
-    glDepthMask(GL_FALSE);
-    glUseProgram(backdropProgram_);
-    glUniform1f(uBackLight_, view.light);
-    glBindVertexArray(backdropVao_);
-    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
-    glDepthMask(GL_TRUE);
+    if (view.backdrop) {
+        glClearDepthf(1.f);
+        glClear(GL_DEPTH_BUFFER_BIT);
+        glDepthMask(GL_FALSE);
+        glUseProgram(backdropProgram_);
+        glUniform1f(uBackLight_, view.light);
+        glBindVertexArray(backdropVao_);
+        glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+        glDepthMask(GL_TRUE);
+    }
 
     glUseProgram(program_);
     glUniformMatrix4fv(uMvp_, 1, GL_FALSE, mvp.data());

@@ -445,6 +445,46 @@ TEST(SyntheticCamera, ExpressionsShowWhereTheyShould) {
 }
 
 // Once warmed up, a captured frame (render, read back, I420, truth row) allocates nothing.
+// A [[visitor]] is a second head drawn in the frames of its keys' span only, over the first
+// head's picture without touching it, and the truth follows the nearer head while both are
+// in view. Frames at t = 0.0 .. 2.9 s (10 fps); the visitor (another photo) at 1.0 .. 2.0 s.
+TEST(SyntheticCamera, AVisitorIsDrawnInItsSpanAndTheTruthFollowsTheNearerHead) {
+    const std::string dir = test::scratchDir("synthetic_visitor");
+    const std::string keys = "[[key]]\nt_s = 0\ntx_mm = -100\ntz_mm = 700\n[[key]]\nt_s = 3\n";
+    Clip alone, both;
+    ASSERT_EQ(runClip(writeScenario(dir, 320, 240, 10, 300, keys), dir + "/alone.csv", alone), "");
+    const std::string visitor = "[[visitor]]\ntexture = \"" +
+                                test::dataPath("faces/2008_001322.jpg") + "\"\nlandmarks = \"" +
+                                test::dataPath("faces/2008_001322_right.pts") +
+                                "\"\n[[visitor.key]]\nt_s = 1\ntx_mm = 100\ntz_mm = 450\n"
+                                "[[visitor.key]]\nt_s = 2\n";
+    ASSERT_EQ(
+        runClip(writeScenario(dir, 320, 240, 10, 300, keys + visitor), dir + "/both.csv", both),
+        "");
+    ASSERT_EQ(alone.frames.size(), 30u);
+    ASSERT_EQ(both.frames.size(), 30u);
+    ASSERT_EQ(both.truth.size(), 31u);
+    // The first head's side (x < 150; the visitor's face starts at x ~ 180) and, outside
+    // the visitor's span, every pixel: the same bytes as without the visitor.
+    auto sameIn = [](const RgbImage& a, const RgbImage& b, int x1) {
+        for (int y = 0; y < a.height; ++y)
+            if (!std::equal(a.row(y), a.row(y) + 3 * x1, b.row(y))) return false;
+        return true;
+    };
+    int differing = 0;
+    for (size_t i = 0; i < 30; ++i) {
+        const bool present = i >= 10 && i <= 20;
+        EXPECT_TRUE(sameIn(alone.frames[i], both.frames[i], 150)) << "frame " << i;
+        const bool same = sameIn(alone.frames[i], both.frames[i], 320);
+        differing += !same;
+        EXPECT_EQ(same, !present) << "frame " << i;
+        const auto& row = both.truth[i + 1];
+        ASSERT_EQ(row[2], "TRACK") << "frame " << i;
+        EXPECT_NEAR(std::stod(row[8]), present ? 450 : 700, 1e-6) << "frame " << i;
+    }
+    EXPECT_EQ(differing, 11);
+}
+
 TEST(SyntheticCamera, CaptureAllocatesNothingPerFrame) {
     const std::string dir = test::scratchDir("synthetic_alloc");
     hal::CameraConfig config;

@@ -47,6 +47,29 @@ TEST(SyntheticScenario, InterpolatesLinearlyAndInherits) {
     EXPECT_NEAR(sc->at(99).pitchDeg, -10, 1e-9);
 }
 
+// A [[visitor]]: its own photo (resolved like the first head's) and keys in the clip's time,
+// present from its first key to its last; the clip's length stays the first head's.
+TEST(SyntheticScenario, VisitorsHaveTheirOwnPhotoKeysAndSpan) {
+    auto sc = parseScenario(withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 4\n"
+                                     "[[visitor]]\ntexture = \"b.jpg\"\nlandmarks = \"b.pts\"\n"
+                                     "[[visitor.key]]\nt_s = 1\ntz_mm = 400\n"
+                                     "[[visitor.key]]\nt_s = 3\nyaw_deg = 20\n"),
+                            "/d/s.toml");
+    ASSERT_TRUE(sc.ok()) << sc.error();
+    EXPECT_DOUBLE_EQ(sc->durationS(), 4);
+    ASSERT_EQ(sc->visitors.size(), 1u);
+    const ScenarioVisitor& v = sc->visitors[0];
+    EXPECT_EQ(v.texture, "/d/b.jpg");
+    EXPECT_EQ(v.landmarks, "/d/b.pts");
+    EXPECT_FALSE(v.presentAt(0.9));
+    EXPECT_TRUE(v.presentAt(1.0));
+    EXPECT_TRUE(v.presentAt(3.0));
+    EXPECT_FALSE(v.presentAt(3.1));
+    EXPECT_NEAR(v.at(2).yawDeg, 10, 1e-9);
+    EXPECT_NEAR(v.at(2).tzMm, 400, 1e-9);    // inherited, as in [[key]]
+    EXPECT_NEAR(sc->at(2).tzMm, 600, 1e-9);  // the first head is not the visitor
+}
+
 TEST(SyntheticScenario, ErrorsAreOneLineWithFileLineAndKey) {
     struct Case {
         std::string text;
@@ -72,6 +95,19 @@ TEST(SyntheticScenario, ErrorsAreOneLineWithFileLineAndKey) {
              "[[key]]\nt_s = 0\n[[key]]\nt_s = 1\n",
          "s.toml:3: key 'width' = 321 must be even"},
         {"width = = 3\n", "s.toml:1: "},
+        {withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 1\n[[visitor]]\nlandmarks = \"b.pts\"\n"
+                  "[[visitor.key]]\nt_s = 0\n[[visitor.key]]\nt_s = 1\n"),
+         "s.toml:11: key 'texture': missing in [[visitor]]"},
+        {withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 1\n[[visitor]]\ntexture = \"b.jpg\"\n"
+                  "landmarks = \"b.pts\"\n[[visitor.key]]\nt_s = 0\n"),
+         "at least two [[visitor.key]]"},
+        {withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 1\n[[visitor]]\ntexture = \"b.jpg\"\n"
+                  "landmarks = \"b.pts\"\nsize = 2\n"),
+         "s.toml:14: key 'size': unknown in [[visitor]]"},
+        {withKeys("[[key]]\nt_s = 0\n[[key]]\nt_s = 1\n[[visitor]]\ntexture = \"b.jpg\"\n"
+                  "landmarks = \"b.pts\"\n[[visitor.key]]\nt_s = 0\n[[visitor.key]]\nt_s = 1\n"
+                  "yawdeg = 3\n"),
+         "s.toml:18: key 'yawdeg': unknown in [[visitor.key]]"},
     };
     for (const Case& c : cases) {
         auto sc = parseScenario(c.text, "s.toml");
@@ -95,8 +131,9 @@ TEST(SyntheticScenario, MissingTextureNamesTheFile) {
 }
 
 TEST(SyntheticScenario, RepositoryScenariosParse) {
-    for (const char* name : {"slow_turns", "fast_turns", "nods", "lighting", "leave_reenter",
-                             "expressions", "turns_60s"}) {
+    for (const char* name :
+         {"slow_turns", "fast_turns", "nods", "lighting", "leave_reenter", "expressions",
+          "turns_60s", "visitor_swap", "visitor_nearer", "step_aside"}) {
         auto sc = loadScenario(test::dataPath(std::string("synthetic/") + name + ".toml"));
         ASSERT_TRUE(sc.ok()) << sc.error();
         if (std::string(name) == "turns_60s") {

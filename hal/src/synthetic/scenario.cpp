@@ -65,13 +65,98 @@ constexpr KeyField kKeyFields[] = {
     {"light", 0, 4, &ScenarioState::light},
 };
 
+// A [[NAME]] list of keys (`name` is "key" or "visitor.key") into `keys`.
+Status parseKeys(const toml::node& node, const std::string& source, const char* name,
+                 std::vector<ScenarioKey>& keys) {
+    const toml::array* array = node.as_array();
+    if (!array || !array->is_array_of_tables())
+        return fail(where(source, node) + ": key '" + name + "': expected [[" + name + "]] tables");
+    ScenarioState prev;
+    for (const toml::node& item : *array) {
+        const toml::table& t = *item.as_table();
+        ScenarioKey sk;
+        sk.state = prev;
+        bool haveT = false;
+        for (const auto& [fk, fnode] : t) {
+            const std::string fname(fk.str());
+            Status fs;
+            if (fname == "t_s") {
+                fs = readNumber(fnode, source, "t_s", 0, 86400, sk.tS);
+                haveT = true;
+            } else {
+                const KeyField* field = nullptr;
+                for (const KeyField& f : kKeyFields)
+                    if (fname == f.name) field = &f;
+                if (!field)
+                    return fail(where(source, fnode) + ": key '" + fname + "': unknown in [[" +
+                                name +
+                                "]] (expected t_s, yaw_deg, pitch_deg, "
+                                "roll_deg, tx_mm, ty_mm, tz_mm, mouth_open, smile, "
+                                "brows_up, eyes_closed, light)");
+                fs = readNumber(fnode, source, fname, field->min, field->max,
+                                sk.state.*field->member);
+            }
+            if (!fs) return Error{fs.error()};
+        }
+        if (!haveT) return fail(where(source, item) + ": key 't_s': missing in [[" + name + "]]");
+        if (!keys.empty() && sk.tS <= keys.back().tS)
+            return fail(where(source, item) + ": key 't_s' = " + number(sk.tS) +
+                        ": keys must be in increasing time (previous " + number(keys.back().tS) +
+                        ")");
+        keys.push_back(sk);
+        prev = sk.state;
+    }
+    return {};
+}
+
+// A string key's value (a path), or an error naming it.
+Status readPath(const toml::node& node, const std::string& at, std::string& out) {
+    if (!node.is_string()) return fail(at + ": expected a string (a path)");
+    out = *node.value<std::string>();
+    if (out.empty()) return fail(at + ": empty path");
+    return {};
+}
+
+// The [[visitor]] list: each a texture, its landmarks and at least two [[visitor.key]].
+Status parseVisitors(const toml::node& node, const std::string& source,
+                     std::vector<ScenarioVisitor>& visitors) {
+    const toml::array* array = node.as_array();
+    if (!array || !array->is_array_of_tables())
+        return fail(where(source, node) + ": key 'visitor': expected [[visitor]] tables");
+    for (const toml::node& item : *array) {
+        ScenarioVisitor v;
+        for (const auto& [k, vnode] : *item.as_table()) {
+            const std::string key(k.str());
+            const std::string at = where(source, vnode) + ": key '" + key + "'";
+            Status s;
+            if (key == "texture")
+                s = readPath(vnode, at, v.texture), v.textureAt = where(source, vnode);
+            else if (key == "landmarks")
+                s = readPath(vnode, at, v.landmarks), v.landmarksAt = where(source, vnode);
+            else if (key == "key")
+                s = parseKeys(vnode, source, "visitor.key", v.keys);
+            else
+                return fail(at + ": unknown in [[visitor]] (expected texture, landmarks, " +
+                            "[[visitor.key]])");
+            if (!s) return s;
+        }
+        const std::string at = where(source, item);
+        if (v.texture.empty()) return fail(at + ": key 'texture': missing in [[visitor]]");
+        if (v.landmarks.empty()) return fail(at + ": key 'landmarks': missing in [[visitor]]");
+        if (v.keys.size() < 2)
+            return fail(at + ": key 'visitor.key': at least two [[visitor.key]] entries");
+        visitors.push_back(std::move(v));
+    }
+    return {};
+}
+
 }  // namespace
 
 long Scenario::frameCount() const {
     return static_cast<long>(std::floor(durationS() * fps + 1e-9));
 }
 
-ScenarioState Scenario::at(double tS) const {
+ScenarioState interpolate(const std::vector<ScenarioKey>& keys, double tS) {
     if (keys.empty()) return {};
     if (tS <= keys.front().tS) return keys.front().state;
     if (tS >= keys.back().tS) return keys.back().state;
@@ -101,12 +186,7 @@ Result<Scenario> parseScenario(const std::string& text, const std::string& sourc
     for (const auto& [k, node] : root) {
         const std::string key(k.str());
         const std::string at = where(source, node) + ": key '" + key + "'";
-        auto str = [&](std::string& out) -> Status {
-            if (!node.is_string()) return fail(at + ": expected a string (a path)");
-            out = *node.value<std::string>();
-            if (out.empty()) return fail(at + ": empty path");
-            return {};
-        };
+        auto str = [&](std::string& out) { return readPath(node, at, out); };
         Status s;
         double v = 0;
         if (key == "texture")
@@ -125,47 +205,13 @@ Result<Scenario> parseScenario(const std::string& text, const std::string& sourc
         else if (key == "focal_px")
             s = readNumber(node, source, key, 10, 100000, sc.focalPx), seen[5] = true;
         else if (key == "key") {
-            const toml::array* array = node.as_array();
-            if (!array || !array->is_array_of_tables())
-                return fail(at + ": expected [[key]] tables");
+            s = parseKeys(node, source, "key", sc.keys);
             haveKeys = true;
-            ScenarioState prev;
-            for (const toml::node& item : *array) {
-                const toml::table& t = *item.as_table();
-                ScenarioKey sk;
-                sk.state = prev;
-                bool haveT = false;
-                for (const auto& [fk, fnode] : t) {
-                    const std::string fname(fk.str());
-                    Status fs;
-                    if (fname == "t_s") {
-                        fs = readNumber(fnode, source, "t_s", 0, 86400, sk.tS);
-                        haveT = true;
-                    } else {
-                        const KeyField* field = nullptr;
-                        for (const KeyField& f : kKeyFields)
-                            if (fname == f.name) field = &f;
-                        if (!field)
-                            return fail(where(source, fnode) + ": key '" + fname +
-                                        "': unknown in [[key]] (expected t_s, yaw_deg, pitch_deg, "
-                                        "roll_deg, tx_mm, ty_mm, tz_mm, mouth_open, smile, "
-                                        "brows_up, eyes_closed, light)");
-                        fs = readNumber(fnode, source, fname, field->min, field->max,
-                                        sk.state.*field->member);
-                    }
-                    if (!fs) return Error{fs.error()};
-                }
-                if (!haveT) return fail(where(source, item) + ": key 't_s': missing in [[key]]");
-                if (!sc.keys.empty() && sk.tS <= sc.keys.back().tS)
-                    return fail(where(source, item) + ": key 't_s' = " + number(sk.tS) +
-                                ": keys must be in increasing time (previous " +
-                                number(sc.keys.back().tS) + ")");
-                sc.keys.push_back(sk);
-                prev = sk.state;
-            }
+        } else if (key == "visitor") {
+            s = parseVisitors(node, source, sc.visitors);
         } else {
             return fail(at + ": unknown (expected texture, landmarks, width, height, fps, " +
-                        "focal_px, [[key]])");
+                        "focal_px, [[key]], [[visitor]])");
         }
         if (!s) return Error{s.error()};
     }
@@ -183,6 +229,10 @@ Result<Scenario> parseScenario(const std::string& text, const std::string& sourc
     };
     resolve(sc.texture);
     resolve(sc.landmarks);
+    for (ScenarioVisitor& v : sc.visitors) {
+        resolve(v.texture);
+        resolve(v.landmarks);
+    }
     return sc;
 }
 
@@ -197,6 +247,12 @@ Result<Scenario> loadScenario(const std::string& path) {
         return fail(sc->textureAt + ": key 'texture': no such file " + sc->texture);
     if (!std::filesystem::is_regular_file(sc->landmarks, ec))
         return fail(sc->landmarksAt + ": key 'landmarks': no such file " + sc->landmarks);
+    for (const ScenarioVisitor& v : sc->visitors) {
+        if (!std::filesystem::is_regular_file(v.texture, ec))
+            return fail(v.textureAt + ": key 'texture': no such file " + v.texture);
+        if (!std::filesystem::is_regular_file(v.landmarks, ec))
+            return fail(v.landmarksAt + ": key 'landmarks': no such file " + v.landmarks);
+    }
     return sc;
 }
 

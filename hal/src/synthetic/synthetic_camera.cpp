@@ -15,13 +15,18 @@
 // multisampled framebuffer, resolved, read back as RGBA and converted to I420 (libyuv) into
 // a pooled frame. Per frame nothing is allocated (the truth row is formatted on the stack).
 //
+// Visitors (the scenario's [[visitor]] heads) are drawn after the first head, in the frames
+// within their keys' span, over its picture and depth: the nearer head hides the farther.
+//
 // Truth (CameraConfig::truthCsv): one row per delivered frame in the --track-csv columns;
 // `frame` is the frame's sequence number, t_us its scenario time; TRACK while the 17 feature
-// points are all in the picture and in front of the camera, SEARCH (empty fields) otherwise.
+// points of a head are all in the picture and in front of the camera (with several such
+// heads, the nearest: smallest tz), SEARCH (empty fields) otherwise.
 #include <GLES3/gl3.h>
 #include <libyuv.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -61,23 +66,32 @@ public:
         stop();
         // On another thread than the one that drew, the renderer's GL calls find no current
         // context and do nothing; its objects then die with the context.
-        renderer_.reset();
+        for (Head& h : heads_) h.renderer.reset();
         egl_.destroy();
     }
 
     Status start() override {
         if (auto s = timeline_.reconnect(); !s) return s;
-        if (!head_) {
-            auto photo = loadRgb(sc_.texture);
-            if (!photo)
-                return fail("camera " + uri_ + ": " + sc_.path + ": texture: " + photo.error());
-            photo_ = std::move(*photo);
-            auto pts = render::loadPts(sc_.landmarks);
-            if (!pts)
-                return fail("camera " + uri_ + ": " + sc_.path + ": landmarks: " + pts.error());
-            auto head = render::SyntheticHead::build(assetsDir_, photo_, *pts);
-            if (!head) return fail("camera " + uri_ + ": " + head.error());
-            head_ = std::make_unique<render::SyntheticHead>(std::move(*head));
+        if (heads_.empty()) {
+            std::vector<Head> heads(1 + sc_.visitors.size());
+            for (size_t i = 0; i < heads.size(); ++i) {
+                const std::string& texture = i == 0 ? sc_.texture : sc_.visitors[i - 1].texture;
+                const std::string& landmarks =
+                    i == 0 ? sc_.landmarks : sc_.visitors[i - 1].landmarks;
+                const std::string what =
+                    i == 0 ? sc_.path : sc_.path + ": visitor " + std::to_string(i);
+                auto photo = loadRgb(texture);
+                if (!photo)
+                    return fail("camera " + uri_ + ": " + what + ": texture: " + photo.error());
+                heads[i].photo = std::move(*photo);
+                auto pts = render::loadPts(landmarks);
+                if (!pts)
+                    return fail("camera " + uri_ + ": " + what + ": landmarks: " + pts.error());
+                auto head = render::SyntheticHead::build(assetsDir_, heads[i].photo, *pts);
+                if (!head) return fail("camera " + uri_ + ": " + head.error());
+                heads[i].head = std::make_unique<render::SyntheticHead>(std::move(*head));
+            }
+            heads_ = std::move(heads);
             pool_.configure(PixelFormat::I420, sc_.width, sc_.height,
                             timeline_.poolSlots(config_.bufferCount));
             rgba_.resize(static_cast<size_t>(sc_.width) * sc_.height * 4);
@@ -130,19 +144,24 @@ public:
         }
         const long index = n % total;
         const double t = static_cast<double>(index) / sc_.fps;
-        const ScenarioState st = sc_.at(t);
-        const Pose pose =
-            Pose::fromEuler({st.yawDeg, st.pitchDeg, st.rollDeg}, Vec3(st.txMm, st.tyMm, st.tzMm));
-        const render::HeadExpression expr{
-            static_cast<float>(st.mouthOpen), static_cast<float>(st.smile),
-            static_cast<float>(st.browsUp), static_cast<float>(st.eyesClosed)};
-        if (auto s = renderFrame(pose, expr, static_cast<float>(st.light), *frame); !s) {
+        for (size_t i = 0; i < heads_.size(); ++i) {
+            Head& h = heads_[i];
+            h.present = i == 0 || sc_.visitors[i - 1].presentAt(t);
+            if (!h.present) continue;
+            const ScenarioState st = i == 0 ? sc_.at(t) : sc_.visitors[i - 1].at(t);
+            h.pose = Pose::fromEuler({st.yawDeg, st.pitchDeg, st.rollDeg},
+                                     Vec3(st.txMm, st.tyMm, st.tzMm));
+            h.expression = {static_cast<float>(st.mouthOpen), static_cast<float>(st.smile),
+                            static_cast<float>(st.browsUp), static_cast<float>(st.eyesClosed)};
+            h.light = static_cast<float>(st.light);
+        }
+        if (auto s = renderFrame(*frame); !s) {
             error_ = "camera " + uri_ + ": " + s.error();
             return CaptureStatus::Error;
         }
         timeline_.deliver(*frame, sc_.fps);
         if (truth_.isValid())
-            writeTruth(n, pose, expr,
+            writeTruth(n,
                        static_cast<int64_t>(std::llround(static_cast<double>(n) * 1e6 / sc_.fps)));
         out = std::move(frame);
         return CaptureStatus::Ok;
@@ -172,25 +191,32 @@ private:
         glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_[2]);
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
             return fail("resolve framebuffer incomplete");
-        auto renderer = render::SyntheticHeadRenderer::create(*head_, photo_);
-        if (!renderer) return Error{renderer.error()};
-        renderer_ = std::move(*renderer);
+        for (Head& head : heads_) {
+            auto renderer = render::SyntheticHeadRenderer::create(*head.head, head.photo);
+            if (!renderer) return Error{renderer.error()};
+            head.renderer = std::move(*renderer);
+        }
         gl_ = true;
         return {};
     }
 
-    Status renderFrame(const Pose& pose, const render::HeadExpression& expr, float light,
-                       Frame& frame) {
+    // Draws the heads present (their poses set) and converts the picture into `frame`.
+    Status renderFrame(Frame& frame) {
         const int w = sc_.width, h = sc_.height;
         glBindFramebuffer(GL_FRAMEBUFFER, fbo_[0]);
-        render::SyntheticHeadRenderer::View view;
-        view.pose = pose;
-        view.expression = expr;
-        view.light = light;
-        view.focalPx = sc_.focalPx;
-        view.width = w;
-        view.height = h;
-        if (auto s = renderer_->draw(view); !s) return s;
+        for (size_t i = 0; i < heads_.size(); ++i) {
+            const Head& head = heads_[i];
+            if (!head.present) continue;
+            render::SyntheticHeadRenderer::View view;
+            view.pose = head.pose;
+            view.expression = head.expression;
+            view.light = head.light;
+            view.focalPx = sc_.focalPx;
+            view.width = w;
+            view.height = h;
+            view.backdrop = i == 0;
+            if (auto s = head.renderer->draw(view); !s) return s;
+        }
         glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_[0]);
         glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_[1]);
         glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
@@ -209,17 +235,26 @@ private:
         return {};
     }
 
-    void writeTruth(long frameNo, const Pose& pose, const render::HeadExpression& expr,
-                    int64_t tUs) {
-        const auto pts = head_->project(pose, expr, sc_.focalPx, sc_.width, sc_.height);
-        bool inView = true;
-        for (const auto& p : pts)
-            inView = inView && std::isfinite(p.x()) && p.x() >= 0 && p.y() >= 0 &&
-                     p.x() <= sc_.width - 1 && p.y() <= sc_.height - 1;
+    void writeTruth(long frameNo, int64_t tUs) {
+        // The nearest present head whose feature points are all in the picture.
+        const Head* seen = nullptr;
+        std::array<Eigen::Vector2d, kFeatureCount> pts{};
+        for (const Head& head : heads_) {
+            if (!head.present || (seen && head.pose.T.z() >= seen->pose.T.z())) continue;
+            const auto p2 =
+                head.head->project(head.pose, head.expression, sc_.focalPx, sc_.width, sc_.height);
+            bool all = true;
+            for (const auto& p : p2)
+                all = all && std::isfinite(p.x()) && p.x() >= 0 && p.y() >= 0 &&
+                      p.x() <= sc_.width - 1 && p.y() <= sc_.height - 1;
+            if (all) seen = &head, pts = p2;
+        }
+        const bool inView = seen != nullptr;
         char row[2048];
         int n = std::snprintf(row, sizeof row, "%ld,%lld,%s", frameNo, static_cast<long long>(tUs),
                               inView ? "TRACK" : "SEARCH");
         if (inView) {
+            const Pose& pose = seen->pose;
             const EulerDeg e = pose.euler();
             n += std::snprintf(row + n, sizeof row - n, ",%.3f,%.3f,%.3f,%.2f,%.2f,%.2f", e.yaw,
                                e.pitch, e.roll, pose.T.x(), pose.T.y(), pose.T.z());
@@ -243,13 +278,21 @@ private:
     std::string assetsDir_;
     SimTimeline timeline_;  // after uri_, which it copies
 
-    RgbImage photo_;
-    std::unique_ptr<render::SyntheticHead> head_;
+    // The first head, then the visitors; each frame's pose of each one present.
+    struct Head {
+        RgbImage photo;
+        std::unique_ptr<render::SyntheticHead> head;
+        std::unique_ptr<render::SyntheticHeadRenderer> renderer;
+        bool present = false;
+        Pose pose;
+        render::HeadExpression expression;
+        float light = 1;
+    };
+    std::vector<Head> heads_;
     SurfacelessEgl egl_;
     bool gl_ = false;
     GLuint fbo_[2] = {0, 0};
     GLuint rb_[3] = {0, 0, 0};
-    std::unique_ptr<render::SyntheticHeadRenderer> renderer_;
     std::vector<uint8_t> rgba_;
     FramePool pool_;
     UniqueFile truth_;

@@ -117,6 +117,9 @@ public:
         float light = 1;  // multiplies the shaded colour
         double focalPx = 500;
         int width = 0, height = 0;  // the viewport
+        // false: draws the head alone over what the framebuffer holds, depth included
+        // (a second head in the same picture)
+        bool backdrop = true;
     };
 
     // Uploads the photo and the static geometry; the head must outlive the renderer.
@@ -127,7 +130,7 @@ public:
     SyntheticHeadRenderer& operator=(const SyntheticHeadRenderer&) = delete;
 
     // Clears to the backdrop (a soft vertical grey-blue gradient, lit by the same gain) and
-    // draws the head. No allocation.
+    // draws the head; without View::backdrop only the head. No allocation.
     Status draw(const View& view);
 
 private:
