@@ -62,7 +62,9 @@ struct Counters {
 };
 
 // A track that starts within this long of the last one's end is the same visitor (the
-// tracker lost them for a moment); later, another visitor.
+// tracker lost them for a moment); later, another visitor. Camera time (the frames'
+// timestamps): a consumer-paced simulated camera's clip time, so that a run counts the
+// visitors of the clip however fast this machine plays it.
 constexpr int64_t kSameVisitorUs = 3'000'000;
 // Percentiles are taken over the last minute.
 constexpr int64_t kWindowUs = 60'000'000;
@@ -768,7 +770,7 @@ private:
             windows_[kStageTrack].add(t1, t1 - t0);
             windows_[kStageCaptureToTrack].add(t1, t1 - frame->latencyOriginUs());
             reportFace(result);
-            countVisitor(result, t1);
+            countVisitor(result, result.captureUs);
             if (auto s = csv_.write(result); !s) {
                 log(LogLevel::Error, "%s", s.error().c_str());
                 fatal_ = true;
@@ -792,14 +794,14 @@ private:
         resultRing_.wake();
     }
 
-    void countVisitor(const vision::TrackResult& r, int64_t nowUs) {
+    void countVisitor(const vision::TrackResult& r, int64_t cameraUs) {
         counters_.state.store(static_cast<int>(r.state), std::memory_order_relaxed);
         const bool tracking = r.state == vision::TrackState::Track;
         const bool returned =
-            !visitorTracked_ && (!everTracked_ || nowUs - trackEndUs_ > kSameVisitorUs);
+            !visitorTracked_ && (!everTracked_ || cameraUs - trackEndUs_ > kSameVisitorUs);
         if (tracking && (returned || r.newVisitor))
             counters_.visitors.fetch_add(1, std::memory_order_relaxed);
-        if (!tracking && visitorTracked_) trackEndUs_ = nowUs;
+        if (!tracking && visitorTracked_) trackEndUs_ = cameraUs;
         everTracked_ = everTracked_ || tracking;
         visitorTracked_ = tracking;
     }
