@@ -39,6 +39,8 @@ Result<bool> parseSimPace(const Uri& uri, bool consumerByDefault) {
 Result<SimFaults> parseSimFaults(const Uri& uri) {
     auto stallAt = uri.intParam("stall_at", -1, 0, 1L << 40);
     auto stallMs = uri.intParam("stall_ms", 2000, 0, 600000);
+    auto stallDrops = uri.boolParam("stall_drops", false);
+    if (!stallDrops) return fail("camera " + stallDrops.error());
     auto disconnectAt = uri.intParam("disconnect_at", -1, 0, 1L << 40);
     auto reconnectMs = uri.intParam("reconnect_ms", 1000, 0, 600000);
     auto corruptAt = uri.intParam("corrupt_at", -1, 0, 1L << 40);
@@ -53,8 +55,16 @@ Result<SimFaults> parseSimFaults(const Uri& uri) {
             if (at >= *every)
                 return fail("camera '" + uri.text + "': faults_every=" + std::to_string(*every) +
                             " must be above every fault's frame (" + std::to_string(at) + ")");
-    return SimFaults{*stallAt,   *stallMs,      *disconnectAt, *reconnectMs,
-                     *corruptAt, *corruptCount, *every};
+    SimFaults f;
+    f.stallAt = *stallAt;
+    f.stallMs = *stallMs;
+    f.stallDrops = *stallDrops;
+    f.disconnectAt = *disconnectAt;
+    f.reconnectMs = *reconnectMs;
+    f.corruptAt = *corruptAt;
+    f.corruptCount = *corruptCount;
+    f.every = *every;
+    return f;
 }
 
 SimTimeline::SimTimeline(std::string uri, bool consumerPace, SimFaults faults)
@@ -99,6 +109,7 @@ CaptureStatus SimTimeline::next(FramePool& pool, int timeoutMs, bool exhausted, 
     if (offset() == faults_.stallAt && stalledPeriod_ != period()) {
         stalledPeriod_ = period();
         stallUntilUs_ = now + faults_.stallMs * 1000;
+        dropPending_ = faults_.stallDrops;
         // The stall starts with this call, which waits it out up to its own timeout.
         return next(pool, timeoutMs, exhausted, frame, error);
     }
@@ -126,6 +137,14 @@ CaptureStatus SimTimeline::next(FramePool& pool, int timeoutMs, bool exhausted, 
     return CaptureStatus::Ok;
 }
 
+long SimTimeline::takeDropped(double fps) {
+    if (!dropPending_) return 0;
+    dropPending_ = false;
+    const long n = std::lround(static_cast<double>(faults_.stallMs) * fps * 1e-3);
+    dropped_ += n;
+    return n;
+}
+
 void SimTimeline::deliver(Frame& frame, double fps) {
     if (faults_.corruptAt >= 0 && offset() >= faults_.corruptAt &&
         offset() - faults_.corruptAt < faults_.corruptCount)
@@ -136,7 +155,9 @@ void SimTimeline::deliver(Frame& frame, double fps) {
     if (consumerPace_) {
         if (firstUs_ < 0) firstUs_ = frame.timestampUs;
         frame.timestampUs =
-            firstUs_ + std::llround(static_cast<double>(frame.sequence) * 1e6 / fps);
+            firstUs_ +
+            std::llround(static_cast<double>(static_cast<long>(frame.sequence) + dropped_) * 1e6 /
+                         fps);
     }
     // Due one period after this frame, but never more than a second of catching up.
     nextDueUs_ =

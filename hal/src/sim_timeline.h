@@ -19,6 +19,7 @@ namespace am::hal {
 
 struct SimFaults {
     long stallAt = -1, stallMs = 0;
+    bool stallDrops = false;  // stall_drops=1: the stall's frames are lost, the scene goes on
     long disconnectAt = -1, reconnectMs = 0;
     long corruptAt = -1, corruptCount = 1;
     long every = 0;  // faults_every: 0 once, else the faults' period in delivered frames
@@ -26,7 +27,8 @@ struct SimFaults {
 
 // pace=realtime|consumer: true for consumer; absent, `consumerByDefault`.
 Result<bool> parseSimPace(const Uri& uri, bool consumerByDefault);
-// stall_at, stall_ms, disconnect_at, reconnect_ms, corrupt_at, corrupt_count, faults_every.
+// stall_at, stall_ms, stall_drops, disconnect_at, reconnect_ms, corrupt_at, corrupt_count,
+// faults_every.
 Result<SimFaults> parseSimFaults(const Uri& uri);
 
 class SimTimeline {
@@ -51,6 +53,11 @@ public:
     // Ok: `frame` is the slot to fill. Disconnected and Error set `error`.
     CaptureStatus next(FramePool& pool, int timeoutMs, bool exhausted, FrameRef& frame,
                        std::string& error);
+    // After next() gave a frame, before its pixels: the clip's frames that a stall with
+    // stall_drops=1 has just swallowed (a live camera's scene goes on while it stalls):
+    // round(stall_ms * fps / 1000) once per stall, else 0. The camera skips them; under
+    // consumer pace the clip's clock moves on by as much (deliver()).
+    long takeDropped(double fps);
     // After the pixels: damages the frame if asked, stamps it and schedules the next one.
     // Realtime pace stamps the delivery time. Consumer pace stamps the clip's own time (the
     // first frame's delivery time plus sequence / fps), so that what the tracker does with
@@ -67,6 +74,8 @@ private:
     long delivered_ = 0;
     int64_t nextDueUs_ = 0;
     int64_t firstUs_ = -1;  // consumer pace: the first frame's delivery time
+    long dropped_ = 0;      // frames the stalls swallowed (stall_drops), all told
+    bool dropPending_ = false;
     // The fault period (faults_every) of delivered_, and the offset in it.
     long period() const { return faults_.every > 0 ? delivered_ / faults_.every : 0; }
     long offset() const { return faults_.every > 0 ? delivered_ % faults_.every : delivered_; }

@@ -2,7 +2,7 @@
 // a real one has (stall, disconnect and reconnect, a damaged frame) on request.
 //
 //   file:PATH[?pace=realtime|consumer&loop=0|1&fps=N&skip=N&stall_at=F&stall_ms=MS
-//              &disconnect_at=F&reconnect_ms=MS&corrupt_at=F&corrupt_count=N]
+//              &stall_drops=0|1&disconnect_at=F&reconnect_ms=MS&corrupt_at=F&corrupt_count=N]
 //
 // skip=N delivers every (N+1)-th frame of the clip at 1/(N+1) of its frame rate, as the
 // camera of a board too busy to take every frame (or an exposure too long for the rate)
@@ -73,10 +73,12 @@ public:
         const CaptureStatus status = timeline_.next(pool_, timeoutMs, false, frame, error_);
         if (status != CaptureStatus::Ok) return status;
 
-        // The skipped frames are read into the same buffer and overwritten.
-        const int reads = timeline_.delivered() > 0 ? skip_ + 1 : 1;
+        // The skipped frames (and those a stall_drops stall swallowed) are read into the
+        // same buffer and overwritten.
+        const long dropped = timeline_.takeDropped(fps());
+        const long reads = (timeline_.delivered() > 0 ? skip_ + 1 : 1) + dropped * (skip_ + 1);
         ReadStatus rs = ReadStatus::Ok;
-        for (int i = 0; i < reads && rs == ReadStatus::Ok; ++i) rs = readLooping(*frame);
+        for (long i = 0; i < reads && rs == ReadStatus::Ok; ++i) rs = readLooping(*frame);
         if (rs == ReadStatus::End && timeline_.delivered() == 0) {
             // A clip of a header alone (or an empty folder's worth) is no clip.
             error_ = "camera " + uri_ + ": " + path_ + ": no frames in the clip";
@@ -131,9 +133,9 @@ private:
 
 Result<std::unique_ptr<Camera>> openFileCamera(const Uri& uri, const CameraConfig& config) {
     if (uri.path.empty()) return fail("camera '" + uri.text + "': missing path (file:PATH)");
-    if (auto s =
-            uri.onlyParams({"pace", "loop", "fps", "skip", "stall_at", "stall_ms", "disconnect_at",
-                            "reconnect_ms", "corrupt_at", "corrupt_count", "faults_every"});
+    if (auto s = uri.onlyParams({"pace", "loop", "fps", "skip", "stall_at", "stall_ms",
+                                 "stall_drops", "disconnect_at", "reconnect_ms", "corrupt_at",
+                                 "corrupt_count", "faults_every"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, false);

@@ -2,7 +2,7 @@
 // following a scripted track (scenario.h), offscreen, with the exact truth written as CSV.
 //
 //   synthetic:SCENARIO.toml[?pace=consumer|realtime&loop=0|1&stall_at=F&stall_ms=MS
-//                           &disconnect_at=F&reconnect_ms=MS&corrupt_at=F&corrupt_count=N
+//                           &stall_drops=0|1&disconnect_at=F&reconnect_ms=MS&corrupt_at=F&corrupt_count=N
 //                           &assets=DIR]
 //
 // pace=consumer (default here, unlike the file camera) renders the next frame only once
@@ -131,8 +131,13 @@ public:
         const long total = sc_.frameCount();
         const long n = timeline_.delivered();
         FrameRef frame;
-        const CaptureStatus status =
-            timeline_.next(pool_, timeoutMs, !loop_ && n >= total, frame, error_);
+        CaptureStatus status =
+            timeline_.next(pool_, timeoutMs, !loop_ && n + dropped_ >= total, frame, error_);
+        if (status == CaptureStatus::Ok) {
+            // A stall with stall_drops=1: the scene went on meanwhile.
+            dropped_ += timeline_.takeDropped(sc_.fps);
+            if (!loop_ && n + dropped_ >= total) frame.reset(), status = CaptureStatus::EndOfStream;
+        }
         if (status == CaptureStatus::EndOfStream && truth_.isValid()) std::fflush(truth_.get());
         if (status != CaptureStatus::Ok) return status;
 
@@ -142,7 +147,7 @@ public:
                 return CaptureStatus::Error;
             }
         }
-        const long index = n % total;
+        const long index = (n + dropped_) % total;
         const double t = static_cast<double>(index) / sc_.fps;
         for (size_t i = 0; i < heads_.size(); ++i) {
             Head& h = heads_[i];
@@ -161,8 +166,8 @@ public:
         }
         timeline_.deliver(*frame, sc_.fps);
         if (truth_.isValid())
-            writeTruth(n,
-                       static_cast<int64_t>(std::llround(static_cast<double>(n) * 1e6 / sc_.fps)));
+            writeTruth(n, static_cast<int64_t>(
+                              std::llround(static_cast<double>(n + dropped_) * 1e6 / sc_.fps)));
         out = std::move(frame);
         return CaptureStatus::Ok;
     }
@@ -277,6 +282,7 @@ private:
     bool loop_;
     std::string assetsDir_;
     SimTimeline timeline_;  // after uri_, which it copies
+    long dropped_ = 0;      // scenario frames skipped by stalls (stall_drops=1)
 
     // The first head, then the visitors; each frame's pose of each one present.
     struct Head {
@@ -304,9 +310,9 @@ private:
 Result<std::unique_ptr<Camera>> openSyntheticCamera(const Uri& uri, const CameraConfig& config) {
     if (uri.path.empty())
         return fail("camera '" + uri.text + "': missing path (synthetic:SCENARIO.toml)");
-    if (auto s =
-            uri.onlyParams({"pace", "loop", "stall_at", "stall_ms", "disconnect_at", "reconnect_ms",
-                            "corrupt_at", "corrupt_count", "faults_every", "assets"});
+    if (auto s = uri.onlyParams({"pace", "loop", "stall_at", "stall_ms", "stall_drops",
+                                 "disconnect_at", "reconnect_ms", "corrupt_at", "corrupt_count",
+                                 "faults_every", "assets"});
         !s)
         return fail("camera " + s.error());
     auto consumer = parseSimPace(uri, true);
