@@ -89,15 +89,17 @@ MirrorRun runScenario(const std::string& name) {
 
 // visitor_swap: the first face slides out to the right (gone by ~1.8 s), a second one slides
 // in from the left from 5 s, in the middle at 6.5 s. The mirror loses the first (LOST, then
-// SEARCH while nobody is there), tracks the second within a second of its whole face being
-// in the picture, and counts two visitors (the gap is over MirrorApp's 3 s).
+// SEARCH while nobody is there), tracks the second for good within a second of its whole
+// face being in the picture, and counts two visitors (the gap is over the app's 3 s).
 TEST(MirrorProcessVisitors, AFaceThatLeavesAndAnotherThatComesAreTwoVisitors) {
     const MirrorRun run = runScenario("visitor_swap");
     ASSERT_EQ(run.process.exitCode, 0) << run.process.err;
     ASSERT_EQ(run.track.size(), 150u);
     ASSERT_EQ(run.truth.size(), 150u);
     int firstTracked = 0, trackedWhileAway = 0, lost = 0;
-    double inView = -1, tracked = -1;  // the second face: whole in the picture, tracked
+    double inView = -1;                // the second face whole in the picture (the truth)
+    size_t steady = run.track.size();  // tracked from here to the end
+    while (steady > 0 && run.track[steady - 1].state == "TRACK") --steady;
     for (size_t i = 0; i < run.track.size(); ++i) {
         const Row& r = run.track[i];
         const bool tracking = r.state == "TRACK";
@@ -105,18 +107,18 @@ TEST(MirrorProcessVisitors, AFaceThatLeavesAndAnotherThatComesAreTwoVisitors) {
         if (r.tS >= 2.5 && r.tS < 5.0) trackedWhileAway += tracking;
         if (r.tS >= 1.0 && r.tS < 5.0) lost += r.state == "LOST";
         if (r.tS >= 5.0 && inView < 0 && run.truth[i].state == "TRACK") inView = r.tS;
-        if (r.tS >= 5.0 && tracked < 0 && tracking) tracked = r.tS;
     }
+    const double tracked = steady < run.track.size() ? run.track[steady].tS : -1;
     std::printf(
         "first face tracked in %d of its 15 frames before 1 s; LOST rows while it left %d; "
-        "the second face whole in the picture at %.2f s, tracked at %.2f s (%.2f s later); "
-        "visitors %.0f\n",
+        "the second face whole in the picture at %.2f s, tracked from %.2f s to the end (%.2f "
+        "s later); visitors %.0f\n",
         firstTracked, lost, inView, tracked, tracked - inView, run.visitors);
     EXPECT_GE(firstTracked, 10);
     EXPECT_GE(lost, 1) << "the first face was lost";
     EXPECT_EQ(trackedWhileAway, 0) << "nobody is in the picture then";
     ASSERT_GT(inView, 5.0);
-    ASSERT_GT(tracked, 0) << "the second face was never tracked";
+    ASSERT_LT(steady, run.track.size()) << "the second face is not tracked at the end";
     EXPECT_LE(tracked - inView, 1.0);
     EXPECT_EQ(run.visitors, 2);
     EXPECT_EQ(countLines(run.process.err, "took over"), 0) << run.process.err;

@@ -255,6 +255,38 @@ TEST(FileCamera, InjectedFaultsHappenOnceAtTheirFrame) {
     EXPECT_EQ(f->luma()(0, 0), 6);
 }
 
+// stall_drops=1: the stall loses the frames a live camera would not have delivered in it
+// (200 ms at 25 fps: 5), so the frame after it is 5 frames on in the clip and, consumer-paced,
+// in the clip's clock; the sequence numbers stay those of the delivered frames.
+TEST(FileCamera, AStallThatDropsLosesItsFramesAndMovesTheClock) {
+    const std::string clip = writeY4m("stall_drops.y4m", 16, 16, 20);
+    auto camera = open("file:" + clip + "?pace=consumer&stall_at=2&stall_ms=200&stall_drops=1");
+    ASSERT_TRUE(camera);
+    FrameRef f;
+    int64_t first = 0;
+    for (int i = 0; i < 2; ++i) {
+        ASSERT_EQ(camera->capture(f, 1000), CaptureStatus::Ok);
+        if (i == 0) first = f->timestampUs;
+        f.reset();
+    }
+    CaptureStatus st;
+    while ((st = camera->capture(f, 50)) == CaptureStatus::Timeout) {
+    }
+    ASSERT_EQ(st, CaptureStatus::Ok) << camera->error();
+    EXPECT_EQ(f->sequence, 2u);
+    EXPECT_EQ(f->luma()(0, 0), 7);
+    EXPECT_EQ(f->timestampUs - first, 7 * 40000);
+    f.reset();
+    int rest = 0;
+    while ((st = camera->capture(f, 1000)) == CaptureStatus::Ok) {
+        ++rest;
+        f.reset();
+    }
+    EXPECT_EQ(st, CaptureStatus::EndOfStream);
+    EXPECT_EQ(rest, 20 - 8);  // frames 8..19
+    EXPECT_FALSE(openCamera("file:" + clip + "?stall_drops=2", CameraConfig{}).ok());
+}
+
 TEST(FileCamera, CorruptCountDamagesThatManyFramesInARow) {
     const std::string clip = writeY4m("damaged_run.y4m", 16, 16, 10);
     auto camera = open("file:" + clip + "?pace=consumer&corrupt_at=3&corrupt_count=4");
