@@ -133,15 +133,17 @@ TEST(MirrorProcessVisitors, ANearerVisitorWhoStaysTakesOver) {
     ASSERT_EQ(run.process.exitCode, 0) << run.process.err;
     ASSERT_EQ(run.track.size(), 120u);
     constexpr double kArrives = 2.0;
+    constexpr double kCentreX =
+        160;  // the picture's middle: left the first face, right the newcomer
     int leftBefore = 0, framesBefore = 0, rightAfter = 0, framesAfter = 0;
     double takeover = -1;
     for (const Row& r : run.track) {
         const bool tracking = r.state == "TRACK";
         if (r.tS >= 1.0 && r.tS < kArrives + 1.0)
-            ++framesBefore, leftBefore += tracking && r.noseX >= 0 && r.noseX < 320;
-        if (r.tS >= kArrives && takeover < 0 && tracking && r.noseX >= 320) takeover = r.tS;
+            ++framesBefore, leftBefore += tracking && r.noseX >= 0 && r.noseX < kCentreX;
+        if (r.tS >= kArrives && takeover < 0 && tracking && r.noseX >= kCentreX) takeover = r.tS;
         if (takeover >= 0 && r.tS >= takeover + 0.5)
-            ++framesAfter, rightAfter += tracking && r.noseX >= 320;
+            ++framesAfter, rightAfter += tracking && r.noseX >= kCentreX;
     }
     std::printf(
         "the first face tracked in %d of %d frames at 1..3 s; the newcomer (at %.1f s) tracked "
