@@ -2,8 +2,8 @@
 // following a scripted track (scenario.h), offscreen, with the exact truth written as CSV.
 //
 //   synthetic:SCENARIO.toml[?pace=consumer|realtime&loop=0|1&stall_at=F&stall_ms=MS
-//                           &stall_drops=0|1&disconnect_at=F&reconnect_ms=MS&corrupt_at=F&corrupt_count=N
-//                           &assets=DIR]
+//                           &stall_drops=0|1&disconnect_at=F&reconnect_ms=MS&corrupt_at=F
+//                           &corrupt_count=N&assets=DIR]
 //
 // pace=consumer (default here, unlike the file camera) renders the next frame only once
 // every earlier one has been released, so a run is repeatable; realtime paces at the
