@@ -113,6 +113,59 @@ FeatureMap weldedFeatures(const FeatureMap& map, const Welded& w) {
     return out;
 }
 
+// The K-means regions over the part of the mesh joined to the feature points by triangles:
+// parts not connected to the face (hair, the back of the head, eyeballs as separate
+// meshes) stay rigid (zero weights), and counted in the means they would pull the regions
+// away from their features. Each of those vertices gets the region of its nearest centroid.
+KMeansResult faceRegions(const Welded& w, const FeatureMap& wf, float controlWeight) {
+    const int n = static_cast<int>(w.positions.size());
+    std::vector<int> parent(static_cast<size_t>(n));
+    for (int v = 0; v < n; ++v) parent[size_t(v)] = v;
+    auto root = [&](int v) {
+        while (parent[size_t(v)] != v) v = parent[size_t(v)] = parent[size_t(parent[size_t(v)])];
+        return v;
+    };
+    for (size_t t = 0; t + 2 < w.triangles.size(); t += 3)
+        for (size_t k = 1; k < 3; ++k) {
+            const int a = root(int(w.triangles[t])), b = root(int(w.triangles[t + k]));
+            if (a != b) parent[size_t(a)] = b;
+        }
+    std::vector<char> face(size_t(n), 0);
+    for (int f : wf.vertex) face[size_t(root(f))] = 1;
+    std::vector<int> local(size_t(n), -1);
+    std::vector<Vec3f> points;
+    for (int v = 0; v < n; ++v)
+        if (face[size_t(root(v))]) {
+            local[size_t(v)] = static_cast<int>(points.size());
+            points.push_back(w.positions[size_t(v)]);
+        }
+    FeatureMap lf;
+    for (int f = 0; f < kFeatureCount; ++f)
+        lf.vertex[size_t(f)] = local[size_t(wf.vertex[size_t(f)])];
+    KMeansResult sub = avatarRegions(points, lf, controlWeight);
+    KMeansResult out;
+    out.centroids = sub.centroids;
+    out.iterations = sub.iterations;
+    out.labels.resize(size_t(n));
+    for (int v = 0; v < n; ++v) {
+        if (local[size_t(v)] >= 0) {
+            out.labels[size_t(v)] = sub.labels[size_t(local[size_t(v)])];
+            continue;
+        }
+        int best = 0;
+        float bestD = std::numeric_limits<float>::max();
+        for (size_t c = 0; c < out.centroids.size(); ++c) {
+            const float d = (w.positions[size_t(v)] - out.centroids[c]).squaredNorm();
+            if (d < bestD) {
+                bestD = d;
+                best = static_cast<int>(c);
+            }
+        }
+        out.labels[size_t(v)] = best;
+    }
+    return out;
+}
+
 }  // namespace
 
 Result<FeatureMap> featuresFromNodes(const GltfModel& model, const std::string& name) {
@@ -226,7 +279,7 @@ Result<AvatarAsset> prepareAvatar(const GltfModel& model, const FeatureMap& feat
             if (wf.vertex[size_t(f)] == wf.vertex[size_t(g)])
                 return fail("prepare: " + std::string(kFeatureNames[size_t(f)]) + " and " +
                             std::string(kFeatureNames[size_t(g)]) + " are the same vertex");
-    const KMeansResult regions = avatarRegions(w.positions, wf, options.regionControlWeight);
+    const KMeansResult regions = faceRegions(w, wf, options.regionControlWeight);
     if (options.sigmaWeights.empty()) return fail("prepare: no sigma weight to try");
     Result<RbfDeformer> rbf = Error{};
     RbfParams params = options.rbf;
