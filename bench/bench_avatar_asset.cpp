@@ -65,6 +65,39 @@ void BM_LoadAvatarAsset(benchmark::State& state) {
 }
 BENCHMARK(BM_LoadAvatarAsset)->Unit(benchmark::kMillisecond);
 
+// The shipped avatars (assets/avatars): arg 0 the mannequin, 1 the cartoon. Prepare: the
+// .glb read and parsed, features from its marker nodes, regions and weights (what
+// `avatar-tool prepare-avatar` does); load: the committed .bin as the firmware reads it.
+const char* shippedAvatar(int64_t i) {
+    return i == 0 ? "mannequin" : "cartoon";
+}
+
+void BM_PrepareShippedAvatar(benchmark::State& state) {
+    const std::string path =
+        std::string(AM_SOURCE_DIR) + "/assets/avatars/" + shippedAvatar(state.range(0)) + ".glb";
+    int vertices = 0;
+    for (auto _ : state) {
+        GltfModel model = orDie(loadGltf(path));
+        const FeatureMap features = orDie(featuresFromNodes(model, path));
+        AvatarAsset a = orDie(prepareAvatar(model, features));
+        vertices = a.vertexCount();
+        benchmark::DoNotOptimize(a.weights.data());
+    }
+    state.counters["vertices"] = vertices;
+}
+BENCHMARK(BM_PrepareShippedAvatar)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_LoadShippedAvatar(benchmark::State& state) {
+    const std::string path =
+        std::string(AM_SOURCE_DIR) + "/assets/avatars/" + shippedAvatar(state.range(0)) + ".bin";
+    for (auto _ : state) {
+        AvatarAsset a = orDie(loadAvatarAsset(path));
+        benchmark::DoNotOptimize(a.weights.data());
+    }
+    state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(path));
+}
+BENCHMARK(BM_LoadShippedAvatar)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 // One frame's deformation, rest + W * dv over every vertex.
 void BM_AvatarAssetDeform(benchmark::State& state) {
     const AvatarAsset a = prepareHead();

@@ -7,8 +7,10 @@
 # scripts/package-test.sh (contents, lintian, install and purge in a scratch root).
 set(AM_DOC_DIR ${CMAKE_INSTALL_DATADIR}/doc/avatar-mirror)
 install(FILES config/avatar-mirror.toml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/avatar-mirror)
+# The firmware reads the shipped avatars prepared (avatars/*.bin); their .glb sources stay in
+# the repository.
 install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/avatar-mirror
-        PATTERN "*.md" EXCLUDE PATTERN "CMakeLists.txt" EXCLUDE)
+        PATTERN "*.md" EXCLUDE PATTERN "CMakeLists.txt" EXCLUDE PATTERN "*.glb" EXCLUDE)
 # Under /usr/lib, where the first package put them (lintian accepts it): moving a file
 # between /lib and /usr/lib from one version to the next deletes it on a merged-/usr
 # system such as Raspberry Pi OS (dpkg removes the old path, the same file).

@@ -13,7 +13,8 @@ apart, so the preparation sees them as separate edges); the rest of the head is 
 the face's rim; behind each opening a dark dish (the socket, the mouth's inside) so that no
 background shows through, eyeballs (sclera, iris, pupil) and upper teeth. The 17 feature
 points are marker nodes named as in core/features.h, placed on face vertices. Materials are
-base colours only: skin, lips, brows, hair, sclera, iris, pupil, mouth, teeth.
+base colours only (given here in sRGB, stored linear as glTF asks): skin, lips, brows,
+hair, sclera, iris, pupil, mouth, teeth.
 
 Deterministic: the same script writes the same bytes (docs: assets/avatars/README.md).
 """
@@ -314,7 +315,7 @@ def build(h):
     # Eye sockets, eyeballs, the mouth's inside and the upper teeth.
     for s in (-1, 1):
         ex = s * h.eye_x
-        dish(h, mesh, ex, h.eye_y, h.eye_ax + 3, h.eye_ay + 3, 10, "mouth")
+        dish(h, mesh, ex, h.eye_y, h.eye_ax + 3, h.eye_ay + 3, h.socket_depth, "mouth")
         R = h.eyeball_r
         c = (ex, h.eye_y, h.face_z(ex, h.eye_y) - R + h.eye_protrude)
 
@@ -336,7 +337,7 @@ def build(h):
     for a in range(9):
         for b in range(2):
             x = -tw + 2 * tw * a / 8
-            y = h.mouth_y + 0.6 - h.teeth_h * b
+            y = h.mouth_y - 0.8 - h.teeth_h * b
             tp[(a, b)] = mesh.add((x, y, h.face_z(x, h.mouth_y) - 3.5 - 0.004 * x * x))
     for a in range(8):
         q = [tp[(a, 1)], tp[(a + 1, 1)], tp[(a + 1, 0)], tp[(a, 0)]]
@@ -400,7 +401,7 @@ def write_glb(path, h, mesh, markers):
         primitives.append({"attributes": {"POSITION": p, "NORMAL": n}, "indices": i, "material": mi})
 
     materials = [{"name": name,
-                  "pbrMetallicRoughness": {"baseColorFactor": list(h.colours[name]) + [1.0],
+                  "pbrMetallicRoughness": {"baseColorFactor": [round(c ** 2.2, 6) for c in h.colours[name]] + [1.0],
                                            "metallicFactor": 0.0, "roughnessFactor": 0.8}}
                  for name in names]
     nodes = [{"name": "head", "mesh": 0}]
@@ -444,7 +445,7 @@ def brow_band_fn(h):
 
 MANNEQUIN = Head(
     name="mannequin", rx=76, ry=105, rz=92, taper=0.28, face_rim=0.5,
-    eye_x=32.5, eye_y=17.5, eye_ax=15, eye_ay=5, eyeball_r=12, eye_protrude=1.2,
+    eye_x=32.5, eye_y=17.5, eye_ax=15, eye_ay=5, eyeball_r=12, eye_protrude=-2.0, socket_depth=10,
     iris_angle=0.55, pupil_angle=0.25, highlight=False,
     brow_y=32.5, brow_dx=15, brow_h=3, brow_t=2.6, brow_arch=2.0,
     nose_y=-10, nose_h=18, nose_r=8, nose_ridge=True, cheek_y=-10, cheek_h=3,
@@ -458,10 +459,10 @@ MANNEQUIN = Head(
 
 CARTOON = Head(
     name="cartoon", rx=88, ry=92, rz=86, taper=0.12, face_rim=0.45,
-    eye_x=32.5, eye_y=7.5, eye_ax=20, eye_ay=15, eyeball_r=22, eye_protrude=1.0,
-    iris_angle=0.62, pupil_angle=0.36, highlight=True,
+    eye_x=37.5, eye_y=12.5, eye_ax=17.5, eye_ay=15, eyeball_r=28, eye_protrude=-2.0, socket_depth=22,
+    iris_angle=0.40, pupil_angle=0.20, highlight=True,
     brow_y=35, brow_dx=12.5, brow_h=1, brow_t=2.4, brow_arch=2.5,
-    nose_y=-17.5, nose_h=6, nose_r=6, nose_ridge=False, cheek_y=-22, cheek_h=4,
+    nose_y=-20, nose_h=6, nose_r=6, nose_ridge=False, cheek_y=-22, cheek_h=4,
     mouth_y=-37.5, mouth_w=10, lip_h=3.5, teeth_h=3,
     hair_front=0.6, hair_back=-0.35,
     hair_extra=[((0, 92, 20), (26, 18, 30)), ((-14, 86, 30), (16, 12, 18))],

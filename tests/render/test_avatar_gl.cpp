@@ -258,6 +258,72 @@ TEST(AvatarGolden, GoldenRendersDifferFromEachOther) {
     }
 }
 
+// The shipped avatars (assets/avatars/*.bin, as the firmware loads them): golden images of
+// the expressions with the built-in head's whole-image checks; each picture shows a head with
+// background around it, and each expression changes some part of the picture by more than
+// the tolerance. Goldens: tests/render/golden/<avatar>_<expression>.png (AM_UPDATE_GOLDEN=1
+// regenerates them with the built-in head's).
+double coverage(const RgbImage& img, const Rgb& bg);
+
+TEST(AvatarGolden, ShippedAvatarsMatchGoldenImages) {
+    Headless h;
+    OPEN_HEADLESS_OR_SKIP(h, "avatar_shipped");
+    const bool update =
+        std::getenv("AM_UPDATE_GOLDEN") && std::string(std::getenv("AM_UPDATE_GOLDEN")) == "1";
+    const std::string outDir = std::string(AM_BINARY_DIR) + "/test-scratch/avatar_shipped";
+    for (const char* avatarName : {"mannequin", "cartoon"}) {
+        const std::string path =
+            std::string(AM_SOURCE_DIR) + "/assets/avatars/" + avatarName + ".bin";
+        auto avatar = Avatar::loadPrepared(path, AvatarLook{}, RetargetParams{});
+        ASSERT_TRUE(avatar.ok()) << avatar.error();
+        ASSERT_TRUE((*avatar)->initGl().ok());
+        RgbImage neutralImg;
+        for (const char* expressionName :
+             {"neutral", "smile", "mouth_open", "brows_raised", "eyes_closed"}) {
+            const std::string name = expressionName;
+            const std::string stem = std::string(avatarName) + "_" + name;
+            const RgbImage img = h.draw(**avatar, expression(name));
+            ASSERT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR)) << stem;
+            ASSERT_TRUE(savePng(outDir + "/" + stem + ".png", img).ok());
+            const double c = coverage(img, AvatarLook{}.background);
+            EXPECT_GT(c, 0.25) << stem;  // a head fills a good part of the picture...
+            EXPECT_LT(c, 0.85) << stem;  // ...with background around it
+            if (name == "neutral") {
+                neutralImg = img;
+            } else {
+                // Somewhere the expression changes the picture by more than the golden
+                // comparison tolerates, so a lost expression fails it (a small mouth changes
+                // few pixels: not the whole-face PSNR).
+                const BlockDiff change = maxBlockDiff(neutralImg, img);
+                std::printf("%-24s vs neutral: face PSNR %.1f dB, worst 8x8 block %.1f\n",
+                            stem.c_str(), psnr(faceCrop(neutralImg), faceCrop(img)),
+                            change.meanAbs);
+                EXPECT_GT(change.meanAbs, kMaxBlockDiff) << stem;
+            }
+            const std::string golden = kGoldenDir + "/" + stem + ".png";
+            if (update) {
+                ASSERT_TRUE(savePng(golden, img).ok()) << golden;
+                continue;
+            }
+            auto expected = loadRgb(golden);
+            ASSERT_TRUE(expected.ok())
+                << expected.error() << " (regenerate with AM_UPDATE_GOLDEN=1, see this file)";
+            ASSERT_EQ(expected->width, img.width);
+            ASSERT_EQ(expected->height, img.height);
+            const double db = psnr(faceCrop(*expected), faceCrop(img));
+            const double whole = psnr(*expected, img);
+            const BlockDiff block = maxBlockDiff(*expected, img);
+            std::printf("golden %-24s PSNR %.1f dB, whole picture %.1f dB, worst 8x8 block %.1f\n",
+                        stem.c_str(), db, whole, block.meanAbs);
+            EXPECT_GE(db, kGoldenPsnrDb) << stem << ": face differs from " << golden;
+            EXPECT_GE(whole, kWholePsnrDb) << stem << ": picture differs from " << golden;
+            EXPECT_LE(block.meanAbs, kMaxBlockDiff)
+                << stem << ": the 8x8 block at (" << block.x << ", " << block.y << ") differs from "
+                << golden;
+        }
+    }
+}
+
 // Mean colour distance to the background over the picture: how much avatar there is.
 double coverage(const RgbImage& img, const Rgb& bg) {
     long covered = 0;
