@@ -8,7 +8,7 @@ Two heads, glTF 2.0 (metres, +y up, the face looking toward +z; x is the subject
   cartoon.glb    stylised: a round head, large eyes, a small mouth, round ears, a hair quiff
 
 Each is built the same way: the face is a height field on a 2.5 mm grid over the front of the
-head's surface, with the eye openings cut out and the mouth as a slit (its two lips 0.6 mm
+head's surface, with the eye openings cut out (rims moved onto ellipses) and the mouth as a slit (its two lips 0.6 mm
 apart, so the preparation sees them as separate edges); the rest of the head is a shell behind
 the face's rim; behind each opening a dark dish (the socket, the mouth's inside) so that no
 background shows through, eyeballs (sclera, iris, pupil) and upper teeth. The 17 feature
@@ -170,6 +170,27 @@ def build_face(h, mesh, markers):
             mesh.tri(m, v[0], v[1], v[2], (0, 0, 1))
             mesh.tri(m, v[0], v[2], v[3], (0, 0, 1))
 
+    # The eye openings' rims onto their ellipses (the cut follows the grid's cells): each
+    # vertex of a cut cell moves along the ray from its eye's centre, in the ellipse's
+    # normalised coordinates, onto the ellipse (the feature points are on it already).
+    rim = set()
+    for j in range(-ky, ky):
+        for i in range(-kx, kx):
+            cx, cy = grid_coord(i) + STEP / 2, grid_coord(j) + STEP / 2
+            if h.in_eye(cx, cy):
+                rim.update((a, b, 0) for a, b in ((i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)))
+    for key in sorted(rim):
+        if key not in vid:
+            continue
+        x, y = grid_coord(key[0]), grid_coord(key[1])
+        s = 1 if x > 0 else -1
+        u, v = (x - s * h.eye_x) / h.eye_ax, (y - h.eye_y) / h.eye_ay
+        r = math.sqrt(u * u + v * v)
+        if r < 1e-6:
+            continue
+        x, y = s * h.eye_x + h.eye_ax * u / r, h.eye_y + h.eye_ay * v / r
+        mesh.pos[vid[key]] = (x, y, h.face_z(x, y))
+
     def at(name, x, y, lip=0):
         i, j = round(x / STEP), round(y / STEP)
         key = (i, j, lip if (j == mouth_row and abs(grid_coord(i)) < mw - 1e-6) else 0)
@@ -218,6 +239,29 @@ def ellipsoid(mesh, c, r, nu, nv, material_of, inward=False, keep=None):
                 if len({ia, ib, ic}) < 3 or len({mesh.pos[ia], mesh.pos[ib], mesh.pos[ic]}) < 3:
                     continue  # degenerate at the poles
                 mesh.tri(m, ia, ib, ic, out)
+
+
+def eyeball(mesh, c, R, pupil, iris, segments=32):
+    """The front of an eyeball, its pole toward the viewer (+z): rings at the pupil's and
+    the iris's edges, so both are round; the sclera out to 72 degrees from the pole."""
+    rings = [(0.5 * pupil, "pupil"), (pupil, "pupil"), (0.5 * (pupil + iris), "iris"),
+             (iris, "iris")]
+    for k in range(1, 5):
+        rings.append((iris + (1.25 - iris) * k / 4, "sclera"))
+    pole = mesh.add((c[0], c[1], c[2] + R))
+    prev = None
+    for th, material in rings:
+        ring = [mesh.add((c[0] + R * math.sin(th) * math.cos(2 * math.pi * k / segments),
+                          c[1] + R * math.sin(th) * math.sin(2 * math.pi * k / segments),
+                          c[2] + R * math.cos(th))) for k in range(segments)]
+        for k in range(segments):
+            k1 = (k + 1) % segments
+            if prev is None:
+                mesh.tri(material, pole, ring[k], ring[k1], (0, 0, 1))
+            else:
+                mesh.tri(material, prev[k], ring[k], ring[k1], (0, 0, 1))
+                mesh.tri(material, prev[k], ring[k1], prev[k1], (0, 0, 1))
+        prev = ring
 
 
 def dish(h, mesh, cx, cy, ax, ay, depth, material):
@@ -319,14 +363,7 @@ def build(h):
         R = h.eyeball_r
         c = (ex, h.eye_y, h.face_z(ex, h.eye_y) - R + h.eye_protrude)
 
-        def eye_material(d):
-            if d[2] > math.cos(h.pupil_angle):
-                return "pupil"
-            if d[2] > math.cos(h.iris_angle):
-                return "iris"
-            return "sclera"
-
-        ellipsoid(mesh, c, (R, R, R), 20, 28, eye_material, keep=lambda d: d[2] > 0.3)
+        eyeball(mesh, c, R, h.pupil_angle, h.iris_angle)
         if h.highlight:
             hc = (c[0] + 0.35 * R * math.sin(h.iris_angle), c[1] + 0.35 * R * math.sin(h.iris_angle),
                   c[2] + R * 0.985)
