@@ -1,4 +1,4 @@
-// Preparing a glTF head as an avatar (issue 20, `avatar-tool prepare-avatar`): the feature
+// Preparing a glTF head as an avatar (`avatar-tool prepare-avatar`): the feature
 // vertices, the eye and mouth openings, the K-means regions (kmeans.h) and the RBF weights W
 // (rbf.h) of METHOD.md section 5, packed as an AvatarAsset.
 //

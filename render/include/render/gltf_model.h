@@ -1,5 +1,5 @@
 // glTF 2.0 models (.glb and .gltf) as triangle lists with their materials and base-colour
-// textures, for avatars a venue brings (issue 20).
+// textures, for avatars a venue brings.
 //
 // Parsed by tinygltf (Debian's libtinygltf-dev), then checked here: tinygltf does not
 // check accessor, index or node ranges, so every one is checked before it is read. Bad
