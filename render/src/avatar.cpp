@@ -34,6 +34,17 @@ void beginDraw(const Rgb& background, int x, int y, int w, int h, bool mirrored)
     glDisable(GL_BLEND);
 }
 
+// Back to GL's defaults for what beginDraw set, with nothing bound, for whoever draws next.
+void endDraw() {
+    glBindVertexArray(0);
+    glBindBuffer(GL_ARRAY_BUFFER, 0);
+    glUseProgram(0);
+    glDisable(GL_SCISSOR_TEST);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glFrontFace(GL_CCW);
+}
+
 // View: the bust stands kViewDistanceMm in front of the virtual camera; the picture shows
 // kViewHalfHeightMm above and below the look centre (more if the viewport is narrow).
 constexpr float kViewDistanceMm = 650.f;
@@ -572,13 +583,7 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     surface(0, 0.12f, 18.f, 1.f);
     glDrawElements(GL_TRIANGLES, g.faceIndexCount, GL_UNSIGNED_INT, nullptr);
 
-    glBindVertexArray(0);
-    glBindBuffer(GL_ARRAY_BUFFER, 0);
-    glUseProgram(0);
-    glDisable(GL_SCISSOR_TEST);
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);
-    glFrontFace(GL_CCW);
+    endDraw();
 }
 
 void Avatar::drawPrepared(const AvatarFrame& frame, int viewportX, int viewportY, int w, int h) {
@@ -619,13 +624,7 @@ void Avatar::drawPrepared(const AvatarFrame& frame, int viewportX, int viewportY
     }
 
     glBindTexture(GL_TEXTURE_2D, 0);
-    glBindVertexArray(0);
-    glBindBuffer(GL_ARRAY_BUFFER, 0);
-    glUseProgram(0);
-    glDisable(GL_SCISSOR_TEST);
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);
-    glFrontFace(GL_CCW);
+    endDraw();
 }
 
 }  // namespace am::render

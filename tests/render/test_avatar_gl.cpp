@@ -201,6 +201,27 @@ AvatarInput expression(const std::string& name) {
     }
     return in;
 }
+// `img` against the golden image at `golden`: the face crop's and the whole picture's PSNR and
+// the worst 8x8 block (constants above); `label` names the picture, `note` ends each failure.
+void expectMatchesGolden(const RgbImage& img, const std::string& golden, const std::string& label,
+                         const std::string& note) {
+    auto expected = loadRgb(golden);
+    ASSERT_TRUE(expected.ok()) << expected.error()
+                               << " (regenerate with AM_UPDATE_GOLDEN=1, see this file)";
+    ASSERT_EQ(expected->width, img.width);
+    ASSERT_EQ(expected->height, img.height);
+    const double db = psnr(faceCrop(*expected), faceCrop(img));
+    const double whole = psnr(*expected, img);
+    const BlockDiff block = maxBlockDiff(*expected, img);
+    std::printf(
+        "golden %-24s PSNR %.1f dB, whole picture %.1f dB, worst 8x8 block %.1f at (%d, %d)\n",
+        label.c_str(), db, whole, block.meanAbs, block.x, block.y);
+    EXPECT_GE(db, kGoldenPsnrDb) << label << ": face differs from " << golden << note;
+    EXPECT_GE(whole, kWholePsnrDb) << label << ": picture differs from " << golden << note;
+    EXPECT_LE(block.meanAbs, kMaxBlockDiff) << label << ": the 8x8 block at (" << block.x << ", "
+                                            << block.y << ") differs from " << golden << note;
+}
+
 const std::vector<std::string> kGoldens = {"neutral",      "smile",       "mouth_open",
                                            "brows_raised", "eyes_closed", "head_turned_30"};
 
@@ -222,24 +243,7 @@ TEST(AvatarGolden, MatchesGoldenImages) {
             ASSERT_TRUE(savePng(golden, img).ok()) << golden;
             continue;
         }
-        auto expected = loadRgb(golden);
-        ASSERT_TRUE(expected.ok())
-            << expected.error() << " (regenerate with AM_UPDATE_GOLDEN=1, see this file)";
-        ASSERT_EQ(expected->width, img.width);
-        ASSERT_EQ(expected->height, img.height);
-        const double db = psnr(faceCrop(*expected), faceCrop(img));
-        const double whole = psnr(*expected, img);
-        const BlockDiff block = maxBlockDiff(*expected, img);
-        std::printf(
-            "golden %-16s PSNR %.1f dB, whole picture %.1f dB, worst 8x8 block %.1f at (%d, %d)\n",
-            name.c_str(), db, whole, block.meanAbs, block.x, block.y);
-        EXPECT_GE(db, kGoldenPsnrDb)
-            << name << ": face differs from " << golden << ", see " << outDir;
-        EXPECT_GE(whole, kWholePsnrDb)
-            << name << ": picture differs from " << golden << ", see " << outDir;
-        EXPECT_LE(block.meanAbs, kMaxBlockDiff)
-            << name << ": the 8x8 block at (" << block.x << ", " << block.y << ") differs from "
-            << golden << ", see " << outDir;
+        expectMatchesGolden(img, golden, name, ", see " + outDir);
     }
 }
 
@@ -305,21 +309,7 @@ TEST(AvatarGolden, ShippedAvatarsMatchGoldenImages) {
                 ASSERT_TRUE(savePng(golden, img).ok()) << golden;
                 continue;
             }
-            auto expected = loadRgb(golden);
-            ASSERT_TRUE(expected.ok())
-                << expected.error() << " (regenerate with AM_UPDATE_GOLDEN=1, see this file)";
-            ASSERT_EQ(expected->width, img.width);
-            ASSERT_EQ(expected->height, img.height);
-            const double db = psnr(faceCrop(*expected), faceCrop(img));
-            const double whole = psnr(*expected, img);
-            const BlockDiff block = maxBlockDiff(*expected, img);
-            std::printf("golden %-24s PSNR %.1f dB, whole picture %.1f dB, worst 8x8 block %.1f\n",
-                        stem.c_str(), db, whole, block.meanAbs);
-            EXPECT_GE(db, kGoldenPsnrDb) << stem << ": face differs from " << golden;
-            EXPECT_GE(whole, kWholePsnrDb) << stem << ": picture differs from " << golden;
-            EXPECT_LE(block.meanAbs, kMaxBlockDiff)
-                << stem << ": the 8x8 block at (" << block.x << ", " << block.y << ") differs from "
-                << golden;
+            expectMatchesGolden(img, golden, stem, "");
         }
     }
 }
