@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <ostream>
 #include <string>
@@ -149,6 +150,46 @@ INSTANTIATE_TEST_SUITE_P(MirrorProcess, HalfRateClip,
                          ::testing::Values(RateBounds{"salley", 2.1, 0.98, 0.49},
                                            RateBounds{"savage", 0.83, 0.34, 0.23}),
                          [](const auto& p) { return std::string(p.param.name); });
+
+// A face no asset was trained on, found by a detector whose eigenfaces are weaker than the
+// shipped ones: the synthetic nods scenario with the basis held out from the independent
+// clips' people (tests/data/held_out). Its best window on the first frame is the chin (eye
+// contrast 0.20, so the eye check lets it through), and the face's window is 44 px wide for
+// a face 75 px wide. The start takes a candidate only where its landmarks settle: the chin's
+// fit keeps wandering and is refused, and the face's, fitted again in its own box, grows to
+// the face and settles. Measured: yaw 0.36, pitch 0.52, roll 0.16 deg, every frame tracked;
+// taking the chin and the window's first fit, as before, gave 6.88 / 11.47 / 4.16.
+TEST(MirrorProcessHeldOut, AFaceTheEigenfacesNeverSawIsStartedWhereItsLandmarksSettle) {
+    namespace fs = std::filesystem;
+    const std::string dir = test::scratchDir("held_out_nods");
+    const fs::path assets = fs::path(dir) / "assets";
+    fs::create_directories(assets);
+    for (const auto& entry : fs::directory_iterator(fs::path(AM_SOURCE_DIR) / "assets"))
+        if (entry.path().filename() != "eigenfaces.bin")
+            fs::create_symlink(entry.path(), assets / entry.path().filename());
+    fs::copy_file(test::dataPath("held_out/eigenfaces_without_clip_people.bin"),
+                  assets / "eigenfaces.bin");
+    const std::string config = dir + "/held_out.toml";
+    std::ofstream(config) << "[assets]\ndir = \"" << assets.string() << "\"\n";
+    const auto run =
+        test::runProcess({AM_MIRROR_EXE, "--config", config, "--camera",
+                          "synthetic:" + test::dataPath("synthetic/nods.toml") + "?pace=consumer",
+                          "--display", "none", "--button", "none", "--track-csv",
+                          dir + "/track.csv", "--truth-csv", dir + "/truth.csv"},
+                         600);
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const auto eval =
+        test::runProcess({AM_TOOL_EXE, "eval", dir + "/track.csv", dir + "/truth.csv"}, 60);
+    ASSERT_EQ(eval.exitCode, 0) << eval.err;
+    auto v = test::parseEvalOutput(eval.out);
+    std::printf("held-out basis, nods: yaw %.2f pitch %.2f roll %.2f deg, tracked %.3f\n",
+                v["yaw_mae_deg"], v["pitch_mae_deg"], v["roll_mae_deg"], v["track_share"]);
+    EXPECT_EQ(v["frames_lost"], 0);
+    EXPECT_GE(v["track_share"], 0.99);
+    EXPECT_LE(v["yaw_mae_deg"], 1.0);
+    EXPECT_LE(v["pitch_mae_deg"], 1.0);
+    EXPECT_LE(v["roll_mae_deg"], 1.0);
+}
 
 }  // namespace
 }  // namespace am

@@ -399,6 +399,7 @@ int FaceDetector::detectElsewhere(const YuvView& frame, std::span<Detection> out
 int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier,
                          const MotionMap* motion, const Box* elsewhere) {
     windowsScored_ = 0;
+    colourless_ = false;
     blobBoxes_.clear();
     kept_.clear();
     if (frame.y.empty() || frame.u.empty() || frame.v.empty() || out.empty()) return 0;
@@ -424,6 +425,7 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, Landmar
     // without motion (a still, or a visitor holding still) the whole frame is scanned.
     const bool colourless =
         blobBoxes_.empty() && params_.grayFallback != 0 && verifier != nullptr && achromatic(frame);
+    colourless_ = colourless;
     const bool grey = colourless && !(motion != nullptr && useMotion(*motion));
     if (blobBoxes_.empty() && !grey) return 0;
     prepareLuma(frame);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "landmark_pose.h"
 
@@ -13,6 +14,22 @@ namespace {
 constexpr size_t kMaxCandidates = 4;
 // A takeover's candidates: detections at least this share of the tracked box's width.
 constexpr double kTakeoverPrefilter = 0.8;
+// The settled fit (TrackerParams::maxStartDrift): the box scales tried about a candidate's
+// centre, the refits at most, and how near in width a first fit is the settled fit's size.
+constexpr double kStartScales[] = {1.0, 0.8, 1.25};
+constexpr int kMaxRefits = 6;
+constexpr double kSameSize = 0.15;
+
+bool centreInside(const Box& inner, const Box& outer) {
+    const int x = inner.x + inner.w / 2, y = inner.y + inner.h / 2;
+    return x >= outer.x && x < outer.x + outer.w && y >= outer.y && y < outer.y + outer.h;
+}
+
+Box scaledAbout(const Box& b, double scale) {
+    const int w = static_cast<int>(std::lround(b.w * scale));
+    const int h = static_cast<int>(std::lround(b.h * scale));
+    return Box{b.x + (b.w - w) / 2, b.y + (b.h - h) / 2, w, h};
+}
 
 HeadPoseParams headPoseParams(const TrackerParams& p) {
     HeadPoseParams h = p.headPose;
@@ -112,20 +129,72 @@ void Tracker::search(const YuvView& frame) {
     result_.confidence = n > 0 ? found[0].score : 0;
     if (n == 0) return;
     if (!pyramids_[cur_].build(frame.y, pyramidParams_)) return;
-    if (!startOn(frame, std::span<const Detection>(found.data(), static_cast<size_t>(n))))
+    if (!startOn(frame, std::span<const Detection>(found.data(), static_cast<size_t>(n)),
+                 !detector_.lastFrameColourless()))
         result_.confidence = 0;
 }
 
-bool Tracker::startOn(const YuvView& frame, std::span<const Detection> found) {
-    // The candidates best first. Each one's landmarks are fitted first: a window whose
-    // fitted eyes are not darker than its nose and cheeks is not a face (an evenly lit neck
-    // or wall that the skin model and the eigenfaces let through), and the next is tried.
+bool Tracker::settledFit(GrayView grey, const Box& box, Shape68& out) {
+    const auto settled = [&](const Shape68& shape, float drift) {
+        return drift <= params_.maxStartDrift && centreInside(shapeBox(shape), box) &&
+               eyeContrast(grey, shape) >= params_.minEyeContrast;
+    };
+    bool found = false, ownFit = false;
+    float best = 0;
+    for (double scale : kStartScales) {
+        if (!landmarks_.fit(grey, scaledAbout(box, scale), trialShape_)) continue;
+        if (scale == 1.0) {
+            firstShape_ = trialShape_;
+            ownFit = true;
+        }
+        float drift = std::numeric_limits<float>::infinity();
+        for (int k = 0; k < kMaxRefits; ++k) {
+            drift = landmarks_.fixedPointDrift(grey, trialShape_, refitShape_);
+            if (!std::isfinite(drift)) break;
+            // A fit in the candidate's own box that is settled already is taken as it is.
+            if (k == 0 && scale == 1.0 && settled(trialShape_, drift)) {
+                out = trialShape_;
+                return true;
+            }
+            trialShape_ = refitShape_;
+            if (drift <= params_.maxStartDrift) break;
+        }
+        // The first of equally settled fits (the candidate's own box before the others).
+        if (!settled(trialShape_, drift) || (found && drift >= best)) continue;
+        best = drift;
+        out = trialShape_;
+        found = true;
+    }
+    // Refits of a turned face move its points toward the cascade's near-frontal mean, so the
+    // settled fit loses the turn the first fit saw: where the candidate's own first fit is
+    // the settled fit's size, the window was right and that first fit is the start's.
+    if (found && ownFit && eyeContrast(grey, firstShape_) >= params_.minEyeContrast) {
+        const double ratio =
+            static_cast<double>(shapeBox(firstShape_).w) / std::max(1, shapeBox(out).w);
+        if (std::abs(ratio - 1) <= kSameSize) out = firstShape_;
+    }
+    return found;
+}
+
+bool Tracker::startOn(const YuvView& frame, std::span<const Detection> found, bool colour) {
+    // The candidates best first. In a colour frame, the first whose landmarks settle on it
+    // (settledFit) is a face; the skin model and the eigenfaces also let chins, necks and
+    // walls through, whose fits keep wandering. Where none settles (a face turned beyond the
+    // cascade's near-frontal training, whose fit moves on toward the frontal mean; or a
+    // colourless frame's boxes, which frame where the video moves rather than the face), the
+    // first whose one fit in its box has eyes darker than its nose and cheeks is taken.
     Box box;
     bool fitted = false, started = false;
+    for (size_t i = 0; colour && i < found.size() && !started; ++i) {
+        box = fitToSkin(found[i].box, frame.y.width());
+        fitted = settledFit(frame.y, box, shape_);
+        started = fitted && startHead(frame.y, box, true);
+        if (started) result_.confidence = found[i].score;
+    }
     for (size_t i = 0; i < found.size() && !started; ++i) {
         box = fitToSkin(found[i].box, frame.y.width());
         fitted = static_cast<bool>(landmarks_.fit(frame.y, box, shape_));
-        if (fitted && vision::eyeContrast(frame.y, shape_) < params_.minEyeContrast) continue;
+        if (fitted && eyeContrast(frame.y, shape_) < params_.minEyeContrast) continue;
         started = startHead(frame.y, box, fitted);
         if (started) result_.confidence = found[i].score;
     }
@@ -155,10 +224,7 @@ namespace {
 
 // Two boxes are one face's when either's centre lies inside the other.
 bool sameFace(const Box& a, const Box& b) {
-    auto inside = [](const Box& box, int x, int y) {
-        return x >= box.x && x < box.x + box.w && y >= box.y && y < box.y + box.h;
-    };
-    return inside(a, b.x + b.w / 2, b.y + b.h / 2) || inside(b, a.x + a.w / 2, a.y + a.h / 2);
+    return centreInside(b, a) || centreInside(a, b);
 }
 
 }  // namespace
@@ -199,7 +265,7 @@ void Tracker::checkTakeover(const YuvView& frame) {
     head_.reset();
     features_.reset();
     const Detection newcomer = *nearer;
-    if (startOn(frame, std::span<const Detection>(&newcomer, 1))) {
+    if (startOn(frame, std::span<const Detection>(&newcomer, 1), true)) {
         result_.newVisitor = true;
         return;
     }

@@ -12,6 +12,7 @@ constexpr ParamRange<P> kTrackerRanges[] = {
     {"headRadiusMm", &P::headRadiusMm, 40, 150},
     {"detectEvery", &P::detectEvery, 1, 30},
     {"minEyeContrast", &P::minEyeContrast, 0, 1},
+    {"maxStartDrift", &P::maxStartDrift, 0, 1},
     {"minTurnedStartDeg", &P::minTurnedStartDeg, 0, 90},
     {"maxStartYawDeg", &P::maxStartYawDeg, 0, 90},
     {"maxStartTiltDeg", &P::maxStartTiltDeg, 0, 90},

@@ -154,6 +154,9 @@ public:
     const GrayImage& skinMask() const { return mask_; }
     std::span<const Box> blobs() const { return blobBoxes_; }
     int windowsScored() const { return windowsScored_; }
+    // Whether the last detect() found no skin in a colourless frame, so that its candidates
+    // are where the video moves or the whole-frame scan's, not skin blobs.
+    bool lastFrameColourless() const { return colourless_; }
 
 private:
     struct Blob {
@@ -200,6 +203,7 @@ private:
     int maskCellPx_ = 2;  // luma pixels per cell of mask_ (skin or motion)
     int lumaScale_ = 1;   // frame luma pixels per verification pixel
     int windowsScored_ = 0;
+    bool colourless_ = false;
 };
 
 }  // namespace am::vision

@@ -39,6 +39,14 @@ struct TrackerParams {
     // cheeks (a share of their grey) is not taken for a face (see vision::eyeContrast(): faces big
     // enough to track measured 0.071 and more, non-faces 0.035 and less).         [0, 1]
     double minEyeContrast = 0.05;
+    // In a colour frame a start prefers a candidate whose landmarks settle: fitted in its box
+    // (and in boxes 0.8 and 1.25 times as wide, about its centre), then again in each fit's
+    // own box, until a refit moves the points by at most maxStartDrift of the box width (RMS,
+    // as LandmarkDetector::fixedPointDrift), within six refits, with the settled fit's centre
+    // in the candidate's box and its eyes dark (minEyeContrast). A face's fit settles in a
+    // refit or two; one on a chin, a neck or a wall keeps wandering (docs/accuracy.md,
+    // "A start where the landmarks settle").                                     [0, 1]
+    double maxStartDrift = 0.01;
     // The start (METHOD.md section 3): a face whose landmark pose is turned at least
     // minTurnedStartDeg from frontal starts at that pose, within the limits below (the
     // cascade was trained on faces within about 30 deg of frontal); a nearer-frontal one
@@ -109,8 +117,12 @@ private:
     Tracker(const TrackerParams& params, FaceDetector detector, LandmarkDetector landmarks);
 
     void search(const YuvView& frame);
-    // Starts the head on the first of `found` whose landmarks verify; false when none does.
-    bool startOn(const YuvView& frame, std::span<const Detection> found);
+    // Starts the head on the first of `found` whose landmarks settle (a colour frame's, see
+    // maxStartDrift), else on the first whose one fit verifies; false when none does.
+    bool startOn(const YuvView& frame, std::span<const Detection> found, bool colour);
+    // The fit to start from in `box` when one settles there (TrackerParams::maxStartDrift),
+    // left in `out`; false when none does.
+    bool settledFit(GrayView grey, const Box& box, Shape68& out);
     void track(int64_t timestampUs);
     // The takeover check (TrackerParams::takeoverCheckMs) of a tracked frame.
     void checkTakeover(const YuvView& frame);
@@ -152,6 +164,7 @@ private:
     int64_t takeoverSinceUs_ = -1;
     int64_t lastTakeoverCheckUs_ = 0;
     Shape68 candidateShape_{};
+    Shape68 firstShape_{}, trialShape_{}, refitShape_{};  // settledFit's
 };
 
 }  // namespace am::vision
