@@ -3,9 +3,19 @@
 # or scenario (pace=consumer, so the run is repeatable), then avatar-tool eval against its
 # truth, relative (first frames aligned) and absolute. Prints one row per clip with each
 # target and whether it is met. Needs the release build (scripts/build.sh release).
-#   scripts/accuracy.sh [BUILD_DIR]      (default build/release)
+#   scripts/accuracy.sh [--eigenfaces FILE] [BUILD_DIR]      (default build/release)
+# --eigenfaces: the pose table with another eigenface basis in place of the shipped one
+# (tests/data/held_out: the basis trained without the independent clips' people, whose table
+# is the test figure for those clips); the detection and landmark rows, which the vision
+# suite measures with the shipped assets, are then left out.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+eigenfaces=""
+if [ "${1:-}" = --eigenfaces ]; then
+  eigenfaces="${2:?accuracy: --eigenfaces needs a file}"
+  shift 2
+  [ -f "$eigenfaces" ] || { echo "accuracy: $eigenfaces: no such file" >&2; exit 1; }
+fi
 build="${1:-build/release}"
 mirror="$build/app/avatar-mirror" tool="$build/tools/avatar-tool"
 for exe in "$mirror" "$tool"; do
@@ -13,6 +23,19 @@ for exe in "$mirror" "$tool"; do
 done
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
+
+# Every run's configuration: the clips' camera (their focal length) or the host's without a
+# display and button, with the assets folder when another basis is asked for.
+clip_toml="$out/clip.toml" plain_toml="$out/plain.toml"
+cp tests/data/independent_clips/clip.toml "$clip_toml"
+printf '[display]\nuri = "none"\n\n[button]\nuri = "none"\n' > "$plain_toml"
+if [ -n "$eigenfaces" ]; then
+  mkdir "$out/assets"
+  for f in assets/*; do ln -s "$PWD/$f" "$out/assets/"; done
+  rm "$out/assets/eigenfaces.bin"
+  cp "$eigenfaces" "$out/assets/eigenfaces.bin"
+  printf '\n[assets]\ndir = "%s"\n' "$out/assets" | tee -a "$clip_toml" >> "$plain_toml"
+fi
 
 fig() { awk -v k="$1" '$1 == k { print $2 }' "$2"; }
 # met VALUE BOUND: "yes" when VALUE <= BOUND.
@@ -46,7 +69,7 @@ row() {  # name track.csv truth.csv relative-target-deg target-share [absolute-t
 for clip in salley savage shimkus_grey; do
   share=0.97
   [ "$clip" = shimkus_grey ] && share=0.90
-  "$mirror" --config tests/data/independent_clips/clip.toml \
+  "$mirror" --config "$clip_toml" \
     --camera "file:tests/data/independent_clips/$clip.mp4?pace=consumer" \
     --track-csv "$out/$clip.csv" > /dev/null 2>&1 || echo "accuracy: avatar-mirror failed on $clip" >&2
   row "$clip" "$out/$clip.csv" "tests/data/independent_clips/${clip}_truth.csv" 2.0 "$share" 3.0
@@ -55,8 +78,8 @@ done
 # only: the synthetic head's mesh is warped onto a photo of a turned face, so its truth frame
 # is not the frame the face appears to look in.
 for s in slow_turns yaw30 fast_turns nods lighting expressions turns_60s; do
-  "$mirror" --camera "synthetic:tests/data/synthetic/$s.toml?pace=consumer" --display none \
-    --button none --track-csv "$out/$s.csv" --truth-csv "$out/$s.truth.csv" > /dev/null 2>&1 ||
+  "$mirror" --config "$plain_toml" --camera "synthetic:tests/data/synthetic/$s.toml?pace=consumer" \
+    --track-csv "$out/$s.csv" --truth-csv "$out/$s.truth.csv" > /dev/null 2>&1 ||
     echo "accuracy: avatar-mirror failed on $s" >&2
   row "synthetic:$s" "$out/$s.csv" "$out/$s.truth.csv" 1.5 0.97
 done
@@ -64,13 +87,13 @@ done
 # The pose must not depend on the frame rate: each clip fed at half its rate (skip=1, every
 # other frame) against its full-rate track at the same frames, absolute (2 deg per angle).
 # The real BU clip has no truth; this is the one figure it has a target for on its own.
-"$mirror" --camera "file:tests/data/bu_ssm9/ssm9.mpg?pace=consumer" --display none \
-  --button none --track-csv "$out/bu.csv" > /dev/null 2>&1 || echo "accuracy: avatar-mirror failed on bu" >&2
+"$mirror" --config "$plain_toml" --camera "file:tests/data/bu_ssm9/ssm9.mpg?pace=consumer" \
+  --track-csv "$out/bu.csv" > /dev/null 2>&1 || echo "accuracy: avatar-mirror failed on bu" >&2
 for clip in salley savage bu; do
   if [ "$clip" = bu ]; then
-    uri="file:tests/data/bu_ssm9/ssm9.mpg" args=(--display none --button none)
+    uri="file:tests/data/bu_ssm9/ssm9.mpg" args=(--config "$plain_toml")
   else
-    uri="file:tests/data/independent_clips/$clip.mp4" args=(--config tests/data/independent_clips/clip.toml)
+    uri="file:tests/data/independent_clips/$clip.mp4" args=(--config "$clip_toml")
   fi
   "$mirror" "${args[@]}" --camera "$uri?pace=consumer&skip=1" --track-csv "$out/$clip.half.csv" \
     > /dev/null 2>&1 || echo "accuracy: avatar-mirror failed on $clip at half rate" >&2
@@ -78,6 +101,12 @@ for clip in salley savage bu; do
     > "$out/$clip.full-even.csv"
   row "$clip half vs full rate" "$out/$clip.half.csv" "$out/$clip.full-even.csv" 2.0 0.97 2.0
 done
+
+if [ -n "$eigenfaces" ]; then
+  echo
+  echo "(eigenfaces $eigenfaces: the BU landmark, skin, detection and landmark rows use the shipped assets and are left out)"
+  exit 0
+fi
 
 # Detection and landmarks on the labelled photos (tests/data/faces: 7 images, 20 faces, 7 of
 # them at least 60 px wide), from the vision suite's own measurements. Which figure is which:
