@@ -1,6 +1,7 @@
-// The avatar's per-frame cost: the CPU deformation (retarget + D = W * dv over the 468-vertex
-// face) and, for reference, the whole CPU side of a frame and the headless draw (Mesa
-// llvmpipe here: report only, a Pi's GPU differs).
+// The built-in head's per-frame cost (avatars/builtin.bin, as the firmware draws it by
+// default): the CPU deformation (retarget + D = W * dv over all its vertices) and, for
+// reference, the whole CPU side of a frame and the headless draw (Mesa llvmpipe here: report
+// only, a Pi's GPU differs).
 //
 //     ./bench/bench_avatar [--benchmark_filter=Deform]
 #include <GLES3/gl3.h>
@@ -14,10 +15,10 @@
 namespace am::render {
 namespace {
 
-const std::string kAssets = std::string(AM_SOURCE_DIR) + "/assets/avatar";
+const std::string kBuiltin = std::string(AM_SOURCE_DIR) + "/assets/avatars/builtin.bin";
 
 std::unique_ptr<Avatar> loadAvatar() {
-    auto a = Avatar::load(kAssets, AvatarLook{}, RetargetParams{});
+    auto a = Avatar::loadPrepared(kBuiltin, AvatarLook{}, RetargetParams{});
     if (!a) {
         std::fprintf(stderr, "%s\n", a.error().c_str());
         std::abort();
@@ -59,19 +60,15 @@ void BM_RbfWeightsTimesDv(benchmark::State& state) {
 }
 BENCHMARK(BM_RbfWeightsTimesDv)->Unit(benchmark::kMicrosecond);
 
-// Deformation plus normals of face and back-of-head shell, as draw() does per frame.
+// Deformation plus normals of the whole mesh, as draw() does per frame.
 void BM_AvatarDeformAndNormals(benchmark::State& state) {
     auto avatar = loadAvatar();
-    const auto& parts = avatar->headParts();
-    const size_t nFace = avatar->faceMesh().positions.size();
-    std::vector<Vec3f> pos(nFace + parts.shellParent.size()), nrm(pos.size());
-    std::vector<uint32_t> idx = avatar->faceMesh().indices;
-    idx.insert(idx.end(), parts.shellIndices.begin(), parts.shellIndices.end());
+    const Mesh& mesh = avatar->faceMesh();
+    std::vector<Vec3f> pos(mesh.positions.size()), nrm(pos.size());
     double t = 0;
     for (auto _ : state) {
-        avatar->deform(someDv(t), std::span<Vec3f>(pos).first(nFace));
-        for (size_t k = 0; k < parts.shellParent.size(); ++k) pos[nFace + k] = parts.shellRest[k];
-        computeNormals(pos, idx, nrm);
+        avatar->deform(someDv(t), pos);
+        computeNormals(pos, mesh.indices, nrm);
         benchmark::DoNotOptimize(nrm.data());
         t += 0.01;
     }
@@ -79,12 +76,13 @@ void BM_AvatarDeformAndNormals(benchmark::State& state) {
 }
 BENCHMARK(BM_AvatarDeformAndNormals)->Unit(benchmark::kMicrosecond);
 
-// One headless frame: the avatar drawn at the given size (glFinish included). Report only.
+// One headless frame: the avatar drawn at the given width and height (glFinish included).
+// Report only.
 void BM_AvatarHeadlessDraw(benchmark::State& state) {
-    const int size = static_cast<int>(state.range(0));
+    const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
     hal::DisplayConfig config;
-    config.width = size;
-    config.height = size;
+    config.width = w;
+    config.height = h;
     config.snapshotEvery = 0;
     auto display =
         hal::openDisplay("headless:" + std::string(AM_BINARY_DIR) + "/bench-avatar", config);
@@ -105,14 +103,18 @@ void BM_AvatarHeadlessDraw(benchmark::State& state) {
         in.dv = someDv(t);
         in.head = Pose::fromEuler({20 * std::sin(t), 5 * std::cos(t), 0}, Vec3(0, 0, 600));
         glBindFramebuffer(GL_FRAMEBUFFER, (*display)->framebuffer());
-        avatar->draw(in, 0, 0, size, size);
+        avatar->draw(in, 0, 0, w, h);
         glFinish();
         t += 1.0 / 30;
     }
     avatar->releaseGl();
     (*display)->stop();
 }
-BENCHMARK(BM_AvatarHeadlessDraw)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_AvatarHeadlessDraw)
+    ->Args({320, 320})
+    ->Args({640, 480})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace am::render

@@ -65,11 +65,12 @@ void BM_LoadAvatarAsset(benchmark::State& state) {
 }
 BENCHMARK(BM_LoadAvatarAsset)->Unit(benchmark::kMillisecond);
 
-// The shipped avatars (assets/avatars): arg 0 the mannequin, 1 the cartoon. Prepare: the
+// The shipped avatars (assets/avatars): arg 0 the mannequin, 1 the cartoon, 2 the built-in
+// head. Prepare: the
 // .glb read and parsed, features from its marker nodes, regions and weights (what
 // `avatar-tool prepare-avatar` does); load: the committed .bin as the firmware reads it.
 const char* shippedAvatar(int64_t i) {
-    return i == 0 ? "mannequin" : "cartoon";
+    return i == 0 ? "mannequin" : i == 1 ? "cartoon" : "builtin";
 }
 
 void BM_PrepareShippedAvatar(benchmark::State& state) {
@@ -85,7 +86,12 @@ void BM_PrepareShippedAvatar(benchmark::State& state) {
     }
     state.counters["vertices"] = vertices;
 }
-BENCHMARK(BM_PrepareShippedAvatar)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_PrepareShippedAvatar)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
 void BM_LoadShippedAvatar(benchmark::State& state) {
     const std::string path =
@@ -96,7 +102,7 @@ void BM_LoadShippedAvatar(benchmark::State& state) {
     }
     state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(path));
 }
-BENCHMARK(BM_LoadShippedAvatar)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadShippedAvatar)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // One frame's deformation, rest + W * dv over every vertex.
 void BM_AvatarAssetDeform(benchmark::State& state) {

@@ -55,6 +55,7 @@ cat >"$work/expected" <<'EOF'
 -rw-r--r-- /usr/share/avatar-mirror/avatar/features.csv
 -rw-r--r-- /usr/share/avatar-mirror/avatar/ibug68_to_mediapipe.csv
 -rw-r--r-- /usr/share/avatar-mirror/avatars/NOTICE
+-rw-r--r-- /usr/share/avatar-mirror/avatars/builtin.bin
 -rw-r--r-- /usr/share/avatar-mirror/avatars/cartoon.bin
 -rw-r--r-- /usr/share/avatar-mirror/avatars/mannequin.bin
 -rw-r--r-- /usr/share/avatar-mirror/eigenfaces.bin
@@ -68,7 +69,7 @@ cat >"$work/expected" <<'EOF'
 -rwxr-xr-x /usr/bin/avatar-tool
 EOF
 sort -o "$work/expected" "$work/expected"
-check "the files and their modes are exactly the expected 22" \
+check "the files and their modes are exactly the expected 23" \
   diff -u "$work/expected" "$work/contents"
 dpkg-deb -e "$deb" "$work/control"
 check "the configuration is the one conffile" \

@@ -64,7 +64,7 @@ target_link_libraries(am_avatar_demo PUBLIC am_render)
 
 am_test_module(core am_core)
 am_test_module(vision am_vision ${AM_TEST_OPENCV})
-am_test_module(render am_render am_hal am_avatar_demo PkgConfig::STB PkgConfig::NLOHMANN_JSON)
+am_test_module(render am_render am_hal am_avatar_demo am_builtin_glb PkgConfig::STB PkgConfig::NLOHMANN_JSON)
 am_test_module(hal am_hal)
 # The app tests write glTF heads (common/head_glb.h: stb_image_write, nlohmann-json).
 am_test_module(app am_app PkgConfig::STB PkgConfig::NLOHMANN_JSON)

@@ -3,6 +3,7 @@
 file(GLOB AM_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_executable(avatar-tool ${AM_TOOL_SOURCES})
 target_include_directories(avatar-tool PRIVATE src)
-target_link_libraries(avatar-tool PRIVATE am_core am_vision am_render)
+add_subdirectory(builtin)
+target_link_libraries(avatar-tool PRIVATE am_core am_vision am_render am_builtin_glb)
 target_compile_definitions(avatar-tool PRIVATE AM_INSTALL_ASSETS_DIR="${AM_INSTALL_ASSETS_DIR}")
 install(TARGETS avatar-tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -198,7 +198,7 @@ public:
         if (auto s = button_->start(); !s) return failWith(s.error());
 
         if (display_->drawable() && config_.avatar.scene == "avatar") {
-            auto avatar = loadAvatar(assets + "/avatar", config_.avatar);
+            auto avatar = loadAvatar(assets, config_.avatar);
             if (!avatar) return failWith(avatar.error());
             avatar_ = std::move(*avatar);
         }
@@ -265,7 +265,7 @@ private:
         renderActive_ = false;
     }
 
-    Result<std::unique_ptr<render::Avatar>> loadAvatar(const std::string& dir,
+    Result<std::unique_ptr<render::Avatar>> loadAvatar(const std::string& assetsDir,
                                                        const AvatarSection& a) const {
         const auto rgb = [](const Colour& c) {
             return render::Rgb{static_cast<float>(c[0]), static_cast<float>(c[1]),
@@ -290,7 +290,10 @@ private:
             log(LogLevel::Warn, "avatar.model: %s; drawing the built-in head",
                 prepared.error().c_str());
         }
-        return render::Avatar::load(dir, look, retarget, options);
+        // The built-in head is an installed asset like the tracker's: without it the mirror
+        // cannot start.
+        return render::Avatar::loadPrepared(assetsDir + "/avatars/builtin.bin", look, retarget,
+                                            options);
     }
 
     int failWith(const std::string& message, int code = kExitFailure) {
@@ -414,7 +417,7 @@ private:
             if (!d) return refuse("display.uri: " + d.error());
             display = std::move(*d);
             if (display->drawable() && next.avatar.scene == "avatar") {
-                auto a = loadAvatar(resolveAssetsDir(next) + "/avatar", next.avatar);
+                auto a = loadAvatar(resolveAssetsDir(next), next.avatar);
                 if (!a) return refuse(a.error());
                 avatar = std::move(*a);
             }

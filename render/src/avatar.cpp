@@ -11,12 +11,10 @@ namespace am::render {
 
 extern const char* const kAvatarVertexShader;
 extern const char* const kAvatarFragmentShader;
-extern const char* const kPreparedVertexShader;
-extern const char* const kPreparedFragmentShader;
 
 namespace {
 
-// The viewport cleared to the background, and the depth and culling state both heads draw
+// The viewport cleared to the background, and the depth and culling state the avatar draws
 // with; a mirrored projection turns the triangles' winding over.
 void beginDraw(const Rgb& background, int x, int y, int w, int h, bool mirrored) {
     glViewport(x, y, w, h);
@@ -56,6 +54,30 @@ float smooth01(float t) {
     return t * t * (3 - 2 * t);
 }
 
+// A material's linear colour under `look`: its base colour times the look's colour over the
+// default look's (avatar_asset.h, AvatarLookColour).
+Eigen::Vector4f lookColour(const AvatarAssetMaterial& m, const AvatarLook& look) {
+    static const AvatarLook kDefault;
+    const auto slot = [](const AvatarLook& l, AvatarLookColour c) -> const Rgb& {
+        switch (c) {
+            case AvatarLookColour::Hair:
+                return l.hair;
+            case AvatarLookColour::Eyes:
+                return l.eye;
+            case AvatarLookColour::Lips:
+                return l.lips;
+            default:
+                return l.skin;
+        }
+    };
+    if (m.look == AvatarLookColour::None) return m.baseColor;
+    const Rgb& want = slot(look, m.look);
+    const Rgb& base = slot(kDefault, m.look);
+    const auto ratio = [](float a, float b) { return std::pow(a / std::max(b, 1e-3f), 2.2f); };
+    return {m.baseColor[0] * ratio(want.r, base.r), m.baseColor[1] * ratio(want.g, base.g),
+            m.baseColor[2] * ratio(want.b, base.b), m.baseColor[3]};
+}
+
 // Deterministic 0..1 noise of an integer (blink timing jitter).
 float hash01(long k) {
     const double x = std::sin(static_cast<double>(k) * 12.9898 + 78.233) * 43758.5453;
@@ -64,84 +86,23 @@ float hash01(long k) {
 
 }  // namespace
 
+// Dynamic positions + normals (dynamicVbo), static UVs and indices, one index range and
+// texture per material.
 struct Avatar::Gl {
     GLuint program = 0;
-    GLuint faceVao = 0, faceDynamicVbo = 0, faceMaterialVbo = 0, faceIbo = 0;
-    GLsizei faceIndexCount = 0;
-    GLuint partsVao = 0, partsVbo = 0, partsIbo = 0;
-    struct Range {
-        GLsizei first = 0, count = 0;
-    };
-    Range ears, hair, neck, eyes, mouth;
-    std::vector<float> faceDynamic;  // position + normal per face and shell vertex
-    struct {
-        GLint modelView, proj, mode, skin, hair, lips, teeth, other, iris, spec, occlusion,
-            eyeCentre, eyeRadii, lidY, hairPlane;
-    } u{};
-
-    // A prepared avatar: dynamic positions + normals (faceDynamicVbo), static UVs and
-    // indices, one index range and texture per material.
-    GLuint preparedUvVbo = 0;
+    GLuint vao = 0, dynamicVbo = 0, uvVbo = 0, ibo = 0;
+    std::vector<float> dynamic;  // position + normal per vertex
     struct Draw {
-        Range range;
-        Eigen::Vector4f colour;
+        GLsizei first = 0, count = 0;
+        uint32_t material = 0;
         GLuint texture = 0;  // 0: untextured
     };
     std::vector<Draw> draws;
     std::vector<GLuint> textures;
     struct {
         GLint modelView, proj, colour, hasTexture, texture;
-    } pu{};
+    } u{};
 };
-
-Result<std::unique_ptr<Avatar>> Avatar::load(const std::string& assetsDir, const AvatarLook& look,
-                                             const RetargetParams& retarget,
-                                             const AvatarOptions& options) {
-    auto mesh = loadObjMesh(assetsDir + "/canonical_face_model.obj");
-    if (!mesh) return fail("avatar: " + mesh.error());
-    if (mesh->vertexCount() != 468)
-        return fail("avatar: " + assetsDir +
-                    "/canonical_face_model.obj: expected the 468-vertex "
-                    "MediaPipe canonical face model, got " +
-                    std::to_string(mesh->vertexCount()) + " vertices");
-    auto features = loadFeatureMap(assetsDir + "/features.csv", mesh->vertexCount());
-    if (!features) return fail("avatar: " + features.error());
-
-    std::unique_ptr<Avatar> a(new Avatar());
-    a->look_ = look;
-    a->options_ = options;
-    a->face_ = std::move(mesh.value());
-    a->features_ = features.value();
-    openEyesAndMouth(a->face_);
-
-    a->regions_ = avatarRegions(a->face_.positions, a->features_, options.regionControlWeight);
-    auto rbf = RbfDeformer::build(a->face_.positions, a->face_.indices, a->features_, a->regions_,
-                                  options.rbf);
-    if (!rbf) return fail("avatar: " + rbf.error());
-    a->rbf_ = std::move(rbf.value());
-    a->eyeDistanceMm_ = eyeDistance(a->face_.positions, a->features_);
-    a->mouthWidthMm_ = mouthWidth(a->face_.positions, a->features_);
-    a->parts_ = buildHeadParts(a->face_, a->features_);
-
-    const size_t n = a->face_.positions.size() + a->parts_.shellParent.size();
-    a->drawIndices_ = a->face_.indices;
-    a->drawIndices_.insert(a->drawIndices_.end(), a->parts_.shellIndices.begin(),
-                           a->parts_.shellIndices.end());
-    a->deformed_.assign(n, Vec3f::Zero());
-    a->normals_.assign(n, Vec3f::Zero());
-    a->faceMaterial_.assign(n, Vec4f(1, 0, 0, 0));
-    for (int v : kOuterLipLoop) a->faceMaterial_[v] = Vec4f(0, 0, 1, 0);
-    for (int v : kInnerLipLoop) a->faceMaterial_[v] = Vec4f(0, 0, 1, 0);
-    for (int v : kRightBrow) a->faceMaterial_[v] = Vec4f(0.4f, 0.6f, 0, 0);
-    for (int v : kLeftBrow) a->faceMaterial_[v] = Vec4f(0.4f, 0.6f, 0, 0);
-    for (int e = 0; e < 2; ++e) {
-        const auto [top, bottom] = a->lidVertices(e);
-        a->restEyeOpening_[e] =
-            std::max(0.1f, a->face_.positions[bottom].y() - a->face_.positions[top].y());
-    }
-    a->retargeter_ = Retargeter(retarget, a->eyeDistanceMm_, a->mouthWidthMm_, a->restEyeOpening_);
-    return a;
-}
 
 Result<std::unique_ptr<Avatar>> Avatar::loadPrepared(const std::string& path,
                                                      const AvatarLook& look,
@@ -163,16 +124,8 @@ Result<std::unique_ptr<Avatar>> Avatar::loadPrepared(const std::string& path,
     p->weights.resize(0, kFeatureCount);  // moved into rbf_
     a->eyeDistanceMm_ = eyeDistance(a->face_.positions, a->features_);
     a->mouthWidthMm_ = mouthWidth(a->face_.positions, a->features_);
-    // Framing: the view centres on the middle of the model's box; the head turns about the
-    // middle of its lowest edge (the top of a neck, if it has one).
-    Vec3f lo = p->positions[0], hi = lo;
-    for (const Vec3f& v : p->positions) {
-        lo = lo.cwiseMin(v);
-        hi = hi.cwiseMax(v);
-    }
-    const Vec3f mid = 0.5f * (lo + hi);
-    a->parts_.lookCentre = mid;
-    a->parts_.pivot = Vec3f(mid.x(), hi.y(), mid.z());
+    a->lookCentre_ = p->lookCentre;
+    a->pivot_ = p->pivot;
     a->drawIndices_ = a->face_.indices;
     const size_t n = p->positions.size();
     a->deformed_.assign(n, Vec3f::Zero());
@@ -201,17 +154,6 @@ void Avatar::deform(const std::array<Vec3, kFeatureCount>& visitorDv, std::span<
     FeatureDisplacements dv;
     retargeter_.apply(visitorDv, dv);
     deformAvatar(dv, out);
-}
-
-std::pair<int, int> Avatar::lidVertices(int eye) const {
-    const Feature top = eye == 0 ? Feature::REyeTop : Feature::LEyeTop;
-    const Feature bottom = eye == 0 ? Feature::REyeBottom : Feature::LEyeBottom;
-    return {features_.vertex[static_cast<int>(top)], features_.vertex[static_cast<int>(bottom)]};
-}
-
-float Avatar::eyeOpenness(std::span<const Vec3f> deformed, int eye) const {
-    const auto [top, bottom] = lidVertices(eye);
-    return std::clamp((deformed[bottom].y() - deformed[top].y()) / restEyeOpening_[eye], 0.f, 1.5f);
 }
 
 AvatarFrame Avatar::animate(const AvatarInput& in) {
@@ -280,16 +222,13 @@ AvatarMatrices Avatar::matrices(const AvatarFrame& frame, float aspect) const {
     AvatarMatrices m;
     m.mirrored = retargeter_.params().mirror;
     const Eigen::Matrix3f R = frame.R.cast<float>();
-    const Vec3f shift = -parts_.lookCentre + Vec3f(0, 0, kViewDistanceMm) + frame.offsetMm;
+    const Vec3f shift = -lookCentre_ + Vec3f(0, 0, kViewDistanceMm) + frame.offsetMm;
     Eigen::Matrix4f V = Eigen::Matrix4f::Identity();
     V.diagonal() << (m.mirrored ? -1.f : 1.f), -1.f, -1.f, 1.f;
     Eigen::Matrix4f headM = Eigen::Matrix4f::Identity();
     headM.topLeftCorner<3, 3>() = R;
-    headM.topRightCorner<3, 1>() = parts_.pivot - R * parts_.pivot + shift;
-    Eigen::Matrix4f neckM = Eigen::Matrix4f::Identity();
-    neckM.topRightCorner<3, 1>() = shift;
+    headM.topRightCorner<3, 1>() = pivot_ - R * pivot_ + shift;
     m.headModelView = V * headM;
-    m.neckModelView = V * neckM;
     aspect = aspect > 0 ? aspect : 1.f;
     const float halfH = std::max(kViewHalfHeightMm, kViewHalfWidthMm / aspect);
     const float nearZ = 300.f, farZ = 1200.f;
@@ -303,15 +242,15 @@ AvatarMatrices Avatar::matrices(const AvatarFrame& frame, float aspect) const {
     return m;
 }
 
-Status Avatar::initPreparedGl(Gl& g) {
-    auto program = buildProgram("prepared avatar", kPreparedVertexShader, kPreparedFragmentShader);
+Status Avatar::initGl(Gl& g) {
+    auto program = buildProgram("avatar", kAvatarVertexShader, kAvatarFragmentShader);
     if (!program) return fail("avatar: " + program.error());
     g.program = *program;
-    g.pu.modelView = glGetUniformLocation(g.program, "uModelView");
-    g.pu.proj = glGetUniformLocation(g.program, "uProj");
-    g.pu.colour = glGetUniformLocation(g.program, "uColour");
-    g.pu.hasTexture = glGetUniformLocation(g.program, "uHasTexture");
-    g.pu.texture = glGetUniformLocation(g.program, "uTexture");
+    g.u.modelView = glGetUniformLocation(g.program, "uModelView");
+    g.u.proj = glGetUniformLocation(g.program, "uProj");
+    g.u.colour = glGetUniformLocation(g.program, "uColour");
+    g.u.hasTexture = glGetUniformLocation(g.program, "uHasTexture");
+    g.u.texture = glGetUniformLocation(g.program, "uTexture");
     const AvatarAsset& p = *prepared_;
 
     // Textures are stored decoded: upload and build mipmaps, nothing to decode.
@@ -335,20 +274,20 @@ Status Avatar::initPreparedGl(Gl& g) {
     for (const AvatarAssetDraw& d : p.draws) {
         const AvatarAssetMaterial& m = p.materials[d.material];
         Gl::Draw draw;
-        draw.range = {first, static_cast<GLsizei>(d.indices.size())};
-        draw.colour = m.baseColor;
+        draw.first = first;
+        draw.count = static_cast<GLsizei>(d.indices.size());
+        draw.material = d.material;
         draw.texture = m.texture >= 0 ? g.textures[size_t(m.texture)] : 0;
         g.draws.push_back(draw);
-        first += draw.range.count;
+        first += draw.count;
     }
 
-    g.faceDynamic.assign(deformed_.size() * 6, 0.f);
-    g.faceIndexCount = static_cast<GLsizei>(drawIndices_.size());
-    glGenVertexArrays(1, &g.faceVao);
-    glBindVertexArray(g.faceVao);
-    glGenBuffers(1, &g.faceDynamicVbo);
-    glBindBuffer(GL_ARRAY_BUFFER, g.faceDynamicVbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(g.faceDynamic.size() * sizeof(float)),
+    g.dynamic.assign(deformed_.size() * 6, 0.f);
+    glGenVertexArrays(1, &g.vao);
+    glBindVertexArray(g.vao);
+    glGenBuffers(1, &g.dynamicVbo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.dynamicVbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(g.dynamic.size() * sizeof(float)),
                  nullptr, GL_DYNAMIC_DRAW);
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
@@ -356,14 +295,14 @@ Status Avatar::initPreparedGl(Gl& g) {
     glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
                           reinterpret_cast<const void*>(3 * sizeof(float)));
     static_assert(sizeof(Vec2f) == 2 * sizeof(float), "Vec2f must be tightly packed");
-    glGenBuffers(1, &g.preparedUvVbo);
-    glBindBuffer(GL_ARRAY_BUFFER, g.preparedUvVbo);
+    glGenBuffers(1, &g.uvVbo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.uvVbo);
     glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(p.uvs.size() * sizeof(Vec2f)),
                  p.uvs.data(), GL_STATIC_DRAW);
     glEnableVertexAttribArray(2);
     glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, sizeof(Vec2f), nullptr);
-    glGenBuffers(1, &g.faceIbo);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.faceIbo);
+    glGenBuffers(1, &g.ibo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER,
                  static_cast<GLsizeiptr>(drawIndices_.size() * sizeof(uint32_t)),
                  drawIndices_.data(), GL_STATIC_DRAW);
@@ -375,106 +314,11 @@ Status Avatar::initPreparedGl(Gl& g) {
 Status Avatar::initGl() {
     if (gl_) return {};
     glGetError();  // drop errors of whoever used the context before
-    if (prepared_) {
-        auto g = std::make_unique<Gl>();
-        const Status s = initPreparedGl(*g);
-        gl_ = std::move(g);
-        const std::string err = s ? glErrors("avatar: GL setup") : s.error();
-        if (!err.empty()) {
-            releaseGl();
-            return fail(err);
-        }
-        return {};
-    }
-    auto program = buildProgram("avatar", kAvatarVertexShader, kAvatarFragmentShader);
-    if (!program) return fail("avatar: " + program.error());
     auto g = std::make_unique<Gl>();
-    g->program = *program;
-    const GLuint p = g->program;
-    g->u.modelView = glGetUniformLocation(p, "uModelView");
-    g->u.proj = glGetUniformLocation(p, "uProj");
-    g->u.mode = glGetUniformLocation(p, "uMode");
-    g->u.skin = glGetUniformLocation(p, "uSkin");
-    g->u.hair = glGetUniformLocation(p, "uHair");
-    g->u.lips = glGetUniformLocation(p, "uLips");
-    g->u.teeth = glGetUniformLocation(p, "uTeeth");
-    g->u.other = glGetUniformLocation(p, "uOther");
-    g->u.iris = glGetUniformLocation(p, "uIris");
-    g->u.spec = glGetUniformLocation(p, "uSpec");
-    g->u.occlusion = glGetUniformLocation(p, "uOcclusion");
-    g->u.eyeCentre = glGetUniformLocation(p, "uEyeCentre");
-    g->u.eyeRadii = glGetUniformLocation(p, "uEyeRadii");
-    g->u.lidY = glGetUniformLocation(p, "uLidY");
-    g->u.hairPlane = glGetUniformLocation(p, "uHairPlane");
-
-    // Face: dynamic positions + normals, static materials and indices (face then skirt).
-    const size_t n = deformed_.size();
-    g->faceDynamic.assign(n * 6, 0.f);
-    const std::vector<uint32_t>& faceIndices = drawIndices_;
-    g->faceIndexCount = static_cast<GLsizei>(faceIndices.size());
-    glGenVertexArrays(1, &g->faceVao);
-    glBindVertexArray(g->faceVao);
-    glGenBuffers(1, &g->faceDynamicVbo);
-    glBindBuffer(GL_ARRAY_BUFFER, g->faceDynamicVbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(g->faceDynamic.size() * sizeof(float)),
-                 nullptr, GL_DYNAMIC_DRAW);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
-                          reinterpret_cast<const void*>(3 * sizeof(float)));
-    glGenBuffers(1, &g->faceMaterialVbo);
-    glBindBuffer(GL_ARRAY_BUFFER, g->faceMaterialVbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(faceMaterial_.size() * sizeof(Vec4f)),
-                 faceMaterial_.data(), GL_STATIC_DRAW);
-    glEnableVertexAttribArray(2);
-    glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, sizeof(Vec4f), nullptr);
-    glGenBuffers(1, &g->faceIbo);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g->faceIbo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
-                 static_cast<GLsizeiptr>(faceIndices.size() * sizeof(uint32_t)), faceIndices.data(),
-                 GL_STATIC_DRAW);
-
-    // Rigid parts in one buffer.
-    std::vector<PartVertex> vertices;
-    std::vector<uint32_t> indices;
-    auto append = [&](const Part& part, Gl::Range& range) {
-        const uint32_t base = static_cast<uint32_t>(vertices.size());
-        range.first = static_cast<GLsizei>(indices.size());
-        range.count = static_cast<GLsizei>(part.indices.size());
-        vertices.insert(vertices.end(), part.vertices.begin(), part.vertices.end());
-        for (uint32_t i : part.indices) indices.push_back(base + i);
-    };
-    append(parts_.ears, g->ears);
-    append(parts_.hair, g->hair);
-    append(parts_.neck, g->neck);
-    append(parts_.eyes, g->eyes);
-    append(parts_.mouth, g->mouth);
-    static_assert(sizeof(PartVertex) == 10 * sizeof(float), "PartVertex must be tightly packed");
-    glGenVertexArrays(1, &g->partsVao);
-    glBindVertexArray(g->partsVao);
-    glGenBuffers(1, &g->partsVbo);
-    glBindBuffer(GL_ARRAY_BUFFER, g->partsVbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vertices.size() * sizeof(PartVertex)),
-                 vertices.data(), GL_STATIC_DRAW);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(PartVertex), nullptr);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(PartVertex),
-                          reinterpret_cast<const void*>(offsetof(PartVertex, normal)));
-    glEnableVertexAttribArray(2);
-    glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, sizeof(PartVertex),
-                          reinterpret_cast<const void*>(offsetof(PartVertex, material)));
-    glGenBuffers(1, &g->partsIbo);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g->partsIbo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
-                 static_cast<GLsizeiptr>(indices.size() * sizeof(uint32_t)), indices.data(),
-                 GL_STATIC_DRAW);
-    glBindVertexArray(0);
-    glBindBuffer(GL_ARRAY_BUFFER, 0);
-
+    const Status s = initGl(*g);
     gl_ = std::move(g);
-    if (const std::string err = glErrors("avatar: GL setup"); !err.empty()) {
+    const std::string err = s ? glErrors("avatar: GL setup") : s.error();
+    if (!err.empty()) {
         releaseGl();
         return fail(err);
     }
@@ -484,13 +328,11 @@ Status Avatar::initGl() {
 void Avatar::releaseGl() {
     if (!gl_) return;
     Gl& g = *gl_;
-    const GLuint buffers[] = {g.faceDynamicVbo, g.faceMaterialVbo, g.faceIbo,
-                              g.partsVbo,       g.partsIbo,        g.preparedUvVbo};
-    glDeleteBuffers(6, buffers);
+    const GLuint buffers[] = {g.dynamicVbo, g.uvVbo, g.ibo};
+    glDeleteBuffers(3, buffers);
     if (!g.textures.empty())
         glDeleteTextures(static_cast<GLsizei>(g.textures.size()), g.textures.data());
-    const GLuint vaos[] = {g.faceVao, g.partsVao};
-    glDeleteVertexArrays(2, vaos);
+    glDeleteVertexArrays(1, &g.vao);
     if (g.program) glDeleteProgram(g.program);
     gl_.reset();
 }
@@ -498,96 +340,8 @@ void Avatar::releaseGl() {
 void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w, int h) {
     if (!gl_ || w <= 0 || h <= 0) return;
     Gl& g = *gl_;
-
-    // CPU: animate, deform, normals, skirt.
     const AvatarFrame frame = animate(input);
-    if (prepared_) {
-        drawPrepared(frame, viewportX, viewportY, w, h);
-        return;
-    }
-    const size_t nFace = face_.positions.size();
-    rbf_.deform(frame.dv, std::span<Vec3f>(deformed_).first(nFace));
-    for (size_t k = 0; k < parts_.shellParent.size(); ++k) {
-        const int parent = parts_.shellParent[k];
-        deformed_[nFace + k] =
-            parts_.shellRest[k] +
-            parts_.shellFollow[k] * (deformed_[parent] - face_.positions[parent]);
-    }
-    computeNormals(deformed_, drawIndices_, normals_);
-    for (size_t v = 0; v < deformed_.size(); ++v) {
-        std::copy_n(deformed_[v].data(), 3, &g.faceDynamic[6 * v]);
-        std::copy_n(normals_[v].data(), 3, &g.faceDynamic[6 * v + 3]);
-    }
-    std::array<float, 2> lid{};
-    for (int e = 0; e < 2; ++e) {
-        const float open = smooth01((eyeOpenness(deformed_, e) - 0.15f) / 0.8f);
-        lid[e] = parts_.lidClosedY[e] + (parts_.lidOpenY[e] - parts_.lidClosedY[e]) * open;
-    }
 
-    const AvatarMatrices mats = matrices(frame, static_cast<float>(w) / static_cast<float>(h));
-    const bool mirrored = mats.mirrored;
-
-    // GL.
-    beginDraw(look_.background, viewportX, viewportY, w, h, mirrored);
-
-    glUseProgram(g.program);
-    auto rgb = [](GLint loc, const Rgb& c) { glUniform3f(loc, c.r, c.g, c.b); };
-    rgb(g.u.skin, look_.skin);
-    rgb(g.u.hair, look_.hair);
-    rgb(g.u.lips, look_.lips);
-    rgb(g.u.iris, look_.eye);
-    glUniform3f(g.u.teeth, 0.86f, 0.84f, 0.78f);
-    glUniform3f(g.u.other, 0.35f, 0.08f, 0.08f);
-    glUniformMatrix4fv(g.u.proj, 1, GL_FALSE, mats.projection.data());
-    const float centres[6] = {parts_.eyeCentre[0].x(), parts_.eyeCentre[0].y(),
-                              parts_.eyeCentre[0].z(), parts_.eyeCentre[1].x(),
-                              parts_.eyeCentre[1].y(), parts_.eyeCentre[1].z()};
-    glUniform3fv(g.u.eyeCentre, 2, centres);
-    glUniform3f(g.u.eyeRadii, parts_.eyeRadii.x(), parts_.eyeRadii.y(), parts_.eyeRadii.z());
-    glUniform1fv(g.u.lidY, 2, lid.data());
-    glUniform4f(g.u.hairPlane, parts_.hairPlane.x(), parts_.hairPlane.y(), parts_.hairPlane.z(),
-                parts_.hairPlane.w());
-
-    auto surface = [&](int mode, float spec, float shininess, float occlusion) {
-        glUniform1i(g.u.mode, mode);
-        glUniform2f(g.u.spec, spec, shininess);
-        glUniform1f(g.u.occlusion, occlusion);
-    };
-    auto drawRange = [](const Gl::Range& r) {
-        glDrawElements(
-            GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
-            reinterpret_cast<const void*>(static_cast<size_t>(r.first) * sizeof(uint32_t)));
-    };
-
-    // Neck (not turned with the head).
-    glBindVertexArray(g.partsVao);
-    glUniformMatrix4fv(g.u.modelView, 1, GL_FALSE, mats.neckModelView.data());
-    surface(0, 0.08f, 16.f, 0.92f);
-    drawRange(g.neck);
-    // Rigid head parts.
-    glUniformMatrix4fv(g.u.modelView, 1, GL_FALSE, mats.headModelView.data());
-    surface(0, 0.10f, 16.f, 1.f);
-    drawRange(g.ears);
-    surface(1, 0.7f, 80.f, 1.f);
-    drawRange(g.eyes);
-    surface(0, 0.15f, 30.f, 0.55f);
-    drawRange(g.mouth);
-    surface(2, 0.22f, 10.f, 1.f);
-    drawRange(g.hair);
-    // Face.
-    glBindVertexArray(g.faceVao);
-    glBindBuffer(GL_ARRAY_BUFFER, g.faceDynamicVbo);
-    glBufferSubData(GL_ARRAY_BUFFER, 0,
-                    static_cast<GLsizeiptr>(g.faceDynamic.size() * sizeof(float)),
-                    g.faceDynamic.data());
-    surface(0, 0.12f, 18.f, 1.f);
-    glDrawElements(GL_TRIANGLES, g.faceIndexCount, GL_UNSIGNED_INT, nullptr);
-
-    endDraw();
-}
-
-void Avatar::drawPrepared(const AvatarFrame& frame, int viewportX, int viewportY, int w, int h) {
-    Gl& g = *gl_;
     // CPU: D = W * dv, then each normal turned by its computed normal's change.
     rbf_.deform(frame.dv, deformed_);
     computeNormals(deformed_, drawIndices_, normals_);
@@ -596,31 +350,31 @@ void Avatar::drawPrepared(const AvatarFrame& frame, int viewportX, int viewportY
         Vec3f nrm = fileNormals[v] + normals_[v] - restComputedNormals_[v];
         const float len = nrm.norm();
         nrm = len > 1e-6f ? Vec3f(nrm / len) : fileNormals[v];
-        std::copy_n(deformed_[v].data(), 3, &g.faceDynamic[6 * v]);
-        std::copy_n(nrm.data(), 3, &g.faceDynamic[6 * v + 3]);
+        std::copy_n(deformed_[v].data(), 3, &g.dynamic[6 * v]);
+        std::copy_n(nrm.data(), 3, &g.dynamic[6 * v + 3]);
     }
     const AvatarMatrices mats = matrices(frame, static_cast<float>(w) / static_cast<float>(h));
 
     beginDraw(look_.background, viewportX, viewportY, w, h, mats.mirrored);
 
     glUseProgram(g.program);
-    glUniformMatrix4fv(g.pu.proj, 1, GL_FALSE, mats.projection.data());
-    glUniformMatrix4fv(g.pu.modelView, 1, GL_FALSE, mats.headModelView.data());
-    glUniform1i(g.pu.texture, 0);
+    glUniformMatrix4fv(g.u.proj, 1, GL_FALSE, mats.projection.data());
+    glUniformMatrix4fv(g.u.modelView, 1, GL_FALSE, mats.headModelView.data());
+    glUniform1i(g.u.texture, 0);
     glActiveTexture(GL_TEXTURE0);
-    glBindVertexArray(g.faceVao);
-    glBindBuffer(GL_ARRAY_BUFFER, g.faceDynamicVbo);
-    glBufferSubData(GL_ARRAY_BUFFER, 0,
-                    static_cast<GLsizeiptr>(g.faceDynamic.size() * sizeof(float)),
-                    g.faceDynamic.data());
+    glBindVertexArray(g.vao);
+    glBindBuffer(GL_ARRAY_BUFFER, g.dynamicVbo);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(g.dynamic.size() * sizeof(float)),
+                    g.dynamic.data());
     // One draw call per material.
     for (const Gl::Draw& d : g.draws) {
-        glUniform4f(g.pu.colour, d.colour[0], d.colour[1], d.colour[2], d.colour[3]);
-        glUniform1i(g.pu.hasTexture, d.texture != 0 ? 1 : 0);
+        const Eigen::Vector4f c = lookColour(prepared_->materials[d.material], look_);
+        glUniform4f(g.u.colour, c[0], c[1], c[2], c[3]);
+        glUniform1i(g.u.hasTexture, d.texture != 0 ? 1 : 0);
         glBindTexture(GL_TEXTURE_2D, d.texture);
         glDrawElements(
-            GL_TRIANGLES, d.range.count, GL_UNSIGNED_INT,
-            reinterpret_cast<const void*>(static_cast<size_t>(d.range.first) * sizeof(uint32_t)));
+            GL_TRIANGLES, d.count, GL_UNSIGNED_INT,
+            reinterpret_cast<const void*>(static_cast<size_t>(d.first) * sizeof(uint32_t)));
     }
 
     glBindTexture(GL_TEXTURE_2D, 0);

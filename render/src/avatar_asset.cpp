@@ -100,6 +100,11 @@ Result<AvatarAsset> parsePayload(Reader& r) {
         e = r.f32();
         if (r.ok() && !(std::isfinite(e) && e >= 0)) return fail("an eye opening is not finite");
     }
+    for (Vec3f* p : {&a.lookCentre, &a.pivot})
+        for (int k = 0; k < 3; ++k) {
+            (*p)[k] = r.f32();
+            if (r.ok() && !std::isfinite((*p)[k])) return fail("the framing is not finite");
+        }
     if (!r.ok()) return fail(truncated);
 
     a.textures.resize(nt);
@@ -122,7 +127,12 @@ Result<AvatarAsset> parsePayload(Reader& r) {
         AvatarAssetMaterial& mat = a.materials[m];
         for (int k = 0; k < 4; ++k) mat.baseColor[k] = r.f32();
         mat.texture = static_cast<int32_t>(r.u32());
+        const uint32_t look = r.u32();
         if (!r.ok()) return fail(truncated);
+        if (look >= kAvatarLookColours)
+            return fail("material " + str(m) + ": look colour " + str(look) + " (0 .. " +
+                        str(kAvatarLookColours - 1) + ")");
+        mat.look = static_cast<AvatarLookColour>(look);
         if (!mat.baseColor.allFinite()) return fail("material " + str(m) + ": colour not finite");
         if (mat.texture < -1 || mat.texture >= static_cast<int32_t>(nt))
             return fail("material " + str(m) + " names texture " + std::to_string(mat.texture) +
@@ -190,6 +200,8 @@ std::vector<uint8_t> serializeAvatarAsset(const AvatarAsset& a) {
     w.u32(static_cast<uint32_t>(a.textures.size()));
     for (int v : a.features.vertex) w.u32(static_cast<uint32_t>(v));
     for (float e : a.eyeOpeningMm) w.f32(e);
+    for (const Vec3f& p : {a.lookCentre, a.pivot})
+        for (int k = 0; k < 3; ++k) w.f32(p[k]);
     for (const AvatarAssetTexture& t : a.textures) {
         w.u32(t.width);
         w.u32(t.height);
@@ -198,6 +210,7 @@ std::vector<uint8_t> serializeAvatarAsset(const AvatarAsset& a) {
     for (const AvatarAssetMaterial& m : a.materials) {
         for (int k = 0; k < 4; ++k) w.f32(m.baseColor[k]);
         w.u32(static_cast<uint32_t>(m.texture));
+        w.u32(static_cast<uint32_t>(m.look));
     }
     for (const AvatarAssetDraw& d : a.draws) {
         w.u32(d.material);

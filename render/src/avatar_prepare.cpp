@@ -258,8 +258,16 @@ Result<AvatarAsset> prepareAvatar(const GltfModel& model, const FeatureMap& feat
                     std::to_string(kAvatarAssetMaxVertices) + ")");
     for (int v : features.vertex)
         if (v < 0 || v >= n) return fail("prepare: a feature vertex is out of range");
-    for (const GltfMaterial& m : model.materials)
-        a.materials.push_back({m.baseColorFactor, m.baseColorTexture});
+    for (const GltfMaterial& m : model.materials) {
+        constexpr std::array<std::string_view, kAvatarLookColours> kLooks = {"", "skin", "hair",
+                                                                             "eyes", "lips"};
+        const auto look = std::find(kLooks.begin(), kLooks.end(), m.look);
+        if (look == kLooks.end())
+            return fail("prepare: material " + m.name + ": extras.look \"" + m.look +
+                        "\" is none of skin, hair, eyes, lips");
+        a.materials.push_back({m.baseColorFactor, m.baseColorTexture,
+                               static_cast<AvatarLookColour>(look - kLooks.begin())});
+    }
     for (const GltfTexture& t : model.textures)
         a.textures.push_back(
             {static_cast<uint32_t>(t.width), static_cast<uint32_t>(t.height), t.rgba});
@@ -279,7 +287,18 @@ Result<AvatarAsset> prepareAvatar(const GltfModel& model, const FeatureMap& feat
             if (wf.vertex[size_t(f)] == wf.vertex[size_t(g)])
                 return fail("prepare: " + std::string(kFeatureNames[size_t(f)]) + " and " +
                             std::string(kFeatureNames[size_t(g)]) + " are the same vertex");
-    const KMeansResult regions = faceRegions(w, wf, options.regionControlWeight);
+    // Every control vertex must fall in its own feature's region (else its neighbours do not
+    // follow it): where the head around the face outweighs the controls, a centroid drifts
+    // (a small face on a large head), and heavier controls hold them.
+    KMeansResult regions;
+    float controlWeight = options.regionControlWeight;
+    for (int attempt = 0; attempt < 3; ++attempt, controlWeight *= 10.f) {
+        regions = faceRegions(w, wf, controlWeight);
+        bool own = true;
+        for (int f = 0; f < kFeatureCount; ++f)
+            own = own && regions.labels[size_t(wf.vertex[size_t(f)])] == kFeatureGroup[size_t(f)];
+        if (own) break;
+    }
     if (options.sigmaWeights.empty()) return fail("prepare: no sigma weight to try");
     Result<RbfDeformer> rbf = Error{};
     RbfParams params = options.rbf;
@@ -302,6 +321,19 @@ Result<AvatarAsset> prepareAvatar(const GltfModel& model, const FeatureMap& feat
         a.eyeOpeningMm[e] =
             std::max(0.1f, a.positions[size_t(features.vertex[size_t(lids[e].second)])].y() -
                                a.positions[size_t(features.vertex[size_t(lids[e].first)])].y());
+    // Framing: the middle of the model's box, turning about the middle of its lowest edge
+    // (the top of a neck, if it has one), unless marker nodes place them.
+    Vec3f lo = a.positions[0], hi = lo;
+    for (const Vec3f& v : a.positions) {
+        lo = lo.cwiseMin(v);
+        hi = hi.cwiseMax(v);
+    }
+    a.lookCentre = 0.5f * (lo + hi);
+    a.pivot = Vec3f(a.lookCentre.x(), hi.y(), a.lookCentre.z());
+    for (const GltfNode& node : model.nodes) {
+        if (node.name == kLookCentreNode) a.lookCentre = gltfToHeadMm(node.position);
+        if (node.name == kPivotNode) a.pivot = gltfToHeadMm(node.position);
+    }
     if (report) {
         report->weldedVertices = static_cast<int>(w.positions.size());
         const auto edges = openingEdges(w, wf);

@@ -499,6 +499,11 @@ Status readMaterials(const tinygltf::Model& m, const FileAccess& access, GltfMod
         for (int c = 0; c < 4; ++c) material.baseColorFactor[c] = float(factor[size_t(c)]);
         if (!finite(std::span<const float>(material.baseColorFactor.data(), 4)))
             return fail(what + ": baseColorFactor is not finite");
+        if (mat.extras.Has("look")) {
+            const tinygltf::Value& look = mat.extras.Get("look");
+            if (!look.IsString()) return fail(what + ": extras.look is not a string");
+            material.look = look.Get<std::string>();
+        }
         const tinygltf::TextureInfo& info = mat.pbrMetallicRoughness.baseColorTexture;
         if (info.index >= 0) {
             if (size_t(info.index) >= m.textures.size())

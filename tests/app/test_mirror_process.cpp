@@ -215,6 +215,33 @@ TEST(MirrorProcess, DrawsThePreparedAvatarOrFallsBackToTheBuiltInHead) {
     EXPECT_LT(psnr(builtIn, preparedShown), 20.0) << "the prepared head, not the built-in one";
 }
 
+// The built-in head is an installed asset: without avatars/builtin.bin the mirror does not
+// start, with one line naming the file and the reason.
+TEST(MirrorProcess, FailsToStartWithoutTheBuiltInHead) {
+    const std::string dir = test::scratchDir("mirror_no_builtin");
+    const std::string assets = dir + "/assets";
+    std::filesystem::remove_all(assets);
+    std::filesystem::create_directories(assets + "/avatars");
+    const std::string source = std::string(AM_SOURCE_DIR) + "/assets";
+    for (const char* name : {"eigenfaces.bin", "landmarks.bin", "skin_ht.bin", "avatar"})
+        std::filesystem::create_symlink(source + "/" + name, assets + "/" + name);
+    const std::string config =
+        writeFile(dir, "mirror.toml",
+                  "[assets]\ndir = \"" + assets + "\"\n[display]\nwidth = 320\nheight = 240\n");
+    const auto r = mirror({"--config", config, "--camera", "file:" + kClip + "?pace=consumer",
+                           "--display", "headless:" + dir, "--frames", "2"});
+    EXPECT_NE(r.exitCode, 0) << r.err;
+    int errors = 0;
+    for (const std::string& line : lines(r.err))
+        if (line.find("builtin.bin") != std::string::npos) {
+            ++errors;
+            EXPECT_NE(line.find("avatar: " + assets + "/avatars/builtin.bin: cannot open"),
+                      std::string::npos)
+                << line;
+        }
+    EXPECT_EQ(errors, 1) << r.err;
+}
+
 // The whole program on the synthetic head turning +-45 deg: the detector finds the face,
 // the head tracker follows it, and the track is compared with the camera's exact truth
 // by avatar-tool eval (issue 5's end-to-end figure, detector box included).

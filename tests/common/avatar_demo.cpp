@@ -53,4 +53,13 @@ AvatarInput avatarDemoInput(double timeS) {
     return in;
 }
 
+float eyeOpenness(const Avatar& avatar, std::span<const Vec3f> deformed, int eye) {
+    const Feature top = eye == 0 ? Feature::REyeTop : Feature::LEyeTop;
+    const Feature bottom = eye == 0 ? Feature::REyeBottom : Feature::LEyeBottom;
+    const Vec3f& t = deformed[size_t(avatar.features().vertex[static_cast<int>(top)])];
+    const Vec3f& b = deformed[size_t(avatar.features().vertex[static_cast<int>(bottom)])];
+    const float rest = std::max(0.1f, avatar.preparedAsset().eyeOpeningMm[size_t(eye)]);
+    return std::clamp((b.y() - t.y()) / rest, 0.f, 1.5f);
+}
+
 }  // namespace am::render

@@ -1,5 +1,5 @@
-// CPU tests of the avatar (no GL): loading, the mirror convention, the generated head,
-// idle motion, presence fades and the demo script.
+// CPU tests of the avatar (no GL): loading the built-in head, the mirror convention, the
+// generated head parts, idle motion, presence fades and the demo script.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -9,14 +9,16 @@
 #include "alloc_counter.h"
 #include "avatar_demo.h"
 #include "render/avatar.h"
+#include "render/avatar_geometry.h"
 
 namespace am::render {
 namespace {
 
 const std::string kAssets = std::string(AM_SOURCE_DIR) + "/assets/avatar";
+const std::string kBuiltin = std::string(AM_SOURCE_DIR) + "/assets/avatars/builtin.bin";
 
 std::unique_ptr<Avatar> load(const RetargetParams& rp = {}, const AvatarOptions& options = {}) {
-    auto a = Avatar::load(kAssets, AvatarLook{}, rp, options);
+    auto a = Avatar::loadPrepared(kBuiltin, AvatarLook{}, rp, options);
     EXPECT_TRUE(a.ok()) << a.error();
     return a.ok() ? std::move(a.value()) : nullptr;
 }
@@ -30,16 +32,17 @@ float ndcX(const Avatar& avatar, const AvatarFrame& frame, const Vec3f& p) {
 }
 
 TEST(Avatar, LoadErrorNamesTheFile) {
-    auto a = Avatar::load("/nonexistent/assets", AvatarLook{}, RetargetParams{});
+    auto a =
+        Avatar::loadPrepared("/nonexistent/avatars/builtin.bin", AvatarLook{}, RetargetParams{});
     ASSERT_FALSE(a.ok());
-    EXPECT_NE(a.error().find("/nonexistent/assets/canonical_face_model.obj"), std::string::npos)
-        << a.error();
+    EXPECT_NE(a.error().find("/nonexistent/avatars/builtin.bin"), std::string::npos) << a.error();
 }
 
 TEST(Avatar, MirrorConvention) {
     auto avatar = load();
     ASSERT_TRUE(avatar);
-    const Vec3f nose = avatar->faceMesh().positions[1];
+    const Vec3f nose =
+        avatar->faceMesh().positions[avatar->features().vertex[static_cast<int>(Feature::NoseTip)]];
     const Vec3f rightBrow =
         avatar->faceMesh()
             .positions[avatar->features().vertex[static_cast<int>(Feature::RBrowOuter)]];
@@ -61,10 +64,13 @@ TEST(Avatar, MirrorConvention) {
 }
 
 TEST(Avatar, HeadShellMeetsTheFaceEdgeAndFacesOutward) {
-    auto avatar = load();
-    ASSERT_TRUE(avatar);
-    const HeadParts& h = avatar->headParts();
-    const auto& face = avatar->faceMesh().positions;
+    auto mesh = loadObjMesh(kAssets + "/canonical_face_model.obj");
+    ASSERT_TRUE(mesh.ok()) << mesh.error();
+    auto features = loadFeatureMap(kAssets + "/features.csv", mesh->vertexCount());
+    ASSERT_TRUE(features.ok()) << features.error();
+    openEyesAndMouth(*mesh);
+    const HeadParts h = buildHeadParts(*mesh, *features);
+    const auto& face = mesh->positions;
     std::vector<Vec3f> pos(face.begin(), face.end());
     pos.insert(pos.end(), h.shellRest.begin(), h.shellRest.end());
     // Every outer-edge vertex of the face is a corner of the shell (no gap).
@@ -96,11 +102,11 @@ TEST(Avatar, EyeOpennessFollowsTheLids) {
     std::vector<Vec3f> out(avatar->faceMesh().positions.size());
     auto dv = AvatarInput::zeroDv();
     avatar->deform(dv, out);
-    EXPECT_NEAR(avatar->eyeOpenness(out, 0), 1.f, 1e-4f);
+    EXPECT_NEAR(eyeOpenness(*avatar, out, 0), 1.f, 1e-4f);
     dv[static_cast<int>(Feature::REyeTop)] = Vec3(0, 7, 0);  // down by more than the opening
     avatar->deform(dv, out);
-    EXPECT_LT(avatar->eyeOpenness(out, 0), 0.15f);
-    EXPECT_NEAR(avatar->eyeOpenness(out, 1), 1.f, 1e-4f);
+    EXPECT_LT(eyeOpenness(*avatar, out, 0), 0.15f);
+    EXPECT_NEAR(eyeOpenness(*avatar, out, 1), 1.f, 1e-4f);
 }
 
 TEST(Avatar, IdleBreathesAndBlinks) {
@@ -115,7 +121,7 @@ TEST(Avatar, IdleBreathesAndBlinks) {
         idle.timeS = t;
         const AvatarFrame f = avatar->animate(idle);
         avatar->deformAvatar(f.dv, out);
-        minOpen = std::min(minOpen, avatar->eyeOpenness(out, 0));
+        minOpen = std::min(minOpen, eyeOpenness(*avatar, out, 0));
         maxAngle = std::max(maxAngle, static_cast<float>(Eigen::AngleAxisd(f.R).angle()));
     }
     EXPECT_LT(minOpen, 0.3f);                    // blinked

@@ -85,7 +85,8 @@ BlockDiff maxBlockDiff(const RgbImage& a, const RgbImage& b) {
     return worst;
 }
 
-const std::string kAssets = std::string(AM_SOURCE_DIR) + "/assets/avatar";
+// The built-in head, as the firmware loads it by default.
+const std::string kBuiltin = std::string(AM_SOURCE_DIR) + "/assets/avatars/builtin.bin";
 const std::string kGoldenDir = std::string(AM_SOURCE_DIR) + "/tests/render/golden";
 
 class Headless {
@@ -228,7 +229,7 @@ const std::vector<std::string> kGoldens = {"neutral",      "smile",       "mouth
 TEST(AvatarGolden, MatchesGoldenImages) {
     Headless h;
     OPEN_HEADLESS_OR_SKIP(h, "avatar_golden");
-    auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{});
+    auto avatar = Avatar::loadPrepared(kBuiltin, AvatarLook{}, RetargetParams{});
     ASSERT_TRUE(avatar.ok()) << avatar.error();
     ASSERT_TRUE((*avatar)->initGl().ok());
     const bool update =
@@ -330,7 +331,7 @@ double coverage(const RgbImage& img, const Rgb& bg) {
 TEST(AvatarGl, DrawsAHeadAndLeavesNoGlError) {
     Headless h;
     OPEN_HEADLESS_OR_SKIP(h, "avatar_gl");
-    auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{});
+    auto avatar = Avatar::loadPrepared(kBuiltin, AvatarLook{}, RetargetParams{});
     ASSERT_TRUE(avatar.ok()) << avatar.error();
     ASSERT_TRUE((*avatar)->initGl().ok());
     const RgbImage img = h.draw(**avatar, neutral());
@@ -404,7 +405,7 @@ TEST(AvatarGl, DrawsAPreparedAvatar) {
 TEST(AvatarGl, DrawsOnlyIntoItsViewport) {
     Headless h;
     OPEN_HEADLESS_OR_SKIP(h, "avatar_viewport");
-    auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{});
+    auto avatar = Avatar::loadPrepared(kBuiltin, AvatarLook{}, RetargetParams{});
     ASSERT_TRUE(avatar.ok()) << avatar.error();
     ASSERT_TRUE((*avatar)->initGl().ok());
     glBindFramebuffer(GL_FRAMEBUFFER, h.display().framebuffer());
@@ -432,7 +433,7 @@ TEST(AvatarGl, IdleAvatarBreathesAndBlinks) {
     OPEN_HEADLESS_OR_SKIP(h, "avatar_idle");
     AvatarOptions options;
     options.motion.blinkIntervalS = 4;
-    auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{}, options);
+    auto avatar = Avatar::loadPrepared(kBuiltin, AvatarLook{}, RetargetParams{}, options);
     ASSERT_TRUE(avatar.ok()) << avatar.error();
     ASSERT_TRUE((*avatar)->initGl().ok());
     AvatarInput idle;
@@ -451,7 +452,7 @@ TEST(AvatarDemo, RendersTheScriptHeadless) {
     // the scripted loop.
     Headless h;
     OPEN_HEADLESS_OR_SKIP(h, "avatar_demo");
-    auto avatar = Avatar::load(kAssets, AvatarLook{}, RetargetParams{});
+    auto avatar = Avatar::loadPrepared(kBuiltin, AvatarLook{}, RetargetParams{});
     ASSERT_TRUE(avatar.ok()) << avatar.error();
     ASSERT_TRUE((*avatar)->initGl().ok());
     RgbImage previous;

@@ -1,11 +1,11 @@
-// The avatar: the MediaPipe face mesh with a generated head (skull, hair, neck, eyeballs
-// with closing lids, mouth interior), deformed by the visitor's feature displacements
-// through the per-region Gaussian RBF (rbf.h) and drawn with GLES 3 into the current
-// context.
+// The avatar: a prepared head (avatar_asset.h, made by `avatar-tool prepare-avatar` from a
+// glTF model; the default one is the built-in head, avatars/builtin.bin), deformed by the
+// visitor's feature displacements through its RBF weights (rbf.h) and drawn with GLES 3 into
+// the current context.
 //
-// Threads and context: load() and deform() need no GL; initGl(), draw() and releaseGl()
-// must run on the thread whose EGL context is current (the display's), the same context
-// every time.
+// Threads and context: loadPrepared() and deform() need no GL; initGl(), draw() and
+// releaseGl() must run on the thread whose EGL context is current (the display's), the same
+// context every time.
 //
 // MIRROR CONVENTION (RetargetParams::mirror, default true): the avatar is drawn as the
 // visitor's mirror image, exactly as the mirrored camera inset shows the visitor. The face is
@@ -29,7 +29,6 @@
 #include "core/pose.h"
 #include "core/result.h"
 #include "render/avatar_asset.h"
-#include "render/avatar_geometry.h"
 #include "render/kmeans.h"
 #include "render/mesh.h"
 #include "render/rbf.h"
@@ -41,7 +40,9 @@ struct Rgb {
     float r = 0, g = 0, b = 0;  // 0..1, sRGB
 };
 
-// Config: [avatar.look].
+// Config: [avatar.look]. skin, hair, eye and lips tint the materials a model marks with them
+// (avatar_asset.h AvatarLookColour: the built-in head marks its skin, neck, brows, hair, iris
+// and lips); background fills the viewport behind any avatar.
 struct AvatarLook {
     Rgb skin{0.86f, 0.67f, 0.55f};
     Rgb hair{0.23f, 0.14f, 0.08f};
@@ -86,27 +87,19 @@ struct AvatarFrame {
     FeatureDisplacements dv = FeatureDisplacements::Zero();  // avatar mm, head frame
 };
 
-// The transforms of one frame: head frame -> GL eye space (the head parts and face), the
-// neck's (not turned with the head), and the projection.
+// The transforms of one frame: head frame -> GL eye space, and the projection.
 struct AvatarMatrices {
     Eigen::Matrix4f headModelView;
-    Eigen::Matrix4f neckModelView;
     Eigen::Matrix4f projection;
     bool mirrored = true;
 };
 
 class Avatar {
 public:
-    // Reads assetsDir/canonical_face_model.obj and assetsDir/features.csv, builds regions,
-    // RBF weights and the head parts. No GL.
-    static Result<std::unique_ptr<Avatar>> load(const std::string& assetsDir,
-                                                const AvatarLook& look,
-                                                const RetargetParams& retarget,
-                                                const AvatarOptions& options = {});
     // Reads a prepared avatar (avatar-tool prepare-avatar, avatar_asset.h): its mesh,
     // materials, decoded textures, feature vertices, regions and weights W come from the file
-    // (nothing is solved or decoded here); no head parts are generated, and draw() draws its
-    // primitives, one draw call per material. The error is one line naming the file. No GL.
+    // (nothing is solved or decoded here), and draw() draws its primitives, one draw call per
+    // material. The error is one line naming the file. No GL.
     static Result<std::unique_ptr<Avatar>> loadPrepared(const std::string& path,
                                                         const AvatarLook& look,
                                                         const RetargetParams& retarget,
@@ -144,22 +137,18 @@ public:
     void setLook(const AvatarLook& look) { look_ = look; }
     void setRetarget(const RetargetParams& params);
 
-    const Mesh& faceMesh() const { return face_; }  // eyes and mouth opened
+    const Mesh& faceMesh() const { return face_; }  // the rest mesh, all draws' triangles
     const FeatureMap& features() const { return features_; }
     const RbfDeformer& deformer() const { return rbf_; }
     const KMeansResult& regions() const { return regions_; }
     const Retargeter& retargeter() const { return retargeter_; }
-    const HeadParts& headParts() const { return parts_; }
-    // The prepared avatar's materials, textures and draws (null: the built-in head).
-    const AvatarAsset* preparedAsset() const { return prepared_.get(); }
-    // 0 (closed) .. 1 (rest opening) for the right (0) and left (1) eye of deformed vertices.
-    float eyeOpenness(std::span<const Vec3f> deformed, int eye) const;
+    // The prepared avatar's materials, textures and draws.
+    const AvatarAsset& preparedAsset() const { return *prepared_; }
 
     struct Gl;  // GL objects, defined in avatar.cpp
 
 private:
     Avatar() = default;
-    std::pair<int, int> lidVertices(int eye) const;  // (top, bottom) control vertices
 
     AvatarLook look_;
     AvatarOptions options_;
@@ -169,13 +158,12 @@ private:
     RbfDeformer rbf_;
     Retargeter retargeter_;
     float eyeDistanceMm_ = 0, mouthWidthMm_ = 0;
-    HeadParts parts_;
-    std::vector<Vec4f> faceMaterial_;    // per face + shell vertex
-    std::vector<uint32_t> drawIndices_;  // face then shell triangles
+    Vec3f lookCentre_ = Vec3f::Zero(), pivot_ = Vec3f::Zero();  // framing (AvatarAsset)
+    std::vector<uint32_t> drawIndices_;  // all draws' triangles, in draw order
     std::array<float, 2> restEyeOpening_{};
 
     // Per-frame buffers (sized at load).
-    std::vector<Vec3f> deformed_;  // face then shell vertices
+    std::vector<Vec3f> deformed_;
     std::vector<Vec3f> normals_;
 
     // Animation state.
@@ -185,13 +173,12 @@ private:
 
     std::unique_ptr<Gl> gl_;
 
-    // A prepared avatar's draw data (its positions and W live in face_ and rbf_), and the
+    // The prepared avatar's draw data (its positions and W live in face_ and rbf_), and the
     // normals computed over its rest mesh: a frame's normal is the file's normal turned by
     // the change of the computed one, so authored normals and seams survive deformation.
     std::unique_ptr<AvatarAsset> prepared_;
     std::vector<Vec3f> restComputedNormals_;
-    Status initPreparedGl(Gl& g);
-    void drawPrepared(const AvatarFrame& frame, int viewportX, int viewportY, int w, int h);
+    Status initGl(Gl& g);
 };
 
 }  // namespace am::render

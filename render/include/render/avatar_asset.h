@@ -7,8 +7,10 @@
 //                      u32 CRC-32 (IEEE, as zlib) of the payload
 //   payload: u32 vertices, draws, materials, textures; 17 x u32 feature vertices;
 //            2 x f32 rest eye openings (right, left);
+//            3 x f32 look centre, 3 x f32 pivot (the framing, head frame);
 //            per texture: u32 width, height, width * height * 4 bytes RGBA (rows top first);
-//            per material: 4 x f32 base colour, i32 texture (-1: none);
+//            per material: 4 x f32 base colour, i32 texture (-1: none), u32 look colour
+//                          (AvatarLookColour);
 //            per draw: u32 material, u32 index count, the u32 indices (into all vertices);
 //            per vertex: 3 x f32 position, 3 x f32 normal, 2 x f32 uv, u8 region;
 //            then W, vertices x 17 f32, row-major.
@@ -29,7 +31,7 @@
 
 namespace am::render {
 
-inline constexpr uint32_t kAvatarAssetVersion = 1;
+inline constexpr uint32_t kAvatarAssetVersion = 2;
 inline constexpr size_t kAvatarAssetHeaderBytes = 16;
 // Counts refused by the reader before anything that large is allocated.
 inline constexpr uint32_t kAvatarAssetMaxVertices = 1u << 20;
@@ -44,9 +46,17 @@ struct AvatarAssetTexture {
     std::vector<uint8_t> rgba;  // width * height * 4, rows top first
 };
 
+// The [avatar.look] colour (render/avatar.h AvatarLook) that tints a material: its base colour
+// is authored for the default look, and a configured colour scales it by the ratio of the two
+// (linear, per channel). From the glTF material's extras {"look": "skin"} (or "hair", "eyes",
+// "lips").
+enum class AvatarLookColour : uint32_t { None, Skin, Hair, Eyes, Lips };
+inline constexpr uint32_t kAvatarLookColours = 5;
+
 struct AvatarAssetMaterial {
     Eigen::Vector4f baseColor{1.f, 1.f, 1.f, 1.f};  // linear RGBA
     int32_t texture = -1;                           // into textures, or -1
+    AvatarLookColour look = AvatarLookColour::None;
 };
 
 // The triangles of one material: one draw call.
@@ -65,7 +75,10 @@ struct AvatarAsset {
     std::vector<AvatarAssetTexture> textures;
     FeatureMap features;
     std::array<float, 2> eyeOpeningMm{};  // rest distance of each eye's lids (right, left)
-    RbfDeformer::Weights weights;         // W: vertices x kFeatureCount
+    // Framing: the view centres on lookCentre; the head turns about pivot (the top of the neck).
+    Vec3f lookCentre = Vec3f::Zero();
+    Vec3f pivot = Vec3f::Zero();
+    RbfDeformer::Weights weights;  // W: vertices x kFeatureCount
 
     int vertexCount() const { return static_cast<int>(positions.size()); }
 };

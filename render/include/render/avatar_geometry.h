@@ -1,8 +1,9 @@
-// The generated parts of the avatar's head, built once at load around the face mesh (all in
-// the head frame, mm): the back of the head (a shell grown from the face mesh's outer edge
-// around to the back pole, so it meets the face without a gap and never crosses it), the
-// ears, a hair shell cut at a hairline plane, the neck, the eyeballs and the mouth
-// interior. Internal to render; public for the tests.
+// The generated parts of the built-in head around the MediaPipe face mesh (all in the head
+// frame, mm): the back of the head (a shell grown from the face mesh's outer edge around to
+// the back pole, so it meets the face without a gap and never crosses it), the ears, a hair
+// shell cut at a hairline plane, the neck, the eyeballs and the mouth interior. Built for the
+// synthetic camera's head (synthetic_head.h) and for `avatar-tool export-builtin-glb`, which
+// writes the built-in avatar's glTF; public for the tests.
 #pragma once
 
 #include <Eigen/Core>

@@ -39,13 +39,21 @@ Result<FeatureMap> parseFeatureJson(std::string_view text, const std::string& na
                                     int vertexCount);
 Result<FeatureMap> loadFeatureJson(const std::string& path, int vertexCount);
 
+// Marker nodes that frame the view, optional: the point the view centres on and the one the
+// head turns about. Without them: the middle of the model's box, and the middle of the box's
+// lowest edge.
+inline constexpr std::string_view kLookCentreNode = "look_centre";
+inline constexpr std::string_view kPivotNode = "pivot";
+
 struct PrepareOptions {
     RbfParams rbf;  // its sigmaWeight is replaced by each of sigmaWeights in turn
     // Tried in order until one builds within rbf.maxAmplification: a model's feature layout
     // decides which conditions its kernel matrices well enough (a brow far from its eye's
     // four points overshoots at 0.5 on some heads; smaller weights spread motion less).
     std::vector<float> sigmaWeights = {0.5f, 0.4f, 0.3f};
-    float regionControlWeight = 100.f;  // see avatarRegions()
+    // See avatarRegions(); tried again 10 and 100 times heavier while a control vertex falls
+    // outside its feature's region.
+    float regionControlWeight = 100.f;
 };
 
 // What preparing found, for the tool's summary.

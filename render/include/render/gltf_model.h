@@ -41,6 +41,9 @@ struct GltfMaterial {
     std::string name;
     Eigen::Vector4f baseColorFactor{1.f, 1.f, 1.f, 1.f};  // linear RGBA
     int baseColorTexture = -1;                            // into GltfModel::textures, or -1
+    // The material's "extras": {"look": NAME}, the [avatar.look] colour that tints it
+    // (avatar_asset.h), or empty.
+    std::string look;
 };
 
 // One triangle list with one material (skin, eyes, teeth and hair are separate ones).
