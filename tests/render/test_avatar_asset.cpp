@@ -339,6 +339,42 @@ TEST(AvatarPrepare, ToolWritesTheAssetAndTheDebugPicture) {
                             "life-size head has about 63 mm)\n");
 }
 
+// A material's extras.look marks it for the [avatar.look] colour; another name is refused;
+// marker nodes look_centre and pivot place the framing, else the model's box does.
+TEST(AvatarPrepare, LookColoursAndFramingFromTheModel) {
+    auto prepare = [](const test::GlbWriter& w) {
+        const std::string glb = w.glb();
+        auto model = loadGltfFromMemory(
+            std::span(reinterpret_cast<const uint8_t*>(glb.data()), glb.size()), "head.glb");
+        EXPECT_TRUE(model.ok()) << model.error();
+        auto features = featuresFromNodes(*model, "head.glb");
+        EXPECT_TRUE(features.ok()) << features.error();
+        return prepareAvatar(*model, *features);
+    };
+    const AvatarAsset& plain = prepared().asset;
+    for (const AvatarAssetMaterial& m : plain.materials) EXPECT_EQ(m.look, AvatarLookColour::None);
+    EXPECT_GT(plain.pivot.y(), plain.lookCentre.y()) << "the box's lowest edge (y down)";
+
+    test::GlbWriter marked = test::headGlb();
+    marked.json["materials"][0]["extras"] = {{"look", "skin"}};
+    marked.json["nodes"].push_back({{"name", "look_centre"}, {"translation", {0.0, 0.01, 0.02}}});
+    marked.json["nodes"].push_back({{"name", "pivot"}, {"translation", {0.0, -0.1, 0.0}}});
+    for (size_t k = marked.json["nodes"].size() - 2; k < marked.json["nodes"].size(); ++k)
+        marked.json["scenes"][0]["nodes"].push_back(k);
+    auto a = prepare(marked);
+    ASSERT_TRUE(a.ok()) << a.error();
+    EXPECT_EQ(a->materials[0].look, AvatarLookColour::Skin);
+    EXPECT_LT((a->lookCentre - Vec3f(0, -10, -20)).norm(), 1e-3f);
+    EXPECT_LT((a->pivot - Vec3f(0, 100, 0)).norm(), 1e-3f);
+
+    test::GlbWriter bad = test::headGlb();
+    bad.json["materials"][0]["extras"] = {{"look", "nose"}};
+    auto refused = prepare(bad);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_EQ(refused.error(),
+              "prepare: material skin: extras.look \"nose\" is none of skin, hair, eyes, lips");
+}
+
 TEST(AvatarPrepare, DebugPictureShowsTheRegions) {
     const AvatarAsset& a = prepared().asset;
     const RgbImage img = drawRegions(a, 128, 128);
