@@ -238,6 +238,7 @@ Result<RbfDeformer> RbfDeformer::build(std::span<const Vec3f> rest,
         blendBorders(rest, triangles, regions, fixed, params, w);
 
     d.w_ = w.cast<float>();
+    d.markRigid();
     for (int v = 0; v < n; ++v)
         d.amplification_ = std::max(d.amplification_, d.w_.row(v).cwiseAbs().sum());
     if (params.maxAmplification > 0 && d.amplification_ > params.maxAmplification)
@@ -251,7 +252,18 @@ Result<RbfDeformer> RbfDeformer::build(std::span<const Vec3f> rest,
 void RbfDeformer::displacements(const FeatureDisplacements& dv, std::span<Vec3f> out) const {
     const int n = std::min<int>(static_cast<int>(out.size()), vertexCount());
     const Eigen::Matrix<float, 3, kFeatureCount> dvT = dv.transpose();
-    for (int v = 0; v < n; ++v) out[v].noalias() = dvT * w_.row(v).transpose();
+    for (int v = 0; v < n; ++v) {
+        if (rigid_[size_t(v)])
+            out[v].setZero();
+        else
+            out[v].noalias() = dvT * w_.row(v).transpose();
+    }
+}
+
+void RbfDeformer::markRigid() {
+    rigid_.resize(size_t(w_.rows()));
+    for (Eigen::Index v = 0; v < w_.rows(); ++v)
+        rigid_[size_t(v)] = (w_.row(v).array() == 0.f).all();
 }
 
 RbfDeformer RbfDeformer::fromWeights(std::vector<Vec3f> rest, Weights w, std::vector<int> labels) {
@@ -260,13 +272,19 @@ RbfDeformer RbfDeformer::fromWeights(std::vector<Vec3f> rest, Weights w, std::ve
     d.w_ = std::move(w);
     d.labels_ = std::move(labels);
     if (d.w_.rows() > 0) d.amplification_ = d.w_.cwiseAbs().rowwise().sum().maxCoeff();
+    d.markRigid();
     return d;
 }
 
 void RbfDeformer::deform(const FeatureDisplacements& dv, std::span<Vec3f> out) const {
     const int n = std::min<int>(static_cast<int>(out.size()), vertexCount());
     const Eigen::Matrix<float, 3, kFeatureCount> dvT = dv.transpose();
-    for (int v = 0; v < n; ++v) out[v].noalias() = rest_[v] + dvT * w_.row(v).transpose();
+    for (int v = 0; v < n; ++v) {
+        if (rigid_[size_t(v)])
+            out[v] = rest_[v];
+        else
+            out[v].noalias() = rest_[v] + dvT * w_.row(v).transpose();
+    }
 }
 
 }  // namespace am::render

@@ -28,6 +28,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -98,6 +99,10 @@ private:
     std::vector<int> labels_;
     float crossTalk_ = 0;
     float amplification_ = 0;
+    // Per vertex: its row of W is all zero (a part not joined to the face), so deform()
+    // copies its rest position instead of multiplying.
+    std::vector<uint8_t> rigid_;
+    void markRigid();
 };
 
 }  // namespace am::render
