@@ -8,8 +8,11 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "alloc_counter.h"
+#include "avatar_demo.h"
+#include "builtin_head_glb.h"
 #include "core/crc32.h"
 #include "head_glb.h"
 #include "process.h"
@@ -205,8 +208,8 @@ TEST(AvatarAsset, BadFilesGiveOneLineEach) {
         return b;
     };
     EXPECT_EQ(errorOf(edit([](auto& b) { b[0] = 'X'; })), "bad.bin: not a prepared avatar (magic)");
-    EXPECT_EQ(errorOf(edit([](auto& b) { putLe32(b, 4, 2); })),
-              "bad.bin: version 2 (this build reads 1)");
+    EXPECT_EQ(errorOf(edit([](auto& b) { putLe32(b, 4, 3); })),
+              "bad.bin: version 3 (this build reads 2)");
     EXPECT_EQ(errorOf({good.begin(), good.begin() + 10}),
               "bad.bin: truncated: 10 bytes, less than the 16-byte header");
     EXPECT_NE(errorOf({good.begin(), good.end() - 1}).find("truncated: the header says"),
@@ -225,9 +228,16 @@ TEST(AvatarAsset, BadFilesGiveOneLineEach) {
               "bad.bin: 17 textures (at most 16)");
     EXPECT_EQ(errorOf(edit([](auto& b) { putLe32(b, 32 + 4 * 5, 3), reseal(b); })),
               "bad.bin: feature l_eye_inner is vertex 3, beyond the 3 vertices");
-    // The draw's indices follow features (68 bytes), eye openings (8), one material (20),
-    // the draw's material and count (8).
-    const size_t firstIndex = 32 + 68 + 8 + 20 + 8;
+    // The framing follows features (68 bytes) and eye openings (8).
+    const size_t framing = 32 + 68 + 8;
+    EXPECT_EQ(errorOf(edit([&](auto& b) { putLe32(b, framing + 4, 0x7FC00000), reseal(b); })),
+              "bad.bin: the framing is not finite");
+    // One material: colour (16), texture (4), look colour (4).
+    EXPECT_EQ(errorOf(edit([&](auto& b) { putLe32(b, framing + 24 + 20, 5), reseal(b); })),
+              "bad.bin: material 0: look colour 5 (0 .. 4)");
+    // The draw's indices follow the framing (24 bytes), the material (24), the draw's
+    // material and count (8).
+    const size_t firstIndex = framing + 24 + 24 + 8;
     EXPECT_EQ(errorOf(edit([&](auto& b) { putLe32(b, firstIndex + 4, 3), reseal(b); })),
               "bad.bin: draw 0: index 3 beyond the 3 vertices");
     EXPECT_EQ(errorOf(edit([&](auto& b) { putLe32(b, firstIndex - 4, 4), reseal(b); })),
@@ -329,6 +339,42 @@ TEST(AvatarPrepare, ToolWritesTheAssetAndTheDebugPicture) {
                             "life-size head has about 63 mm)\n");
 }
 
+// A material's extras.look marks it for the [avatar.look] colour; another name is refused;
+// marker nodes look_centre and pivot place the framing, else the model's box does.
+TEST(AvatarPrepare, LookColoursAndFramingFromTheModel) {
+    auto prepare = [](const test::GlbWriter& w) {
+        const std::string glb = w.glb();
+        auto model = loadGltfFromMemory(
+            std::span(reinterpret_cast<const uint8_t*>(glb.data()), glb.size()), "head.glb");
+        EXPECT_TRUE(model.ok()) << model.error();
+        auto features = featuresFromNodes(*model, "head.glb");
+        EXPECT_TRUE(features.ok()) << features.error();
+        return prepareAvatar(*model, *features);
+    };
+    const AvatarAsset& plain = prepared().asset;
+    for (const AvatarAssetMaterial& m : plain.materials) EXPECT_EQ(m.look, AvatarLookColour::None);
+    EXPECT_GT(plain.pivot.y(), plain.lookCentre.y()) << "the box's lowest edge (y down)";
+
+    test::GlbWriter marked = test::headGlb();
+    marked.json["materials"][0]["extras"] = {{"look", "skin"}};
+    marked.json["nodes"].push_back({{"name", "look_centre"}, {"translation", {0.0, 0.01, 0.02}}});
+    marked.json["nodes"].push_back({{"name", "pivot"}, {"translation", {0.0, -0.1, 0.0}}});
+    for (size_t k = marked.json["nodes"].size() - 2; k < marked.json["nodes"].size(); ++k)
+        marked.json["scenes"][0]["nodes"].push_back(k);
+    auto a = prepare(marked);
+    ASSERT_TRUE(a.ok()) << a.error();
+    EXPECT_EQ(a->materials[0].look, AvatarLookColour::Skin);
+    EXPECT_LT((a->lookCentre - Vec3f(0, -10, -20)).norm(), 1e-3f);
+    EXPECT_LT((a->pivot - Vec3f(0, 100, 0)).norm(), 1e-3f);
+
+    test::GlbWriter bad = test::headGlb();
+    bad.json["materials"][0]["extras"] = {{"look", "nose"}};
+    auto refused = prepare(bad);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_EQ(refused.error(),
+              "prepare: material skin: extras.look \"nose\" is none of skin, hair, eyes, lips");
+}
+
 TEST(AvatarPrepare, DebugPictureShowsTheRegions) {
     const AvatarAsset& a = prepared().asset;
     const RgbImage img = drawRegions(a, 128, 128);
@@ -368,7 +414,7 @@ TEST(AvatarPrepared, LoadedAvatarDeformsByItsWeights) {
     ASSERT_TRUE(writeAvatarAsset(dir + "/head.bin", a).ok());
     auto avatar = Avatar::loadPrepared(dir + "/head.bin", AvatarLook{}, RetargetParams{});
     ASSERT_TRUE(avatar.ok()) << avatar.error();
-    ASSERT_NE((*avatar)->preparedAsset(), nullptr);
+    EXPECT_EQ((*avatar)->preparedAsset().draws.size(), a.draws.size());
     EXPECT_EQ((*avatar)->faceMesh().positions, a.positions);
     EXPECT_EQ((*avatar)->features().vertex, a.features.vertex);
 
@@ -386,7 +432,7 @@ TEST(AvatarPrepared, LoadedAvatarDeformsByItsWeights) {
     const int top = a.features.vertex[static_cast<int>(Feature::LipTop)];
     EXPECT_LT((out[size_t(top)] - a.positions[size_t(top)]).norm(), 1e-3f);
     // The eye openness of the rest mesh is 1 (its lids at the file's rest opening).
-    EXPECT_NEAR((*avatar)->eyeOpenness(a.positions, 0), 1.f, 1e-4f);
+    EXPECT_NEAR(eyeOpenness(**avatar, a.positions, 0), 1.f, 1e-4f);
 
     // The visitor's dv goes through the retargeting: scaled by the avatar's mouth width over
     // the visitor's (50 mm wide corner to corner on this head, as on the default visitor).
@@ -424,16 +470,17 @@ TEST(AvatarPrepared, ABadFileIsOneLineNamingIt) {
     auto avatar = Avatar::loadPrepared(dir + "/bad.bin", AvatarLook{}, RetargetParams{});
     ASSERT_FALSE(avatar.ok());
     EXPECT_EQ(avatar.error(),
-              "avatar: " + dir + "/bad.bin: version 1953459744 (this build reads 1)");
+              "avatar: " + dir + "/bad.bin: version 1953459744 (this build reads 2)");
 }
 
-// The shipped avatars (assets/avatars, generated by tools/make_avatars.py): each .glb,
-// prepared by the library as `avatar-tool prepare-avatar` does, gives the committed .bin
+// The shipped avatars (assets/avatars: the built-in head exported by `avatar-tool
+// export-builtin-glb`, the others generated by tools/make_avatars.py): each .glb, prepared by
+// the library as `avatar-tool prepare-avatar` does, gives the committed .bin
 // (same counts, features, draws, regions; positions and weights to float rounding, as
 // another compiler or CPU may round the solve differently), and the openings are there.
 TEST(ShippedAvatars, PrepareToTheCommittedFiles) {
     const std::string dir = std::string(AM_SOURCE_DIR) + "/assets/avatars";
-    for (const char* name : {"mannequin", "cartoon"}) {
+    for (const char* name : {"builtin", "mannequin", "cartoon"}) {
         SCOPED_TRACE(name);
         auto model = loadGltf(dir + "/" + name + ".glb");
         ASSERT_TRUE(model.ok()) << model.error();
@@ -458,8 +505,12 @@ TEST(ShippedAvatars, PrepareToTheCommittedFiles) {
             EXPECT_EQ(a.draws[d].indices, b.draws[d].indices);
         }
         ASSERT_EQ(a.materials.size(), b.materials.size());
-        for (size_t m = 0; m < a.materials.size(); ++m)
+        for (size_t m = 0; m < a.materials.size(); ++m) {
             EXPECT_TRUE(a.materials[m].baseColor.isApprox(b.materials[m].baseColor, 1e-6f));
+            EXPECT_EQ(a.materials[m].look, b.materials[m].look);
+        }
+        EXPECT_LT((a.lookCentre - b.lookCentre).norm(), 1e-3f);
+        EXPECT_LT((a.pivot - b.pivot).norm(), 1e-3f);
         EXPECT_EQ(a.textures.size(), b.textures.size());
         int regionsDiffer = 0;
         float position = 0, weight = 0;
@@ -481,13 +532,69 @@ TEST(ShippedAvatars, PrepareToTheCommittedFiles) {
         const float eyePerEyes = a.eyeOpeningMm[0] / report.eyeDistanceMm;
         std::printf("%s: %d vertices, eyes %.1f mm apart, lids %.1f mm, mouth %.1f mm\n", name,
                     a.vertexCount(), report.eyeDistanceMm, a.eyeOpeningMm[0], mouth.norm());
-        if (std::string(name) == "cartoon") {
+        if (std::string(name) == "builtin") {
+            // The MediaPipe face keeps its vertex numbers, and the framing its marker nodes.
+            EXPECT_EQ(a.features.vertex[int(Feature::NoseTip)], 1);
+            EXPECT_NE(a.pivot.y(), a.lookCentre.y());
+        } else if (std::string(name) == "cartoon") {
             EXPECT_GT(eyePerEyes, 0.35f);
             EXPECT_LT(mouthPerEyes, 0.45f);
         } else {
             EXPECT_LT(eyePerEyes, 0.2f);
             EXPECT_GT(mouthPerEyes, 0.6f);
         }
+    }
+}
+
+// The fuzz target's seed (tests/fuzz/corpus/avatar_asset) is a file of this version, so that
+// the mutations start from one the reader accepts.
+TEST(AvatarAsset, TheFuzzSeedIsOfThisVersion) {
+    auto a =
+        loadAvatarAsset(std::string(AM_SOURCE_DIR) + "/tests/fuzz/corpus/avatar_asset/tiny.bin");
+    EXPECT_TRUE(a.ok()) << a.error();
+}
+
+// The committed builtin.glb is what `avatar-tool export-builtin-glb` writes from
+// assets/avatar: the same bytes here; where another compiler or CPU rounds the geometry's
+// trigonometry differently, the same structure with positions and normals within 1 um.
+TEST(ShippedAvatars, BuiltinGlbIsTheExportOfTheBuiltinHead) {
+    auto exported = tool::builtinHeadGlb(std::string(AM_SOURCE_DIR) + "/assets/avatar");
+    ASSERT_TRUE(exported.ok()) << exported.error();
+    const std::string path = std::string(AM_SOURCE_DIR) + "/assets/avatars/builtin.glb";
+    std::ifstream in(path, std::ios::binary);
+    const std::string committed((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_FALSE(committed.empty()) << path;
+    if (*exported == committed) return;
+    auto parse = [](const std::string& bytes, const char* name) {
+        return loadGltfFromMemory(
+            std::span(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()), name);
+    };
+    auto a = parse(*exported, "exported.glb");
+    auto b = parse(committed, "builtin.glb");
+    ASSERT_TRUE(a.ok()) << a.error();
+    ASSERT_TRUE(b.ok()) << b.error();
+    ASSERT_EQ(a->primitives.size(), b->primitives.size());
+    for (size_t p = 0; p < a->primitives.size(); ++p) {
+        const GltfPrimitive& x = a->primitives[p];
+        const GltfPrimitive& y = b->primitives[p];
+        EXPECT_EQ(x.material, y.material) << p;
+        EXPECT_EQ(x.indices, y.indices) << p;
+        ASSERT_EQ(x.positions.size(), y.positions.size()) << p;
+        for (size_t v = 0; v < x.positions.size(); ++v) {
+            ASSERT_LT((x.positions[v] - y.positions[v]).norm(), 1e-6f) << p << " " << v;
+            ASSERT_LT((x.normals[v] - y.normals[v]).norm(), 1e-4f) << p << " " << v;
+        }
+    }
+    ASSERT_EQ(a->materials.size(), b->materials.size());
+    for (size_t m = 0; m < a->materials.size(); ++m) {
+        EXPECT_EQ(a->materials[m].name, b->materials[m].name);
+        EXPECT_EQ(a->materials[m].look, b->materials[m].look);
+        EXPECT_TRUE(a->materials[m].baseColorFactor.isApprox(b->materials[m].baseColorFactor));
+    }
+    ASSERT_EQ(a->nodes.size(), b->nodes.size());
+    for (size_t n = 0; n < a->nodes.size(); ++n) {
+        EXPECT_EQ(a->nodes[n].name, b->nodes[n].name);
+        EXPECT_LT((a->nodes[n].position - b->nodes[n].position).norm(), 1e-6f);
     }
 }
 
