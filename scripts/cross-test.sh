@@ -5,7 +5,9 @@
 # of each part. It builds the programs and the test executables that run here; the GL
 # tests (golden images, headless runs) also pass under qemu with Mesa's softpipe but take
 # about 10 minutes more: cmake --build --preset aarch64 (every target), then
-# ctest --preset aarch64-gl.
+# ctest --preset aarch64-gl. HeadPose.DoesNotDrift (120 frames, 56 s under qemu) is left to
+# the host's runs, as under ASan: HeadPose.FollowsTurnsOfFortyFiveDegreesAndNods runs 90
+# frames of the same turns and nods through the same code here.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
