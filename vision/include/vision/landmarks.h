@@ -142,7 +142,7 @@ public:
     int stages() const { return static_cast<int>(stages_.size()); }
 
 private:
-    friend class LandmarkTrainer;  // trainLandmarks' steps (landmarks.cpp)
+    friend class LandmarkTrainer;  // trainLandmarks' steps (landmark_training.cpp)
     // The canonical crop <-> image mapping: image = a * crop + t (crop pixel centres at
     // integer coordinates; box units u give crop margin_ + canonical_ * u).
     struct Frame {
