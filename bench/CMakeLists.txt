@@ -9,7 +9,7 @@ foreach(source ${AM_BENCH_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
-  target_link_libraries(${name} PRIVATE am_core am_vision am_hal am_render
+  target_link_libraries(${name} PRIVATE am_core am_vision_training am_hal am_render
                         benchmark::benchmark_main ${AM_TEST_OPENCV})
   target_compile_definitions(${name} PRIVATE
     AM_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"

@@ -1,5 +1,13 @@
 # vision: pure computation on images (Eigen only; no hal, no GL).
 file(GLOB AM_VISION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# The assets' training and the labelled data it reads: for avatar-tool and the tests, never
+# linked into the firmware.
+set(AM_VISION_TRAINING_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/eigenface_training.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/landmark_training.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/skin_labels.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/skin_training.cpp)
+list(REMOVE_ITEM AM_VISION_SOURCES ${AM_VISION_TRAINING_SOURCES})
 add_library(am_vision ${AM_VISION_SOURCES})
 target_include_directories(am_vision PUBLIC include)
 target_link_libraries(am_vision PUBLIC am_core Eigen3::Eigen)
@@ -9,3 +17,7 @@ option(AM_VEC_REPORT "Print GCC's vectorisation report for vision/" OFF)
 if(AM_VEC_REPORT)
   target_compile_options(am_vision PRIVATE -fopt-info-vec-optimized)
 endif()
+
+add_library(am_vision_training ${AM_VISION_TRAINING_SOURCES})
+target_link_libraries(am_vision_training PUBLIC am_vision)
+target_compile_options(am_vision_training PRIVATE -O3)
