@@ -101,6 +101,7 @@ struct Avatar::Gl {
     std::vector<GLuint> textures;
     struct {
         GLint modelView, proj, colour, hasTexture, texture;
+        GLint eyeball, eyeSplitX, lidY, lidShadow, lidShadowMm, lidColour;
     } u{};
 };
 
@@ -135,7 +136,68 @@ Result<std::unique_ptr<Avatar>> Avatar::loadPrepared(const std::string& path,
     for (size_t e = 0; e < 2; ++e) a->restEyeOpening_[e] = std::max(0.1f, p->eyeOpeningMm[e]);
     a->retargeter_ = Retargeter(retarget, a->eyeDistanceMm_, a->mouthWidthMm_, a->restEyeOpening_);
     a->prepared_ = std::move(p);
+    a->findEyeballs();
     return a;
+}
+
+bool Avatar::isEyeball(uint32_t material) const {
+    return material < eyeball_.size() && eyeball_[material] != 0;
+}
+
+void Avatar::findEyeballs() {
+    const AvatarAsset& p = *prepared_;
+    std::array<Vec3f, 2> centre{Vec3f::Zero(), Vec3f::Zero()};
+    for (size_t e = 0; e < 2; ++e) {
+        const int first = static_cast<int>(e == 0 ? Feature::REyeOuter : Feature::LEyeOuter);
+        for (int k = 0; k < 4; ++k)
+            centre[e] += face_.positions[size_t(features_.vertex[first + k])];
+        centre[e] /= 4.f;
+    }
+    eyeSplitX_ = 0.5f * (centre[0].x() + centre[1].x());
+    rightEyeFirst_ = centre[0].x() < eyeSplitX_;
+    // An eyeball: rigid, and in front view within half the eye distance of an eye's centre
+    // (so neither the teeth nor hair that reaches past the eyes).
+    const float reach = 0.5f * eyeDistanceMm_;
+    const RbfDeformer::Weights& W = rbf_.weights();
+    eyeball_.assign(p.materials.size(), 0);
+    std::vector<uint8_t> outside(p.materials.size(), 0);
+    for (const AvatarAssetDraw& d : p.draws) {
+        eyeball_[d.material] = 1;
+        for (uint32_t v : d.indices) {
+            const Vec3f& x = face_.positions[v];
+            const float near =
+                std::min((x - centre[0]).head<2>().norm(), (x - centre[1]).head<2>().norm());
+            if (near >= reach || !W.row(Eigen::Index(v)).isZero(0.f)) {
+                outside[d.material] = 1;
+                break;
+            }
+        }
+    }
+    for (size_t m = 0; m < eyeball_.size(); ++m) eyeball_[m] &= static_cast<uint8_t>(!outside[m]);
+
+    // The lid's colour: the upper lid's own material at its control vertex.
+    for (size_t e = 0; e < 2; ++e) {
+        const uint32_t top = static_cast<uint32_t>(
+            features_.vertex[static_cast<int>(e == 0 ? Feature::REyeTop : Feature::LEyeTop)]);
+        for (const AvatarAssetDraw& d : p.draws)
+            if (std::find(d.indices.begin(), d.indices.end(), top) != d.indices.end()) {
+                lidMaterial_[e] = d.material;
+                break;
+            }
+        lidTexel_[e] = Vec3f::Ones();
+        const int32_t t = p.materials[lidMaterial_[e]].texture;
+        if (t < 0) continue;
+        const AvatarAssetTexture& tex = p.textures[size_t(t)];
+        const Vec2f uv = p.uvs[top];
+        const auto wrap = [](float c, uint32_t n) {
+            const float f = c - std::floor(c);
+            return std::min(n - 1, static_cast<uint32_t>(f * static_cast<float>(n)));
+        };
+        const size_t i =
+            (size_t(wrap(uv.y(), tex.height)) * tex.width + wrap(uv.x(), tex.width)) * 4;
+        for (int c = 0; c < 3; ++c)
+            lidTexel_[e][c] = std::pow(static_cast<float>(tex.rgba[i + size_t(c)]) / 255.f, 2.2f);
+    }
 }
 
 Avatar::~Avatar() {
@@ -251,6 +313,12 @@ Status Avatar::initGl(Gl& g) {
     g.u.colour = glGetUniformLocation(g.program, "uColour");
     g.u.hasTexture = glGetUniformLocation(g.program, "uHasTexture");
     g.u.texture = glGetUniformLocation(g.program, "uTexture");
+    g.u.eyeball = glGetUniformLocation(g.program, "uEyeball");
+    g.u.eyeSplitX = glGetUniformLocation(g.program, "uEyeSplitX");
+    g.u.lidY = glGetUniformLocation(g.program, "uLidY");
+    g.u.lidShadow = glGetUniformLocation(g.program, "uLidShadow");
+    g.u.lidShadowMm = glGetUniformLocation(g.program, "uLidShadowMm");
+    g.u.lidColour = glGetUniformLocation(g.program, "uLidColour");
     const AvatarAsset& p = *prepared_;
 
     // Textures are stored decoded: upload and build mipmaps, nothing to decode.
@@ -337,6 +405,32 @@ void Avatar::releaseGl() {
     gl_.reset();
 }
 
+void Avatar::setLidUniforms(const Gl& g) const {
+    // The lid line follows the deformed upper lid; open, it stands a quarter of the opening
+    // higher, where the mesh's lid hides the eyeball anyway, so an open eye looks as the
+    // model does; closing, it comes down to the lid and the shadow under it darkens.
+    std::array<float, 2> lidY{}, shadow{}, shadowMm{};
+    std::array<float, 6> colour{};
+    for (size_t e = 0; e < 2; ++e) {
+        const int top = static_cast<int>(e == 0 ? Feature::REyeTop : Feature::LEyeTop);
+        const Vec3f& t = deformed_[size_t(features_.vertex[top])];
+        const Vec3f& b = deformed_[size_t(features_.vertex[top + 1])];
+        const float rest = restEyeOpening_[e];
+        const float open = std::clamp((b.y() - t.y()) / rest, 0.f, 1.f);
+        const Eigen::Vector4f c = lookColour(prepared_->materials[lidMaterial_[e]], look_);
+        const size_t s = (e == 0) == rightEyeFirst_ ? 0 : 1;  // the shader's eye (by x)
+        lidY[s] = t.y() - 0.25f * rest * open;
+        shadow[s] = 1 - open;
+        shadowMm[s] = std::max(0.5f, 0.15f * rest);
+        for (int k = 0; k < 3; ++k) colour[3 * s + size_t(k)] = c[k] * lidTexel_[e][k];
+    }
+    glUniform1f(g.u.eyeSplitX, eyeSplitX_);
+    glUniform1fv(g.u.lidY, 2, lidY.data());
+    glUniform1fv(g.u.lidShadow, 2, shadow.data());
+    glUniform1fv(g.u.lidShadowMm, 2, shadowMm.data());
+    glUniform3fv(g.u.lidColour, 2, colour.data());
+}
+
 void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w, int h) {
     if (!gl_ || w <= 0 || h <= 0) return;
     Gl& g = *gl_;
@@ -362,6 +456,7 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     glUniformMatrix4fv(g.u.modelView, 1, GL_FALSE, mats.headModelView.data());
     glUniform1i(g.u.texture, 0);
     glActiveTexture(GL_TEXTURE0);
+    setLidUniforms(g);
     glBindVertexArray(g.vao);
     glBindBuffer(GL_ARRAY_BUFFER, g.dynamicVbo);
     glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(g.dynamic.size() * sizeof(float)),
@@ -371,6 +466,7 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
         const Eigen::Vector4f c = lookColour(prepared_->materials[d.material], look_);
         glUniform4f(g.u.colour, c[0], c[1], c[2], c[3]);
         glUniform1i(g.u.hasTexture, d.texture != 0 ? 1 : 0);
+        glUniform1i(g.u.eyeball, isEyeball(d.material) ? 1 : 0);
         glBindTexture(GL_TEXTURE_2D, d.texture);
         glDrawElements(
             GL_TRIANGLES, d.count, GL_UNSIGNED_INT,

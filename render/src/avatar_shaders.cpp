@@ -1,6 +1,9 @@
 // GLSL ES 3.00 shaders of the avatar (also for the Pi's V3D): the glTF base colour of each
 // material (linear factor times the sRGB texture), per-pixel lighting in view space with a
-// key, a fill and a rim light and a sky/ground ambient.
+// key, a fill and a rim light and a sky/ground ambient. On an eyeball's material the lid is
+// painted: above a line that follows the upper lid down as the eye closes, the lid's colour,
+// and a shadow just below it, so a closed eye shows no sclera where the mesh's lids leave a
+// gap (at the corners).
 namespace am::render {
 
 extern const char* const kAvatarVertexShader;
@@ -15,9 +18,11 @@ uniform mat4 uProj;
 out vec3 vViewPos;
 out vec3 vNormal;
 out vec2 vUv;
+out vec3 vHeadPos;
 void main() {
     vec4 p = uModelView * vec4(aPos, 1.0);
     vViewPos = p.xyz;
+    vHeadPos = aPos;
     vNormal = mat3(uModelView) * aNormal;
     vUv = aUv;
     gl_Position = uProj * p;
@@ -29,9 +34,16 @@ precision highp float;
 in vec3 vViewPos;
 in vec3 vNormal;
 in vec2 vUv;
+in vec3 vHeadPos;             // head frame, mm, y down
 uniform vec4 uColour;         // linear base colour factor
 uniform int uHasTexture;
 uniform sampler2D uTexture;   // sRGB base colour
+uniform int uEyeball;         // 1: paint the lid (the uniforms below) over this material
+uniform float uEyeSplitX;     // head frame x between the eyes: below it eye 0, above eye 1
+uniform float uLidY[2];       // head frame y of each eye's lid line
+uniform float uLidShadow[2];  // 0 open .. 1 closed: strength of the shadow under the lid
+uniform float uLidShadowMm[2];  // how far below the line the shadow fades out
+uniform vec3 uLidColour[2];     // linear
 out vec4 fragColor;
 
 void main() {
@@ -39,6 +51,15 @@ void main() {
     if (!gl_FrontFacing) n = -n;
     vec3 albedo = uColour.rgb;
     if (uHasTexture != 0) albedo *= pow(texture(uTexture, vUv).rgb, vec3(2.2));
+    if (uEyeball != 0) {
+        int e = vHeadPos.x < uEyeSplitX ? 0 : 1;
+        float below = vHeadPos.y - uLidY[e];
+        if (below < 0.0)
+            albedo = uLidColour[e];
+        else
+            albedo *= mix(1.0 - 0.85 * uLidShadow[e], 1.0,
+                          smoothstep(0.0, uLidShadowMm[e], below));
+    }
     vec3 v = normalize(-vViewPos);
     vec3 ambient = mix(vec3(0.10, 0.09, 0.09), vec3(0.22, 0.24, 0.28), 0.5 + 0.5 * n.y);
     vec3 lightDir[3];

@@ -2,6 +2,7 @@
 // generated head parts, idle motion, presence fades and the demo script.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -107,6 +108,33 @@ TEST(Avatar, EyeOpennessFollowsTheLids) {
     avatar->deform(dv, out);
     EXPECT_LT(eyeOpenness(*avatar, out, 0), 0.15f);
     EXPECT_NEAR(eyeOpenness(*avatar, out, 1), 1.f, 1e-4f);
+}
+
+// The lid is painted over the eyeballs' materials, found at load: the built-in head's sclera,
+// iris and pupil (tools/builtin: materials 5, 6, 7) and nothing else; on the other shipped
+// avatars some material, never the skin the lids are made of.
+TEST(Avatar, FindsTheEyeballMaterials) {
+    auto avatar = load();
+    ASSERT_TRUE(avatar);
+    const size_t materials = avatar->preparedAsset().materials.size();
+    ASSERT_EQ(materials, 10u);
+    for (uint32_t m = 0; m < materials; ++m)
+        EXPECT_EQ(avatar->isEyeball(m), m >= 5 && m <= 7) << "material " << m;
+    for (const char* name : {"mannequin", "cartoon"}) {
+        auto a = Avatar::loadPrepared(
+            std::string(AM_SOURCE_DIR) + "/assets/avatars/" + name + ".bin", AvatarLook{}, {});
+        ASSERT_TRUE(a.ok()) << a.error();
+        const AvatarAsset& p = (*a)->preparedAsset();
+        int eyeballs = 0;
+        for (uint32_t m = 0; m < p.materials.size(); ++m) eyeballs += (*a)->isEyeball(m);
+        EXPECT_GE(eyeballs, 1) << name;
+        const uint32_t top = uint32_t((*a)->features().vertex[static_cast<int>(Feature::REyeTop)]);
+        for (const AvatarAssetDraw& d : p.draws) {
+            if (std::find(d.indices.begin(), d.indices.end(), top) != d.indices.end()) {
+                EXPECT_FALSE((*a)->isEyeball(d.material)) << name << ": the lid's material";
+            }
+        }
+    }
 }
 
 TEST(Avatar, IdleBreathesAndBlinks) {

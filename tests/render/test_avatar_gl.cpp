@@ -226,6 +226,22 @@ void expectMatchesGolden(const RgbImage& img, const std::string& golden, const s
 const std::vector<std::string> kGoldens = {"neutral",      "smile",       "mouth_open",
                                            "brows_raised", "eyes_closed", "head_turned_30"};
 
+// Pixels of the eye band (columns x0 .. x1) that look like sclera: bright and nearly grey (the
+// skin, lids and brows are far redder or darker).
+int scleraPixels(const RgbImage& img, int x0 = 90, int x1 = 230) {
+    int n = 0;
+    for (int y = 110; y < 160; ++y)
+        for (int x = x0; x < x1; ++x) {
+            const uint8_t* p = img.row(y) + 3 * x;
+            const int lo = std::min({p[0], p[1], p[2]}), hi = std::max({p[0], p[1], p[2]});
+            n += lo > 150 && hi - lo < 50;
+        }
+    return n;
+}
+
+// Besides the goldens: closed, the eyes show no sclera (the lid painted over the eyeball
+// covers what the mesh's lids leave open at the corners), and one eye closed leaves the
+// other open.
 TEST(AvatarGolden, MatchesGoldenImages) {
     Headless h;
     OPEN_HEADLESS_OR_SKIP(h, "avatar_golden");
@@ -239,6 +255,11 @@ TEST(AvatarGolden, MatchesGoldenImages) {
         const RgbImage img = h.draw(**avatar, expression(name));
         ASSERT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR)) << name;
         ASSERT_TRUE(savePng(outDir + "/avatar_" + name + ".png", img).ok());
+        if (name == "neutral") {
+            EXPECT_GT(scleraPixels(img), 100);
+        } else if (name == "eyes_closed") {
+            EXPECT_EQ(scleraPixels(img), 0);
+        }
         const std::string golden = kGoldenDir + "/avatar_" + name + ".png";
         if (update) {
             ASSERT_TRUE(savePng(golden, img).ok()) << golden;
@@ -246,6 +267,13 @@ TEST(AvatarGolden, MatchesGoldenImages) {
         }
         expectMatchesGolden(img, golden, name, ", see " + outDir);
     }
+    AvatarInput wink = expression("eyes_closed");
+    wink.dv[static_cast<int>(Feature::LEyeTop)].setZero();
+    wink.dv[static_cast<int>(Feature::LEyeBottom)].setZero();
+    const RgbImage img = h.draw(**avatar, wink);
+    const int screenLeft = scleraPixels(img, 90, 160), screenRight = scleraPixels(img, 160, 230);
+    EXPECT_EQ(std::min(screenLeft, screenRight), 0);
+    EXPECT_GT(std::max(screenLeft, screenRight), 50);
 }
 
 TEST(AvatarGolden, GoldenRendersDifferFromEachOther) {

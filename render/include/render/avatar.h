@@ -144,6 +144,10 @@ public:
     const Retargeter& retargeter() const { return retargeter_; }
     // The prepared avatar's materials, textures and draws.
     const AvatarAsset& preparedAsset() const { return *prepared_; }
+    // Whether draw() paints the lid over this material (an eyeball's, found at load: every
+    // vertex of its draw keeps its rest position, a part not joined to the face, and lies
+    // within half the eye distance of an eye's centre).
+    bool isEyeball(uint32_t material) const;
 
     struct Gl;  // GL objects, defined in avatar.cpp
 
@@ -178,6 +182,19 @@ private:
     // the change of the computed one, so authored normals and seams survive deformation.
     std::unique_ptr<AvatarAsset> prepared_;
     std::vector<Vec3f> restComputedNormals_;
+
+    // The lid painted over an eyeball as the eye closes (the mesh's lids alone leave the
+    // sclera showing where they do not quite meet, at the corners): per eyeball material a
+    // flag; per eye the material of its upper lid (the eye_top control vertex's draw) and
+    // that material's linear texture colour at the vertex (1 untextured); the x (head frame)
+    // between the eyes that tells a fragment's eye, and whether the right eye lies below it.
+    std::vector<uint8_t> eyeball_;
+    std::array<uint32_t, 2> lidMaterial_{};
+    std::array<Vec3f, 2> lidTexel_{Vec3f::Ones(), Vec3f::Ones()};
+    float eyeSplitX_ = 0;
+    bool rightEyeFirst_ = true;
+    void findEyeballs();
+    void setLidUniforms(const Gl& g) const;
     Status initGl(Gl& g);
 };
 
