@@ -175,7 +175,9 @@ void Avatar::findEyeballs() {
     }
     for (size_t m = 0; m < eyeball_.size(); ++m) eyeball_[m] &= static_cast<uint8_t>(!outside[m]);
 
-    // The lid's colour: the upper lid's own material at its control vertex.
+    // The lid's colour: the upper lid's own material at its control vertex (none in a file
+    // without materials, which draws nothing).
+    if (p.materials.empty()) return;
     for (size_t e = 0; e < 2; ++e) {
         const uint32_t top = static_cast<uint32_t>(
             features_.vertex[static_cast<int>(e == 0 ? Feature::REyeTop : Feature::LEyeTop)]);
@@ -417,7 +419,9 @@ void Avatar::setLidUniforms(const Gl& g) const {
         const Vec3f& b = deformed_[size_t(features_.vertex[top + 1])];
         const float rest = restEyeOpening_[e];
         const float open = std::clamp((b.y() - t.y()) / rest, 0.f, 1.f);
-        const Eigen::Vector4f c = lookColour(prepared_->materials[lidMaterial_[e]], look_);
+        const Eigen::Vector4f c = prepared_->materials.empty()
+                                      ? Eigen::Vector4f::Ones()
+                                      : lookColour(prepared_->materials[lidMaterial_[e]], look_);
         const size_t s = (e == 0) == rightEyeFirst_ ? 0 : 1;  // the shader's eye (by x)
         lidY[s] = t.y() - 0.25f * rest * open;
         shadow[s] = 1 - open;
