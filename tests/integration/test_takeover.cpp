@@ -5,7 +5,10 @@
 // (at full size, face about 150 px) or farther (at half size, about 75 px). A nearer newcomer
 // who stays must become the tracked face after about a second, once, and be counted as a
 // new visitor; a farther one, or a nearer one who passes in half a second, must not take the
-// mirror from the visitor it follows.
+// mirror from the visitor it follows. In grey frames (a mono or IR camera) the two visitors
+// change places: salley on the left, savage the newcomer (docs/accuracy.md, "A grey camera's
+// newcomer": salley's grey detection windows come inside her face, and their fits are
+// narrower than the takeover's size ratio).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -74,8 +77,9 @@ protected:
     }
 
     // The tracker over the composed clip; the newcomer nearer (full size) or farther (half
-    // size) at frames [kArrives, leaves).
-    TrackRun track(bool nearer, int leaves) {
+    // size) at frames [kArrives, leaves); grey: without colour, as a mono or IR camera gives,
+    // salley's clip on the left and savage's the newcomer.
+    TrackRun track(bool nearer, int leaves, bool grey = false) {
         vision::TrackerParams params;
         params.focalPx = 300;  // the clips' 600 px at half size (the nearer one is off by 2)
         auto tracker = vision::Tracker::create(std::string(AM_SOURCE_DIR) + "/assets", params);
@@ -93,13 +97,15 @@ protected:
                 for (int x = 0; x < kW; ++x) frame.y(x, y) = static_cast<uint8_t>(120 + noise(rng));
             frame.u.fill(128);
             frame.v.fill(128);
-            const Yuv420Image& src = (*first_)[i];
+            const std::vector<Yuv420Image>& left = grey ? *second_ : *first_;
+            const std::vector<Yuv420Image>& right = grey ? *first_ : *second_;
+            const Yuv420Image& src = left[i];
             pasteHalf(src.y, frame.y, 0, 120);
             pasteHalf(src.u, frame.u, 0, 60);
             pasteHalf(src.v, frame.v, 0, 60);
             const int k = static_cast<int>(i) - kArrives;
             if (k >= 0 && static_cast<int>(i) < leaves) {
-                const Yuv420Image& other = (*second_)[static_cast<size_t>(k)];
+                const Yuv420Image& other = right[static_cast<size_t>(k)];
                 if (nearer) {
                     pasteRegion(other, 160, 40, 320, 400, frame, 320, 40);
                 } else {
@@ -107,6 +113,10 @@ protected:
                     pasteHalf(other.u, frame.u, 160, 60);
                     pasteHalf(other.v, frame.v, 160, 60);
                 }
+            }
+            if (grey) {
+                frame.u.fill(128);
+                frame.v.fill(128);
             }
             vision::YuvView view = frame.view();
             view.timestampUs = static_cast<int64_t>(i) * kFrameUs;
@@ -132,8 +142,10 @@ protected:
 std::vector<Yuv420Image>* Takeover::first_ = nullptr;
 std::vector<Yuv420Image>* Takeover::second_ = nullptr;
 
-TEST_F(Takeover, ANearerVisitorTakesOverAfterASecond) {
-    const TrackRun run = track(true, 1000);
+class TakeoverIn : public Takeover, public ::testing::WithParamInterface<bool> {};
+
+TEST_P(TakeoverIn, ANearerVisitorTakesOverAfterASecond) {
+    const TrackRun run = track(true, 1000, GetParam());
     int leftBefore = 0, onNewcomerAfter = 0;
     for (int i = 10; i < kArrives; ++i)
         leftBefore += onTheLeft(run.results[static_cast<size_t>(i)]);
@@ -152,6 +164,13 @@ TEST_F(Takeover, ANearerVisitorTakesOverAfterASecond) {
     EXPECT_TRUE(onTheNewcomer(run.results[static_cast<size_t>(run.takeoverFrame)]));
     EXPECT_GE(onNewcomerAfter, static_cast<int>(run.results.size() - settled) * 9 / 10);
 }
+
+// A grey camera's newcomer is seen where the video moves (the tracked frames keep the motion
+// map), as a colour camera's is seen by its skin.
+INSTANTIATE_TEST_SUITE_P(ColourAndGrey, TakeoverIn, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& i) {
+                             return std::string(i.param ? "GreyFrames" : "ColourFrames");
+                         });
 
 TEST_F(Takeover, AFartherOrABriefNewcomerDoesNot) {
     for (const auto& [nearer, leaves] : {std::pair{false, 1000}, std::pair{true, kArrives + 15}}) {

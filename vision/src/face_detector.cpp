@@ -392,8 +392,9 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, Landmar
     return detect(frame, out, verifier, motion, nullptr);
 }
 
-int FaceDetector::detectElsewhere(const YuvView& frame, std::span<Detection> out, const Box& face) {
-    return detect(frame, out, nullptr, nullptr, &face);
+int FaceDetector::detectElsewhere(const YuvView& frame, std::span<Detection> out, const Box& face,
+                                  LandmarkDetector* verifier, const MotionMap* motion) {
+    return detect(frame, out, verifier, motion, &face);
 }
 
 int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, LandmarkDetector* verifier,
@@ -409,9 +410,16 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, Landmar
     buildMask();
     maskCellPx_ = 2 * maskStep_;
     findBlobs();
+    // A colourless frame has no skin: where the video moves takes the skin blobs' place, and
+    // without motion (a still, or a visitor holding still) the whole frame is scanned.
+    const bool colourless =
+        blobBoxes_.empty() && params_.grayFallback != 0 && verifier != nullptr && achromatic(frame);
+    colourless_ = colourless;
+    const bool grey = colourless && !(motion != nullptr && useMotion(*motion));
     if (elsewhere != nullptr) {
         // The blobs of the face already known (its centre inside, or inside it) are not
-        // searched again.
+        // searched again, and the whole-frame scan would find it again.
+        if (grey) return 0;
         auto inside = [](const Box& b, int x, int y) {
             return x >= b.x && x < b.x + b.w && y >= b.y && y < b.y + b.h;
         };
@@ -421,12 +429,6 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, Landmar
                    inside(f, b.x + b.w / 2, b.y + b.h / 2);
         });
     }
-    // A colourless frame has no skin: where the video moves takes the skin blobs' place, and
-    // without motion (a still, or a visitor holding still) the whole frame is scanned.
-    const bool colourless =
-        blobBoxes_.empty() && params_.grayFallback != 0 && verifier != nullptr && achromatic(frame);
-    colourless_ = colourless;
-    const bool grey = colourless && !(motion != nullptr && useMotion(*motion));
     if (blobBoxes_.empty() && !grey) return 0;
     prepareLuma(frame);
     const float ls = static_cast<float>(lumaScale_);

@@ -396,8 +396,14 @@ double eyeContrast(GrayView grey, const Shape68& s) {
             for (int dx = -1; dx <= 1; ++dx) sum += grey.row(y + dy)[x + dx];
         return sum / 9.0;
     };
+    // Each eye's darkest sample: its six contour points and its centre (the iris). The mean
+    // over the eye would count the white of the eye, which is brighter than dark skin.
     double eyes = 0;
-    for (int i = 36; i < 48; ++i) eyes += at(s[static_cast<size_t>(i)]) / 12;
+    for (size_t e : {size_t{36}, size_t{42}}) {
+        double darkest = at((s[e + 1] + s[e + 2] + s[e + 4] + s[e + 5]) / 4);
+        for (size_t k = 0; k < 6; ++k) darkest = std::min(darkest, at(s[e + k]));
+        eyes += darkest / 2;
+    }
     double ref = 0;
     for (int i : {27, 28, 29, 30}) ref += at(s[static_cast<size_t>(i)]) / 6;
     ref += at((s[2] + s[31]) / 2) / 6 + at((s[14] + s[35]) / 2) / 6;

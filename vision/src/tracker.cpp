@@ -106,7 +106,12 @@ const TrackResult& Tracker::process(const YuvView& frame, uint64_t sequence) {
             return result_;
         }
         track(frame.timestampUs);
-        if (result_.state == TrackState::Track) checkTakeover(frame);
+        if (result_.state == TrackState::Track) {
+            // A grey camera's tracked frames keep the motion map, where its takeover check
+            // looks for a newcomer (a colour frame's check looks at the skin).
+            if (params_.takeoverCheckMs > 0 && detector_.lastFrameColourless()) updateMotion(frame);
+            checkTakeover(frame);
+        }
     } else {
         search(frame);
     }
@@ -115,11 +120,8 @@ const TrackResult& Tracker::process(const YuvView& frame, uint64_t sequence) {
 
 void Tracker::search(const YuvView& frame) {
     result_.state = TrackState::Search;
-    // Every SEARCH frame goes into the motion map (a grey frame's blobs), at the skin mask's
-    // resolution.
-    const int maxCells = std::max(1, params_.detector.maskMaxWidth);
-    motion_.update(frame.y, std::max(1, (frame.y.width() + maxCells - 1) / maxCells),
-                   frame.timestampUs);
+    // Every SEARCH frame goes into the motion map (a grey frame's blobs).
+    updateMotion(frame);
     // The detector is the expensive part of SEARCH: run it on every detectEvery-th frame
     // and keep its last answer in between.
     if (framesInSearch_++ % static_cast<uint64_t>(params_.detectEvery) != 0) return;
@@ -132,6 +134,13 @@ void Tracker::search(const YuvView& frame) {
     if (!startOn(frame, std::span<const Detection>(found.data(), static_cast<size_t>(n)),
                  !detector_.lastFrameColourless()))
         result_.confidence = 0;
+}
+
+void Tracker::updateMotion(const YuvView& frame) {
+    // At the skin mask's resolution.
+    const int maxCells = std::max(1, params_.detector.maskMaxWidth);
+    motion_.update(frame.y, std::max(1, (frame.y.width() + maxCells - 1) / maxCells),
+                   frame.timestampUs);
 }
 
 bool Tracker::settledFit(GrayView grey, const Box& box, Shape68& out) {
@@ -237,7 +246,7 @@ void Tracker::checkTakeover(const YuvView& frame) {
     lastTakeoverCheckUs_ = t;
     const Box tracked = result_.face;
     std::array<Detection, kMaxCandidates> found;
-    const int n = detector_.detectElsewhere(frame, found, tracked);
+    const int n = detector_.detectElsewhere(frame, found, tracked, &landmarks_, &motion_);
     const Detection* nearer = nullptr;
     // The skin and detector boxes are 10-30 % off a face's width either way: candidates are
     // taken loosely here and measured by their landmarks below.

@@ -137,9 +137,12 @@ public:
                const MotionMap* motion = nullptr);
     std::optional<Detection> detectBest(const YuvView& frame, LandmarkDetector* verifier = nullptr,
                                         const MotionMap* motion = nullptr);
-    // detect() in a colour frame, leaving out the skin blobs of `face` (a face already
-    // tracked): the other faces in the picture. A grey frame gives none.
-    int detectElsewhere(const YuvView& frame, std::span<Detection> out, const Box& face);
+    // detect() leaving out the blobs of `face` (a face already tracked): the other faces in
+    // the picture. In a colour frame, its skin blobs; in a colourless one (with the verifier
+    // that tells it so, as detect()), where the video moves. A grey frame that does not move
+    // elsewhere gives none: it is never scanned whole here.
+    int detectElsewhere(const YuvView& frame, std::span<Detection> out, const Box& face,
+                        LandmarkDetector* verifier = nullptr, const MotionMap* motion = nullptr);
 
     // Scores one box of a frame (for tests and tools): the same resampling and distances
     // the detector uses.

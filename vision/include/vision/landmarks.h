@@ -59,12 +59,10 @@ float landmarkNme(const Shape68& estimate, const Shape68& truth, std::span<const
 // training data), rounded outwards to whole pixels.
 Box shapeBox(const Shape68& shape);
 
-// (mean grey of the nose ridge and cheeks - mean grey of the eyes) / the former, each point
-// a 3x3 mean of `grey`: how much darker the fitted eyes are than the skin beside them. On the
-// 20 labelled faces of tests/data/faces, at their labelled points: 0.071 (einstein, an old grey
-// photo) to 0.51 on the 8 faces at least 48 px wide, down to 0.04 on the smaller ones; the
-// synthetic head's evenly lit neck 0.007, a box half over a flat patch and half over a cheek
-// and an ear 0.035 (tests/vision/test_tracker.cpp).
+// (mean grey of the nose ridge and cheeks - grey of the eyes) / the former, each point a 3x3
+// mean of `grey`, each eye's grey its darkest of its six contour points and its centre: how
+// much darker the fitted eyes are than the skin beside them, whatever the skin's tone (a mean
+// over the eye counts its white, brighter than dark skin).
 double eyeContrast(GrayView grey, const Shape68& shape);
 
 // Training (avatar-tool train-landmarks). Every labelled face with 68 points is used; each

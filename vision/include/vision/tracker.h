@@ -80,8 +80,9 @@ struct TrackerParams {
     // at the rest of the frame; a face apart from the tracked one, at about the same place for
     // takeoverAfterMs, whose fitted landmarks are a face's (minEyeContrast) and at least
     // takeoverSizeRatio times the tracked face's width (nearer the mirror), becomes the tracked
-    // face. Colour frames only: a grey frame's whole-frame scan is too slow to run beside
-    // tracking.
+    // face. The rest of a colour frame is its skin; of a grey one, where the video moves (its
+    // tracked frames keep the motion map for this), never a whole-frame scan, which is too
+    // slow to run beside tracking.
     int takeoverCheckMs = 250;        //                                 [0, 86400000]
     double takeoverSizeRatio = 1.25;  //                                 [1, 10]
     int takeoverAfterMs = 1000;       //                                 [0, 60000]
@@ -117,6 +118,8 @@ private:
     Tracker(const TrackerParams& params, FaceDetector detector, LandmarkDetector landmarks);
 
     void search(const YuvView& frame);
+    // Adds the frame's luma to the motion map.
+    void updateMotion(const YuvView& frame);
     // Starts the head on the first of `found` whose landmarks settle (a colour frame's, see
     // maxStartDrift), else on the first whose one fit verifies; false when none does.
     bool startOn(const YuvView& frame, std::span<const Detection> found, bool colour);
