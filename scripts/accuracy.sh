@@ -3,19 +3,27 @@
 # or scenario (pace=consumer, so the run is repeatable), then avatar-tool eval against its
 # truth, relative (first frames aligned) and absolute. Prints one row per clip with each
 # target and whether it is met. Needs the release build (scripts/build.sh release).
-#   scripts/accuracy.sh [--eigenfaces FILE] [BUILD_DIR]      (default build/release)
+#   scripts/accuracy.sh [--eigenfaces FILE] [--variants] [BUILD_DIR]  (default build/release)
 # --eigenfaces: the pose table with another eigenface basis in place of the shipped one
 # (tests/data/held_out: the basis trained without the independent clips' people, whose table
 # is the test figure for those clips); the detection and landmark rows, which the vision
 # suite measures with the shipped assets, are then left out.
+# --variants: also the independent clips mirrored, grey (chroma removed, as a mono camera
+# gives) and both, made here with ffmpeg (the truth mirrored with them): seven more clips of
+# the same faces, so that a change is judged on ten, not three.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-eigenfaces=""
-if [ "${1:-}" = --eigenfaces ]; then
-  eigenfaces="${2:?accuracy: --eigenfaces needs a file}"
-  shift 2
-  [ -f "$eigenfaces" ] || { echo "accuracy: $eigenfaces: no such file" >&2; exit 1; }
-fi
+eigenfaces="" variants=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --eigenfaces)
+      eigenfaces="${2:?accuracy: --eigenfaces needs a file}"
+      shift 2
+      [ -f "$eigenfaces" ] || { echo "accuracy: $eigenfaces: no such file" >&2; exit 1; } ;;
+    --variants) variants=1; shift ;;
+    *) break ;;
+  esac
+done
 build="${1:-build/release}"
 mirror="$build/app/avatar-mirror" tool="$build/tools/avatar-tool"
 for exe in "$mirror" "$tool"; do
@@ -74,6 +82,34 @@ for clip in salley savage shimkus_grey; do
     --track-csv "$out/$clip.csv" > /dev/null 2>&1 || echo "accuracy: avatar-mirror failed on $clip" >&2
   row "$clip" "$out/$clip.csv" "tests/data/independent_clips/${clip}_truth.csv" 2.0 "$share" 3.0
 done
+# The same clips mirrored (yaw, roll and x negated in the truth; its feature points left
+# out), grey, and mirrored and grey; shimkus_grey is grey already.
+if [ "$variants" = 1 ]; then
+  for clip in salley savage shimkus_grey; do
+    for v in mirrored grey mirrored_grey; do
+      [ "$clip" = shimkus_grey ] && [ "$v" != mirrored ] && continue
+      case "$v" in
+        mirrored) vf=hflip ;;
+        grey) vf="format=gray,format=yuv420p" ;;
+        mirrored_grey) vf="hflip,format=gray,format=yuv420p" ;;
+      esac
+      name="${clip}_$v" truth="tests/data/independent_clips/${clip}_truth.csv"
+      ffmpeg -loglevel error -y -i "tests/data/independent_clips/$clip.mp4" -vf "$vf" \
+        -c:v libx264 -crf 20 -pix_fmt yuv420p "$out/$name.mp4"
+      if [ "$v" = grey ]; then
+        cp "$truth" "$out/${name}_truth.csv"
+      else
+        awk -F, -v OFS=, 'NR == 1 { print; next } { $4 = -$4; $6 = -$6; $7 = -$7; for (i = 10; i <= NF; ++i) $i = ""; print }' \
+          "$truth" > "$out/${name}_truth.csv"
+      fi
+      share=0.97
+      [ "$clip" = shimkus_grey ] && share=0.90
+      "$mirror" --config "$clip_toml" --camera "file:$out/$name.mp4?pace=consumer" \
+        --track-csv "$out/$name.csv" > /dev/null 2>&1 || echo "accuracy: avatar-mirror failed on $name" >&2
+      row "$name" "$out/$name.csv" "$out/${name}_truth.csv" 2.0 "$share" 3.0
+    done
+  done
+fi
 # The project's synthetic scenarios (its own renderer; 1.5 deg relative per angle). Relative
 # only: the synthetic head's mesh is warped onto a photo of a turned face, so its truth frame
 # is not the frame the face appears to look in.
