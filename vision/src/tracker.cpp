@@ -148,13 +148,14 @@ bool Tracker::settledFit(GrayView grey, const Box& box, Shape68& out) {
         return drift <= params_.maxStartDrift && centreInside(shapeBox(shape), box) &&
                eyeContrast(grey, shape) >= params_.minEyeContrast;
     };
-    bool found = false, ownFit = false;
+    bool found = false;
+    firstFitted_ = false;
     float best = 0;
     for (double scale : kStartScales) {
         if (!landmarks_.fit(grey, scaledAbout(box, scale), trialShape_)) continue;
         if (scale == 1.0) {
             firstShape_ = trialShape_;
-            ownFit = true;
+            firstFitted_ = true;
         }
         float drift = std::numeric_limits<float>::infinity();
         for (int k = 0; k < kMaxRefits; ++k) {
@@ -177,7 +178,7 @@ bool Tracker::settledFit(GrayView grey, const Box& box, Shape68& out) {
     // Refits of a turned face move its points toward the cascade's near-frontal mean, so the
     // settled fit loses the turn the first fit saw: where the candidate's own first fit is
     // the settled fit's size, the window was right and that first fit is the start's.
-    if (found && ownFit && eyeContrast(grey, firstShape_) >= params_.minEyeContrast) {
+    if (found && firstFitted_ && eyeContrast(grey, firstShape_) >= params_.minEyeContrast) {
         const double ratio =
             static_cast<double>(shapeBox(firstShape_).w) / std::max(1, shapeBox(out).w);
         if (std::abs(ratio - 1) <= kSameSize) out = firstShape_;
@@ -192,17 +193,25 @@ bool Tracker::startOn(const YuvView& frame, std::span<const Detection> found, bo
     // cascade's near-frontal training, whose fit moves on toward the frontal mean; or a
     // colourless frame's boxes, which frame where the video moves rather than the face), the
     // first whose one fit in its box has eyes darker than its nose and cheeks is taken.
+    // The candidates' fits in their own boxes, made by settledFit, are the fallback's too.
+    const size_t n = std::min(found.size(), kMaxCandidates);
+    std::array<Shape68, kMaxCandidates> ownFits;
+    std::array<bool, kMaxCandidates> ownFitted{};
     Box box;
     bool fitted = false, started = false;
-    for (size_t i = 0; colour && i < found.size() && !started; ++i) {
+    for (size_t i = 0; colour && i < n && !started; ++i) {
         box = fitToSkin(found[i].box, frame.y.width());
         fitted = settledFit(frame.y, box, shape_);
+        if (firstFitted_) ownFits[i] = firstShape_;
+        ownFitted[i] = firstFitted_;
         started = fitted && startHead(frame.y, box, true);
         if (started) result_.confidence = found[i].score;
     }
-    for (size_t i = 0; i < found.size() && !started; ++i) {
+    for (size_t i = 0; i < n && !started; ++i) {
         box = fitToSkin(found[i].box, frame.y.width());
-        fitted = static_cast<bool>(landmarks_.fit(frame.y, box, shape_));
+        if (ownFitted[i])
+            shape_ = ownFits[i];
+        fitted = ownFitted[i] || static_cast<bool>(landmarks_.fit(frame.y, box, shape_));
         if (fitted && eyeContrast(frame.y, shape_) < params_.minEyeContrast) continue;
         started = startHead(frame.y, box, fitted);
         if (started) result_.confidence = found[i].score;

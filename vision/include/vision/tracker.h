@@ -168,6 +168,7 @@ private:
     int64_t lastTakeoverCheckUs_ = 0;
     Shape68 candidateShape_{};
     Shape68 firstShape_{}, trialShape_{}, refitShape_{};  // settledFit's
+    bool firstFitted_ = false;  // firstShape_ is the last settledFit's fit in the box itself
 };
 
 }  // namespace am::vision
