@@ -10,17 +10,17 @@
 // Every face dlib's detector finds (after N 2x upsamplings, default 1) is written with its
 // box and 68 parts; an image where it finds none is named on stderr and left out. Image paths
 // are written as given, so give them absolute or relative to OUT.xml's folder.
-#include <cstdio>
-#include <cstdlib>
-#include <exception>
-#include <string>
-#include <vector>
-
 #include <dlib/array2d.h>
 #include <dlib/image_processing/frontal_face_detector.h>
 #include <dlib/image_processing/shape_predictor.h>
 #include <dlib/image_transforms.h>
 #include <dlib/serialize.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+#include <vector>
 
 #include "core/image_io.h"
 

@@ -209,8 +209,7 @@ bool Tracker::startOn(const YuvView& frame, std::span<const Detection> found, bo
     }
     for (size_t i = 0; i < n && !started; ++i) {
         box = fitToSkin(found[i].box, frame.y.width());
-        if (ownFitted[i])
-            shape_ = ownFits[i];
+        if (ownFitted[i]) shape_ = ownFits[i];
         fitted = ownFitted[i] || static_cast<bool>(landmarks_.fit(frame.y, box, shape_));
         if (fitted && eyeContrast(frame.y, shape_) < params_.minEyeContrast) continue;
         started = startHead(frame.y, box, fitted);
