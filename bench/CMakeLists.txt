@@ -20,8 +20,9 @@ foreach(source ${AM_BENCH_SOURCES})
     target_compile_definitions(${name} PRIVATE AM_HAVE_OPENCV)
   endif()
   if(name STREQUAL "bench_avatar_asset")
-    # Writes its glTF input with tests/common/glb_writer.h (stb_image_write, nlohmann-json).
-    target_link_libraries(${name} PRIVATE PkgConfig::STB PkgConfig::NLOHMANN_JSON)
+    # Writes its glTF input with tests/common/glb_fixtures.h (stb_image_write and the tools'
+    # .glb writer).
+    target_link_libraries(${name} PRIVATE PkgConfig::STB am_builtin_glb)
   endif()
   if(name STREQUAL "bench_landmarks" AND DLIB_FOUND AND AM_DLIB_SHAPE_MODEL)
     # DLIB_LDFLAGS, not an imported target: that would drop the absolute BLAS/LAPACK paths.

@@ -64,10 +64,11 @@ target_link_libraries(am_avatar_demo PUBLIC am_render)
 
 am_test_module(core am_core)
 am_test_module(vision am_vision_training ${AM_TEST_OPENCV})
-am_test_module(render am_render am_hal am_avatar_demo am_builtin_glb PkgConfig::STB PkgConfig::NLOHMANN_JSON)
+am_test_module(render am_render am_hal am_avatar_demo am_builtin_glb PkgConfig::STB)
 am_test_module(hal am_hal)
-# The app tests write glTF heads (common/head_glb.h: stb_image_write, nlohmann-json).
-am_test_module(app am_app PkgConfig::STB PkgConfig::NLOHMANN_JSON)
+# The app tests write glTF heads (common/head_glb.h: stb_image_write and the tools' .glb
+# writer).
+am_test_module(app am_app am_builtin_glb PkgConfig::STB)
 am_test_module(tools am_core am_vision_training)
 # Whole stages together on the synthetic camera (it draws with Mesa).
 am_test_module(integration am_hal am_vision_training am_render)

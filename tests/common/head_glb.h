@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "core/features.h"
-#include "glb_writer.h"
+#include "glb_fixtures.h"
 
 namespace am::test {
 
@@ -108,11 +108,7 @@ inline GlbWriter headGlb(float stepMm = 5.f) {
     const int image = w.addView(png.data(), png.size());
     w.json["images"] = {{{"name", "skin"}, {"bufferView", image}, {"mimeType", "image/png"}}};
     w.json["textures"] = {{{"source", 0}}};
-    w.json["materials"] = {
-        {{"name", "skin"},
-         {"pbrMetallicRoughness",
-          {{"baseColorFactor", {1.0, 0.8, 0.7, 1.0}}, {"baseColorTexture", {{"index", 0}}}}}},
-        {{"name", "eyes"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.1, 0.2, 0.3, 1.0}}}}}};
+    w.json["materials"] = skinAndEyesMaterials();
     w.json["meshes"] = {{{"name", "head"}, {"primitives", primitives}}};
     nlohmann::json nodes = {{{"name", "head"}, {"mesh", 0}}};
     nlohmann::json roots = {0};

@@ -1,4 +1,4 @@
-// CPU tests of the glTF 2.0 loader on files the test writes (common/glb_writer.h): what a
+// CPU tests of the glTF 2.0 loader on files the test writes (common/glb_fixtures.h): what a
 // good file gives, and one line naming the file and the reason for each kind of bad file.
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "glb_writer.h"
+#include "glb_fixtures.h"
 #include "render/gltf_model.h"
 #include "test_data.h"
 

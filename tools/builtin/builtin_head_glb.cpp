@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/features.h"
+#include "glb_writer.h"
 #include "render/avatar_geometry.h"
 #include "render/mesh.h"
 
@@ -67,25 +68,9 @@ struct Source {
     std::vector<Vec3f> positions, normals;
 };
 
-// The glTF document and its one binary buffer.
-class Glb {
+// The .glb writer with the head's primitives.
+class Glb : public GlbWriter {
 public:
-    nlohmann::json json;
-    std::string bin;
-
-    int accessor(const void* data, size_t bytes, int componentType, const char* type,
-                 size_t count) {
-        while (bin.size() % 4) bin.push_back('\0');
-        json["bufferViews"].push_back(
-            {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", bytes}});
-        bin.append(static_cast<const char*>(data), bytes);
-        json["accessors"].push_back({{"bufferView", json["bufferViews"].size() - 1},
-                                     {"componentType", componentType},
-                                     {"count", count},
-                                     {"type", type}});
-        return static_cast<int>(json["accessors"].size()) - 1;
-    }
-
     // A primitive with its own copy of the vertices its triangles use, or of all the
     // source's, in their order.
     nlohmann::json primitive(const Source& s, const Primitive& p, bool allVertices) {
@@ -95,12 +80,12 @@ public:
         std::vector<uint32_t> indices;
         for (uint32_t v : p.indices) indices.push_back(addVertex(s, v, remap));
         const size_t n = remap.size();
-        const int a = accessor(pos.data(), pos.size() * sizeof(float), 5126, "VEC3", n);
+        const int a = addAccessor(pos.data(), pos.size() * sizeof(float), 5126, "VEC3", n);
         json["accessors"][size_t(a)]["min"] = lo;
         json["accessors"][size_t(a)]["max"] = hi;
-        const int b = accessor(nrm.data(), nrm.size() * sizeof(float), 5126, "VEC3", n);
-        const int i = accessor(indices.data(), indices.size() * sizeof(uint32_t), 5125, "SCALAR",
-                               indices.size());
+        const int b = addAccessor(nrm.data(), nrm.size() * sizeof(float), 5126, "VEC3", n);
+        const int i = addAccessor(indices.data(), indices.size() * sizeof(uint32_t), 5125, "SCALAR",
+                                  indices.size());
         return {{"attributes", {{"POSITION", a}, {"NORMAL", b}}},
                 {"indices", i},
                 {"material", static_cast<int>(p.material)}};
@@ -129,30 +114,6 @@ private:
             hi[c] = std::max(hi[c], g[c]);
         }
         return it->second;
-    }
-
-public:
-    std::string bytes() const {
-        nlohmann::json doc = json;
-        doc["buffers"] = {{{"byteLength", bin.size()}}};
-        std::string text = doc.dump();
-        while (text.size() % 4) text.push_back(' ');
-        std::string data = bin;
-        while (data.size() % 4) data.push_back('\0');
-        std::string out;
-        auto u32 = [&](size_t v) {
-            for (int k = 0; k < 4; ++k) out.push_back(static_cast<char>((v >> (8 * k)) & 0xFF));
-        };
-        out.append("glTF");
-        u32(2);
-        u32(12 + 8 + text.size() + 8 + data.size());
-        u32(text.size());
-        u32(0x4E4F534A);  // JSON
-        out += text;
-        u32(data.size());
-        u32(0x004E4942);  // BIN
-        out += data;
-        return out;
     }
 };
 
@@ -395,7 +356,7 @@ Result<std::string> builtinHeadGlb(const std::string& assetsDir) {
     for (size_t n = 0; n < g.json["nodes"].size(); ++n) roots.push_back(n);
     g.json["scenes"] = {{{"nodes", roots}}};
     g.json["scene"] = 0;
-    return g.bytes();
+    return g.glb();
 }
 
 }  // namespace am::tool

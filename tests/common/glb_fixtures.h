@@ -1,5 +1,6 @@
-// Small glTF 2.0 files written by the tests (the glTF loader's tests and its fuzz seeds):
-// a JSON document the test can edit before writing, and one binary buffer.
+// Small glTF 2.0 files written by the tests (the glTF loader's tests and its fuzz seeds),
+// with the tools' writer: a JSON document the test can edit before writing, and one binary
+// buffer.
 #pragma once
 
 #include <stb_image_write.h>
@@ -10,6 +11,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+
+#include "glb_writer.h"
 
 namespace am::test {
 
@@ -24,66 +27,24 @@ inline std::string encodePng(int width, int height, const std::vector<uint8_t>& 
     return png;
 }
 
-class GlbWriter {
-public:
-    nlohmann::json json = {{"asset", {{"version", "2.0"}}}};
-    std::string bin;  // buffer 0
-
-    // A bufferView over `bytes` appended to buffer 0 (4-byte aligned, as glTF asks).
-    int addView(const void* bytes, size_t size) {
-        while (bin.size() % 4) bin.push_back('\0');
-        nlohmann::json view = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", size}};
-        bin.append(static_cast<const char*>(bytes), size);
-        json["bufferViews"].push_back(view);
-        return static_cast<int>(json["bufferViews"].size()) - 1;
-    }
-
-    // An accessor over a new view of `values` (componentType as glTF numbers it, e.g. 5126
-    // float, 5123 unsigned short; type "SCALAR", "VEC2", "VEC3").
-    template <class T>
-    int addAccessor(const std::vector<T>& values, int componentType, const char* type,
-                    size_t count) {
-        const int view = addView(values.data(), values.size() * sizeof(T));
-        json["accessors"].push_back({{"bufferView", view},
-                                     {"componentType", componentType},
-                                     {"count", count},
-                                     {"type", type}});
-        return static_cast<int>(json["accessors"].size()) - 1;
-    }
-
-    // The .glb: 12-byte header, the JSON chunk (padded with spaces), the BIN chunk (zeros).
-    std::string glb() const {
-        nlohmann::json doc = json;
-        if (!bin.empty()) doc["buffers"] = {{{"byteLength", bin.size()}}};
-        std::string text = doc.dump();
-        while (text.size() % 4) text.push_back(' ');
-        std::string data = bin;
-        while (data.size() % 4) data.push_back('\0');
-        std::string out;
-        auto u32 = [&](uint32_t v) {
-            for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
-        };
-        const size_t total = 12 + 8 + text.size() + (data.empty() ? 0 : 8 + data.size());
-        out.append("glTF");
-        u32(2);
-        u32(static_cast<uint32_t>(total));
-        u32(static_cast<uint32_t>(text.size()));
-        u32(0x4E4F534A);  // JSON
-        out += text;
-        if (!data.empty()) {
-            u32(static_cast<uint32_t>(data.size()));
-            u32(0x004E4942);  // BIN
-            out += data;
-        }
-        return out;
-    }
-};
+// The project's .glb writer (tools/builtin/glb_writer.h).
+using GlbWriter = tool::GlbWriter;
 
 // The 2x2 base-colour texture of avatarGlb(): red, green / blue, half-transparent white.
 inline const std::vector<uint8_t>& avatarTexturePixels() {
     static const std::vector<uint8_t> pixels = {255, 0, 0,   255, 0,   255, 0,   255,
                                                 0,   0, 255, 255, 255, 255, 255, 128};
     return pixels;
+}
+
+// Materials 0 "skin" (factor (1, 0.8, 0.7, 1), texture 0) and 1 "eyes" (factor (0.1, 0.2,
+// 0.3, 1), untextured).
+inline nlohmann::json skinAndEyesMaterials() {
+    return {
+        {{"name", "skin"},
+         {"pbrMetallicRoughness",
+          {{"baseColorFactor", {1.0, 0.8, 0.7, 1.0}}, {"baseColorTexture", {{"index", 0}}}}}},
+        {{"name", "eyes"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.1, 0.2, 0.3, 1.0}}}}}};
 }
 
 // A small avatar: node "root" (translation (0, 1.5, 0), scale 2) holds node "head" (turned
@@ -112,11 +73,7 @@ inline GlbWriter avatarGlb() {
     w.json["images"] = {
         {{"name", "skin_albedo"}, {"bufferView", image}, {"mimeType", "image/png"}}};
     w.json["textures"] = {{{"source", 0}}};
-    w.json["materials"] = {
-        {{"name", "skin"},
-         {"pbrMetallicRoughness",
-          {{"baseColorFactor", {1.0, 0.8, 0.7, 1.0}}, {"baseColorTexture", {{"index", 0}}}}}},
-        {{"name", "eyes"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.1, 0.2, 0.3, 1.0}}}}}};
+    w.json["materials"] = skinAndEyesMaterials();
     w.json["meshes"] = {
         {{"name", "head"},
          {"primitives",
