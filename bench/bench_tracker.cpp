@@ -8,6 +8,8 @@
 // Gauss-Newton early, so that it runs every level's 10 iterations (the peer of the early stop).
 // "no_takeover_checks" is the tracker without the new-visitor detector run every 250 ms
 // (TrackerParams::takeoverCheckMs 0): its cost is the difference to the first.
+// "savage_grey" is the same clip without colour (a mono or IR camera): its tracked frames
+// also keep the motion map, and its takeover checks search where the video moves.
 #include <benchmark/benchmark.h>
 
 #include <string>
@@ -30,10 +32,24 @@ const std::vector<vision::Yuv420Image>& clip(std::string& error) {
     return frames;
 }
 
+// The same frames with their chroma set to 128.
+const std::vector<vision::Yuv420Image>& greyClip(std::string& error) {
+    const std::vector<vision::Yuv420Image>& colour = clip(error);
+    static const std::vector<vision::Yuv420Image> frames = [&] {
+        std::vector<vision::Yuv420Image> grey = colour;
+        for (vision::Yuv420Image& f : grey) {
+            f.u.fill(128);
+            f.v.fill(128);
+        }
+        return grey;
+    }();
+    return frames;
+}
+
 void run(benchmark::State& state, bool landmarkChecks, bool allIterations = false,
-         bool takeoverChecks = true) {
+         bool takeoverChecks = true, bool grey = false) {
     std::string error;
-    const std::vector<vision::Yuv420Image>& frames = clip(error);
+    const std::vector<vision::Yuv420Image>& frames = grey ? greyClip(error) : clip(error);
     if (!error.empty()) return state.SkipWithError(error.c_str());
     vision::TrackerParams params;
     params.focalPx = 600;
@@ -70,6 +86,12 @@ void BM_TrackerAllIterations(benchmark::State& state) {
 void BM_TrackerNoTakeoverChecks(benchmark::State& state) {
     run(state, true, false, false);
 }
+void BM_TrackerGrey(benchmark::State& state) {
+    run(state, true, false, true, true);
+}
+void BM_TrackerGreyNoTakeoverChecks(benchmark::State& state) {
+    run(state, true, false, false, true);
+}
 BENCHMARK(BM_Tracker)
     ->Name("tracker/640x480/savage")
     ->Unit(benchmark::kMillisecond)
@@ -84,6 +106,14 @@ BENCHMARK(BM_TrackerAllIterations)
     ->Iterations(720);
 BENCHMARK(BM_TrackerNoTakeoverChecks)
     ->Name("tracker/640x480/savage/no_takeover_checks")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(720);
+BENCHMARK(BM_TrackerGrey)
+    ->Name("tracker/640x480/savage_grey")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(720);
+BENCHMARK(BM_TrackerGreyNoTakeoverChecks)
+    ->Name("tracker/640x480/savage_grey/no_takeover_checks")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(720);
 
