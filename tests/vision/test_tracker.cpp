@@ -55,8 +55,9 @@ TEST(Tracker, EyeContrastTellsFacesFromEvenSurfaces) {
         faces, lowest, small, lowestSmall, TrackerParams{}.minEyeContrast);
     EXPECT_EQ(faces + small, 20);
     EXPECT_EQ(faces, 8);
-    // Measured 0.071 (einstein, an old grey photo) at the labelled points; the non-faces the
-    // tracker met gave 0.035 and less (tests/integration/test_tracker_bu.cpp, tests/app).
+    // Measured at the labelled points: 0.234 the lowest of the 8 larger faces, 0.090 of the
+    // smaller ones (with the mean over the eyes: 0.071, einstein, and 0.040); the non-faces
+    // the tracker met gave 0.035 and less (tests/integration/test_tracker_bu.cpp, tests/app).
     EXPECT_GT(lowest, TrackerParams{}.minEyeContrast + 0.01);
 
     // A face's shape on an evenly lit surface, flat and with a soft vertical gradient.
@@ -68,6 +69,57 @@ TEST(Tracker, EyeContrastTellsFacesFromEvenSurfaces) {
         }
     EXPECT_LT(std::abs(eyeContrast(flat.view(), any)), 0.005);
     EXPECT_LT(eyeContrast(ramp.view(), any), TrackerParams{}.minEyeContrast);
+}
+
+// Dark skin: the white of the eye is brighter than the skin around it, and only the iris
+// (and the lash line) is darker. A face's shape painted so: skin 70, each eye's outline
+// filled with white 190, a dark iris (30) at its centre. A check on the mean over the eye's
+// contour points reads the white and fails (-1.11 here, measured); the eye's darkest sample
+// reads 0.67.
+TEST(Tracker, EyeContrastHoldsWhereTheWhiteOfTheEyeIsBrighterThanTheSkin) {
+    auto labels = loadLabels(test::dataPath("faces/breakingbad_half.pts"));
+    ASSERT_TRUE(labels) << labels.error();
+    const Shape68 shape = shapeOf(labels->front().faces.front());
+    const Box box = shapeBox(shape);
+    GrayImage face(box.x + box.w + 20, box.y + box.h + 20);
+    face.fill(70);
+    for (size_t e : {size_t{36}, size_t{42}}) {
+        // The outline's inside (even-odd rule) and the points themselves, white.
+        float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;
+        for (size_t k = 0; k < 6; ++k) {
+            x0 = std::min(x0, shape[e + k].x());
+            x1 = std::max(x1, shape[e + k].x());
+            y0 = std::min(y0, shape[e + k].y());
+            y1 = std::max(y1, shape[e + k].y());
+        }
+        for (int y = static_cast<int>(y0) - 1; y <= static_cast<int>(y1) + 1; ++y)
+            for (int x = static_cast<int>(x0) - 1; x <= static_cast<int>(x1) + 1; ++x) {
+                bool inside = false;
+                for (size_t k = 0, j = 5; k < 6; j = k++) {
+                    const Eigen::Vector2f a = shape[e + k], b = shape[e + j];
+                    if ((a.y() > static_cast<float>(y)) != (b.y() > static_cast<float>(y)) &&
+                        static_cast<float>(x) <
+                            (b.x() - a.x()) * (static_cast<float>(y) - a.y()) / (b.y() - a.y()) +
+                                a.x())
+                        inside = !inside;
+                }
+                if (inside) face(x, y) = 190;
+            }
+        for (size_t k = 0; k < 6; ++k)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx)
+                    face(static_cast<int>(std::lround(shape[e + k].x())) + dx,
+                         static_cast<int>(std::lround(shape[e + k].y())) + dy) = 190;
+        const Eigen::Vector2f c =
+            (shape[e + 1] + shape[e + 2] + shape[e + 4] + shape[e + 5]) / 4.0f;
+        for (int dy = -2; dy <= 2; ++dy)
+            for (int dx = -2; dx <= 2; ++dx)
+                face(static_cast<int>(std::lround(c.x())) + dx,
+                     static_cast<int>(std::lround(c.y())) + dy) = 30;
+    }
+    const double contrast = eyeContrast(face.view(), shape);
+    std::printf("eye contrast of the painted dark face: %.3f\n", contrast);
+    EXPECT_GT(contrast, TrackerParams{}.minEyeContrast + 0.3);
 }
 
 }  // namespace

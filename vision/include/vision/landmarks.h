@@ -62,7 +62,9 @@ Box shapeBox(const Shape68& shape);
 // (mean grey of the nose ridge and cheeks - grey of the eyes) / the former, each point a 3x3
 // mean of `grey`, each eye's grey its darkest of its six contour points and its centre: how
 // much darker the fitted eyes are than the skin beside them, whatever the skin's tone (a mean
-// over the eye counts its white, brighter than dark skin).
+// over the eye counts its white, brighter than dark skin). On the 20 labelled faces of
+// tests/data/faces, at their labelled points: 0.234 and up on the 8 faces at least 48 px wide,
+// down to 0.090 on the smaller ones (tests/vision/test_tracker.cpp).
 double eyeContrast(GrayView grey, const Shape68& shape);
 
 // Training (avatar-tool train-landmarks). Every labelled face with 68 points is used; each
