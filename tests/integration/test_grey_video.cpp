@@ -133,5 +133,52 @@ TEST_F(GreyVideo, AStillFrameIsScannedWholeAsAPhotoIs) {
     EXPECT_GT(windows, 1000) << "a grey frame without motion is scanned whole";
 }
 
+// A grey copy of a colour frame (chroma 128), mirrored left to right when asked.
+vision::Yuv420Image greyCopy(const vision::Yuv420Image& in, bool mirrored) {
+    vision::Yuv420Image out;
+    out.y = GrayImage(in.y.width(), in.y.height());
+    for (int y = 0; y < in.y.height(); ++y) {
+        const uint8_t* src = in.y.row(y);
+        uint8_t* dst = out.y.row(y);
+        if (mirrored)
+            std::reverse_copy(src, src + in.y.width(), dst);
+        else
+            std::copy_n(src, in.y.width(), dst);
+    }
+    for (GrayImage* c : {&out.u, &out.v}) {
+        *c = GrayImage(in.u.width(), in.u.height());
+        c->fill(128);
+    }
+    return out;
+}
+
+// The still scan of a grey frame verifies every window by its landmarks, and the eigenfaces
+// do not rank what passes (grayFallback): in the grey salley frame a window pane of the wood
+// interior behind her (56 px) scores above her face (156 px), on either side of the picture.
+// The nearest verified face, the widest, comes first, so a kiosk starts on the visitor.
+TEST_F(GreyVideo, AStillScanPutsTheNearestVerifiedFaceFirst) {
+    std::string error;
+    const std::vector<vision::Yuv420Image> colour = readClip(
+        "file:" + dataPath("independent_clips/salley.mp4") + "?pace=consumer", error, 1);
+    ASSERT_EQ(error, "");
+    ASSERT_EQ(colour.size(), 1u);
+    const std::vector<TruthFace> truth = truthFaces(dataPath("independent_clips/salley_truth.csv"));
+    ASSERT_FALSE(truth.empty());
+    const float width = static_cast<float>(colour[0].y.width());
+    for (bool mirrored : {false, true}) {
+        const vision::Yuv420Image grey = greyCopy(colour[0], mirrored);
+        TruthFace t = truth[0];
+        if (mirrored) t = TruthFace{width - t.x1, t.y0, width - t.x0, t.y1, t.eyeSpan};
+        std::array<Detection, 4> out;
+        const int n = detector_.detect(grey.view(), out, &landmarks_);
+        std::printf("grey salley frame 0%s: %d detections, first %d,%d %dx%d\n",
+                    mirrored ? " (mirrored)" : "", n, out[0].box.x, out[0].box.y, out[0].box.w,
+                    out[0].box.h);
+        // Measured: 2 detections (the face and the window pane) both ways.
+        ASSERT_GE(n, 1);
+        EXPECT_TRUE(isTheFace(out[0].box, t)) << (mirrored ? "mirrored" : "as filmed");
+    }
+}
+
 }  // namespace
 }  // namespace am::test

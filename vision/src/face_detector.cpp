@@ -443,9 +443,17 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, Landmar
         searchBlob(BoxF{fb.x / ls, fb.y / ls, fb.w / ls, fb.h / ls}, minW,
                    std::max(1, params_.maxWindowsPerBlob), false);
 
-    // Across blobs (the windows of neighbouring blobs may overlap).
-    std::sort(kept_.begin(), kept_.end(),
-              [](const Candidate& a, const Candidate& c) { return a.score > c.score; });
+    // Across blobs (the windows of neighbouring blobs may overlap), best first. The faces a
+    // grey scan verified are all faces by their landmarks, and the eigenfaces do not rank
+    // them (see grayFallback): the nearest visitor, the widest, comes first, as a takeover
+    // would decide a second later.
+    if (grey)
+        std::sort(kept_.begin(), kept_.end(), [](const Candidate& a, const Candidate& c) {
+            return a.box.w != c.box.w ? a.box.w > c.box.w : a.score > c.score;
+        });
+    else
+        std::sort(kept_.begin(), kept_.end(),
+                  [](const Candidate& a, const Candidate& c) { return a.score > c.score; });
     candidates_.clear();
     for (const Candidate& c : kept_) {
         bool suppressed = false;

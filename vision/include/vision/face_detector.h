@@ -128,7 +128,8 @@ public:
     static Result<FaceDetector> create(SkinModel skin, Eigenfaces eigen,
                                        const DetectorParams& params);
 
-    // Writes up to out.size() faces, best first; returns how many. `verifier` (optional)
+    // Writes up to out.size() faces, best first (the faces a colourless frame's whole-frame
+    // scan verified: the widest first); returns how many. `verifier` (optional)
     // checks the windows of a colourless frame (DetectorParams::grayFallback). In a video,
     // `motion` (optional, updated with the frame) gives a colourless frame its blobs: the
     // moving regions are searched as skin blobs are, and the whole frame only when nothing
