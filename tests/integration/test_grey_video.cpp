@@ -158,8 +158,8 @@ vision::Yuv420Image greyCopy(const vision::Yuv420Image& in, bool mirrored) {
 // The nearest verified face, the widest, comes first, so a kiosk starts on the visitor.
 TEST_F(GreyVideo, AStillScanPutsTheNearestVerifiedFaceFirst) {
     std::string error;
-    const std::vector<vision::Yuv420Image> colour = readClip(
-        "file:" + dataPath("independent_clips/salley.mp4") + "?pace=consumer", error, 1);
+    const std::vector<vision::Yuv420Image> colour =
+        readClip("file:" + dataPath("independent_clips/salley.mp4") + "?pace=consumer", error, 1);
     ASSERT_EQ(error, "");
     ASSERT_EQ(colour.size(), 1u);
     const std::vector<TruthFace> truth = truthFaces(dataPath("independent_clips/salley_truth.csv"));
