@@ -82,14 +82,14 @@ TEST_P(IndependentClip, TracksWithinTheBounds) {
 // Measured (docs/accuracy.md), yaw / pitch / roll: salley 2.57 / 1.23 / 0.98 relative,
 // 2.48 / 2.18 / 0.50 absolute; savage 1.32 / 1.45 / 0.63 both ways (it starts frontal); both
 // tracked on every frame from the first. shimkus_grey (no colour: found where the video
-// moves) 7.89 / 6.60 / 4.96 relative, 7.30 / 6.22 / 4.94 absolute, first TRACK at frame 9,
-// 96 % tracked (lost at the far turn and found again). The bounds are those + 25 %, the
+// moves) 2.99 / 2.34 / 2.83 relative, 3.40 / 2.15 / 2.85 absolute, first TRACK at frame 9,
+// 92 % tracked (lost at the far turn and found again). The bounds are those + 25 %, the
 // grey clip's share the 90 %.
 INSTANTIATE_TEST_SUITE_P(
     MirrorProcess, IndependentClip,
     ::testing::Values(ClipBounds{"salley", 10, 0.97, 3.2, 1.55, 1.25, 3.1, 2.75, 0.65},
                       ClipBounds{"savage", 10, 0.97, 1.65, 1.8, 0.8, 1.65, 1.8, 0.8},
-                      ClipBounds{"shimkus_grey", 12, 0.9, 9.9, 8.25, 6.2, 9.15, 7.8, 6.2}),
+                      ClipBounds{"shimkus_grey", 12, 0.9, 3.75, 2.95, 3.55, 4.25, 2.7, 3.6}),
     [](const auto& p) { return std::string(p.param.name); });
 
 // The pose must not depend on the frame rate: the clip fed at half its rate (skip=1, every

@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "clip_frames.h"
@@ -130,18 +133,67 @@ TEST(TrackerOnTheBuClip, CoveredFaceIsLostAndFoundAgain) {
     EXPECT_LT(offset, 0.25);
 }
 
-// The clip has no pose truth; its second opinion is the landmark pose, fitted on every frame
-// where the last fit was (as the tracker's checks do) and posed against the mean face. Both
-// are taken relative to their first common frame, as avatar-tool eval does. The issue's
-// target is 5 deg MAE per angle between the two. Measured (release build): yaw 4.94, pitch
-// 5.35, roll 1.84 over 197 frames, and at the first turn's extreme (frames 25-75) the tracker
-// +40.0 deg from its first frame where the landmarks read +31.4; the bounds are those + 25 %.
-// The landmarks' pitch is the weak one (their vertical proportions are the mean face's).
+// dlib's 68 points on every frame of the clip (tests/data/bu_ssm9/dlib68.csv: dlib's frontal
+// face detector and shape_predictor_68_face_landmarks, run by tools/dlib_labels once; the
+// columns are frame, then x,y of the 68 iBUG points in frame pixels). Empty when the file
+// cannot be read.
+std::vector<std::pair<size_t, vision::Shape68>> dlibShapes() {
+    std::vector<std::pair<size_t, vision::Shape68>> out;
+    std::FILE* f = std::fopen(dataPath("bu_ssm9/dlib68.csv").c_str(), "r");
+    if (!f) return out;
+    char line[4096];
+    if (!std::fgets(line, sizeof line, f)) return std::fclose(f), out;
+    while (std::fgets(line, sizeof line, f)) {
+        char* p = line;
+        const long frame = std::strtol(p, &p, 10);
+        vision::Shape68 shape{};
+        bool ok = frame >= 0;
+        for (Eigen::Vector2f& q : shape) {
+            for (int k = 0; k < 2 && ok; ++k) {
+                ok = *p == ',';
+                char* end = nullptr;
+                q[k] = std::strtof(p + 1, &end);
+                ok = ok && end != p + 1;
+                p = end;
+            }
+        }
+        if (ok) out.emplace_back(static_cast<size_t>(frame), shape);
+    }
+    std::fclose(f);
+    return out;
+}
+
+struct PoseDiff {
+    double sum[3] = {};
+    int n = 0;
+    void add(const EulerDeg& a, const EulerDeg& a0, const EulerDeg& b, const EulerDeg& b0) {
+        sum[0] += std::abs((a.yaw - a0.yaw) - (b.yaw - b0.yaw));
+        sum[1] += std::abs((a.pitch - a0.pitch) - (b.pitch - b0.pitch));
+        sum[2] += std::abs((a.roll - a0.roll) - (b.roll - b0.roll));
+        ++n;
+    }
+    double mae(int k) const { return n > 0 ? sum[k] / n : 0; }
+};
+
+// The clip has no pose truth; its second opinions are landmark poses, posed against the mean
+// face: our cascade's 68 points, fitted on every frame where the last fit was (as the
+// tracker's checks do), and dlib's (dlibShapes, an independent landmarker). All are taken
+// relative to their first common frame, as avatar-tool eval does. The issue's target is 5 deg
+// MAE per angle between the tracker and a landmark pose. Measured (release build) over 197
+// frames: against ours yaw 7.29, pitch 5.37, roll 2.35, the first turn's extreme (frames
+// 25-75) +40.0 deg from the first frame where ours read +31.4; against dlib's yaw 6.39, pitch
+// 1.68, roll 2.28, dlib's extreme +28.1; ours against dlib's yaw 9.37, pitch 4.85, roll 2.75.
+// dlib agrees with the tracker's pitch, not with ours (our cascade's vertical proportions are
+// the mean face's), and at the turn to the image's right (frames 140-190) it reads -19 to -25
+// deg where ours read -4 to -16 while their fit keeps moving (docs/accuracy.md, "The real BU
+// clip"). The bounds are the measured figures + 25 %.
 TEST(TrackerOnTheBuClip, PoseAgreesWithTheLandmarkPose) {
     std::string error;
     const std::vector<vision::Yuv420Image> frames =
         readClip("file:" + dataPath("bu_ssm9/ssm9.mpg") + "?pace=consumer", error);
     ASSERT_EQ(error, "");
+    const auto dlib = dlibShapes();
+    ASSERT_EQ(dlib.size(), frames.size()) << "tests/data/bu_ssm9/dlib68.csv";
     constexpr double kFocalPx = 500;  // the configuration's default, as avatar-mirror runs it
     vision::TrackerParams params;
     params.focalPx = kFocalPx;
@@ -153,9 +205,9 @@ TEST(TrackerOnTheBuClip, PoseAgreesWithTheLandmarkPose) {
     vision::Shape68 shape{};
     bool haveShape = false;
     bool haveFirst = false;
-    EulerDeg model0{}, marks0{};
-    double sum[3] = {}, peakModel = -1e9, peakMarks = -1e9;
-    int n = 0;
+    EulerDeg model0{}, marks0{}, dlib0{};
+    PoseDiff modelMarks, modelDlib, marksDlib;
+    double peakModel = -1e9, peakMarks = -1e9, peakDlib = -1e9;
     for (size_t i = 0; i < frames.size(); ++i) {
         vision::YuvView view = frames[i].view();
         view.timestampUs = static_cast<int64_t>(i) * 33333;
@@ -164,39 +216,52 @@ TEST(TrackerOnTheBuClip, PoseAgreesWithTheLandmarkPose) {
         const GrayView grey = frames[i].y.view();
         const vision::Box box = haveShape ? vision::shapeBox(shape) : r.face;
         haveShape = static_cast<bool>((*landmarks).fit(grey, box, shape));
-        vision::LandmarkPose lp;
-        if (!haveShape || !vision::poseFromLandmarks(shape, kFocalPx, (grey.width() - 1) * 0.5,
-                                                     (grey.height() - 1) * 0.5, lp))
-            continue;
-        const EulerDeg model = r.pose.euler(), marks = lp.pose.euler();
+        const double cx = (grey.width() - 1) * 0.5, cy = (grey.height() - 1) * 0.5;
+        vision::LandmarkPose lp, dp;
+        if (!haveShape || !vision::poseFromLandmarks(shape, kFocalPx, cx, cy, lp)) continue;
+        ASSERT_EQ(dlib[i].first, i);
+        if (!vision::poseFromLandmarks(dlib[i].second, kFocalPx, cx, cy, dp)) continue;
+        const EulerDeg model = r.pose.euler(), marks = lp.pose.euler(), byDlib = dp.pose.euler();
         if (!haveFirst) {
             model0 = model;
             marks0 = marks;
+            dlib0 = byDlib;
             haveFirst = true;
         }
-        sum[0] += std::abs((model.yaw - model0.yaw) - (marks.yaw - marks0.yaw));
-        sum[1] += std::abs((model.pitch - model0.pitch) - (marks.pitch - marks0.pitch));
-        sum[2] += std::abs((model.roll - model0.roll) - (marks.roll - marks0.roll));
+        modelMarks.add(model, model0, marks, marks0);
+        modelDlib.add(model, model0, byDlib, dlib0);
+        marksDlib.add(marks, marks0, byDlib, dlib0);
         if (i >= 25 && i <= 75) {
             peakModel = std::max(peakModel, model.yaw - model0.yaw);
             peakMarks = std::max(peakMarks, marks.yaw - marks0.yaw);
+            peakDlib = std::max(peakDlib, byDlib.yaw - dlib0.yaw);
         }
-        ++n;
     }
-    ASSERT_GT(n, 0);
-    const double yaw = sum[0] / n, pitch = sum[1] / n, roll = sum[2] / n;
+    ASSERT_GT(modelMarks.n, 0);
     std::printf(
         "BU clip, tracker against the landmark pose over %d frames: yaw %.2f pitch %.2f roll %.2f "
-        "deg MAE; "
-        "first turn's peak: tracker %+.1f, landmarks %+.1f deg\n",
-        n, yaw, pitch, roll, peakModel, peakMarks);
-    EXPECT_GE(n, 190);
-    EXPECT_GT(peakModel, 10);  // both see the turn
+        "deg MAE; first turn's peak: tracker %+.1f, landmarks %+.1f deg\n",
+        modelMarks.n, modelMarks.mae(0), modelMarks.mae(1), modelMarks.mae(2), peakModel,
+        peakMarks);
+    std::printf(
+        "BU clip, tracker against dlib's landmark pose over %d frames: yaw %.2f pitch %.2f roll "
+        "%.2f deg MAE; first turn's peak: dlib %+.1f deg\n",
+        modelDlib.n, modelDlib.mae(0), modelDlib.mae(1), modelDlib.mae(2), peakDlib);
+    std::printf(
+        "BU clip, our landmark pose against dlib's over %d frames: yaw %.2f pitch %.2f roll %.2f "
+        "deg MAE\n",
+        marksDlib.n, marksDlib.mae(0), marksDlib.mae(1), marksDlib.mae(2));
+    EXPECT_GE(modelMarks.n, 190);
+    EXPECT_GT(peakModel, 10);  // all see the turn
     EXPECT_GT(peakMarks, 10);
-    EXPECT_LT(yaw, 6.2);
-    EXPECT_LT(pitch, 6.7);
-    EXPECT_LT(roll, 2.3);
-    EXPECT_LT(peakModel - peakMarks, 11);
+    EXPECT_GT(peakDlib, 10);
+    EXPECT_LT(modelDlib.mae(0), 8.0);
+    EXPECT_LT(modelDlib.mae(1), 2.1);
+    EXPECT_LT(modelDlib.mae(2), 2.85);
+    EXPECT_LT(modelMarks.mae(0), 9.1);
+    EXPECT_LT(modelMarks.mae(1), 6.7);
+    EXPECT_LT(modelMarks.mae(2), 2.95);
+    EXPECT_LT(peakModel - peakDlib, 15);
 }
 
 }  // namespace

@@ -408,6 +408,9 @@ bool Tracker::checkLandmarks(GrayView grey, int64_t timestampUs) {
     if (std::abs(seen.yaw) > params_.reregisterMaxYawDeg ||
         std::abs(seen.pitch) > params_.reregisterMaxPitchDeg)
         return true;
+    // A fit still on its way to the cascade's frontal mean does not pull.
+    if (!(landmarks_.fixedPointDrift(grey, shape_, refitShape_) <= params_.reregisterMaxDrift))
+        return true;
     const EulerDeg byLandmarks = Pose{byLandmarksR, Vec3::Zero()}.euler(), byModel = head.euler();
     const Mat3 target =
         Pose::fromEuler({byLandmarks.yaw, byModel.pitch, byLandmarks.roll}, Vec3::Zero()).R;

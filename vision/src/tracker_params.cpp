@@ -22,6 +22,7 @@ constexpr ParamRange<P> kTrackerRanges[] = {
     {"reregisterDeadbandDeg", &P::reregisterDeadbandDeg, 0, 45},
     {"reregisterGain", &P::reregisterGain, 0, 1},
     {"reregisterMaxStepDeg", &P::reregisterMaxStepDeg, 0, 45},
+    {"reregisterMaxDrift", &P::reregisterMaxDrift, 0, 1},
     {"lostDisagreeDeg", &P::lostDisagreeDeg, 5, 180},
     {"keyframeReleaseDeg", &P::keyframeReleaseDeg, 0, 45},
     {"keyframeReleaseChecks", &P::keyframeReleaseChecks, 1, 100},

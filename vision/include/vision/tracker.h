@@ -62,13 +62,19 @@ struct TrackerParams {
     // disagree by more than the dead band, the model's yaw and roll are pulled toward the
     // landmarks' by `gain` of the difference, at most maxStep a time. Pitch stays the model's:
     // the landmarks' pitch depends on how the visitor's proportions depart from the mean
-    // face's. Disagreeing by more than lostDisagreeDeg three checks running is LOST.
+    // face's. They pull only from a fit that is a fixed point of the cascade (a refit moves
+    // its points by at most reregisterMaxDrift of the box width, as maxStartDrift at a
+    // start): a face turned beyond the cascade's near-frontal training can still read inside
+    // the zone, and its fit keeps moving toward the frontal mean (docs/accuracy.md, "Pulled
+    // only by settled landmarks"). Disagreeing by more than lostDisagreeDeg three checks
+    // running is LOST.
     int landmarkIntervalMs = 90;         // (a day and more: never)    [0, 86400000]
     double reregisterMaxYawDeg = 15;     //                              [0, 90]
     double reregisterMaxPitchDeg = 20;   //                              [0, 90]
     double reregisterDeadbandDeg = 1.5;  //                              [0, 45]
     double reregisterGain = 0.15;        //                              [0, 1]
     double reregisterMaxStepDeg = 3;     //                              [0, 45]
+    double reregisterMaxDrift = 0.01;    //                              [0, 1]
     double lostDisagreeDeg = 30;         //                              [5, 180]
     // Where the landmarks see the face near frontal and disagree with the model by more than
     // keyframeReleaseDeg that many checks running (about a third of a second), the model
