@@ -151,13 +151,15 @@ fi
 # photos the skin table and the cascade were trained on, so they are development figures.
 # Targets (unseen-faces issue): recall >= 0.95 on faces >= 60 px at IoU >= 0.5 with no more
 # false detections than OpenCV's cascade on the same images, >= 0.90 on grey copies.
-# The real BU clip has no truth: its tracker pose against the landmark pose of every frame
-# (target 5 deg MAE per angle).
+# The real BU clip has no truth: its tracker pose against the landmark pose of every frame,
+# ours and dlib's (target 5 deg MAE per angle), and the two landmark poses against each other.
 if [ -x "$build/tests/test_integration" ]; then
   echo
   "$build/tests/test_integration" --gtest_filter='TrackerOnTheBuClip.PoseAgreesWithTheLandmarkPose' 2>&1 |
-    awk '/^BU clip, tracker against the landmark pose/ {
+    awk '/^BU clip, / {
       print
+      if ($0 !~ /^BU clip, tracker against/) next
+      m = 0
       for (i = 1; i <= NF; ++i) if ($i == "yaw" || $i == "pitch" || $i == "roll") { v = $(i + 1) + 0; if (v > m) m = v }
       print "  target 5 deg MAE per angle: " (m <= 5 ? "yes" : "NO") }'
 fi
