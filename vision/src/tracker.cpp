@@ -408,14 +408,21 @@ bool Tracker::checkLandmarks(GrayView grey, int64_t timestampUs) {
     if (std::abs(seen.yaw) > params_.reregisterMaxYawDeg ||
         std::abs(seen.pitch) > params_.reregisterMaxPitchDeg)
         return true;
-    // A fit still on its way to the cascade's frontal mean does not pull.
-    if (!(landmarks_.fixedPointDrift(grey, shape_, refitShape_) <= params_.reregisterMaxDrift))
-        return true;
     const EulerDeg byLandmarks = Pose{byLandmarksR, Vec3::Zero()}.euler(), byModel = head.euler();
     const Mat3 target =
         Pose::fromEuler({byLandmarks.yaw, byModel.pitch, byLandmarks.roll}, Vec3::Zero()).R;
     const Vec3 w = logSO3(target * head.R.transpose());
     const double angleDeg = w.norm() * 180 / M_PI;
+    if (angleDeg <= params_.reregisterDeadbandDeg) {
+        // They agree: nothing to pull, and the key frame holds again.
+        disagreements_ = 0;
+        head_.useKeyframe(true);
+        return true;
+    }
+    // A fit still on its way to the cascade's frontal mean neither pulls nor counts as a
+    // disagreement (tested only here: a refit costs as much as the fit).
+    if (!(landmarks_.fixedPointDrift(grey, shape_, refitShape_) <= params_.reregisterMaxDrift))
+        return true;
     // The start's key frame holds the model near the start pose; when the landmarks keep
     // disagreeing, that hold is what keeps the model from following them.
     const int side = byLandmarks.yaw > byModel.yaw ? 1 : -1;
@@ -424,7 +431,6 @@ bool Tracker::checkLandmarks(GrayView grey, int64_t timestampUs) {
                          : 0;
     disagreeSide_ = side;
     head_.useKeyframe(disagreements_ < params_.keyframeReleaseChecks);
-    if (angleDeg <= params_.reregisterDeadbandDeg) return true;
     const double stepDeg =
         std::min(params_.reregisterGain * angleDeg, params_.reregisterMaxStepDeg);
     head_.reregister(current(), expSO3(w * (stepDeg / angleDeg)) * head.R);
