@@ -39,15 +39,24 @@ void MotionMap::update(GrayView luma, int cell, int64_t timestampUs) {
     lastUs_ = timestampUs;
     const unsigned area = static_cast<unsigned>(cell * cell);
     const auto decay = static_cast<unsigned>(std::lround(params_.decay * 256));
+    // A block row's sums: first down its `cell` luma rows, column by column (whole rows at a
+    // time, which the compiler vectorises), then across each block's `cell` columns.
+    const size_t rowPixels = static_cast<size_t>(w) * static_cast<size_t>(cell);
+    columnSums_.resize(rowPixels);  // allocates only when the frame grows
+    uint32_t* column = columnSums_.data();
     for (int by = 0; by < h; ++by) {
+        const uint8_t* first = luma.row(by * cell);
+        for (size_t x = 0; x < rowPixels; ++x) column[x] = first[x];
+        for (int j = 1; j < cell; ++j) {
+            const uint8_t* src = luma.row(by * cell + j);
+            for (size_t x = 0; x < rowPixels; ++x) column[x] += src[x];
+        }
         uint16_t* prev = previous_.row(by);
         uint16_t* e = energy_.row(by);
         for (int bx = 0; bx < w; ++bx) {
             unsigned sum = 0;
-            for (int j = 0; j < cell; ++j) {
-                const uint8_t* src = luma.row(by * cell + j) + bx * cell;
-                for (int i = 0; i < cell; ++i) sum += src[i];
-            }
+            const uint32_t* block = column + static_cast<size_t>(bx) * static_cast<size_t>(cell);
+            for (int i = 0; i < cell; ++i) sum += block[i];
             const auto mean = static_cast<uint16_t>(sum * kSubLevels / area);
             if (!restart) {
                 const unsigned change = static_cast<unsigned>(std::abs(mean - prev[bx]));

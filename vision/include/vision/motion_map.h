@@ -17,6 +17,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "core/image.h"
 
@@ -56,6 +57,7 @@ private:
 
     MotionParams params_;
     Image<uint16_t> previous_, energy_;  // block means and energies, 1/16 grey level
+    std::vector<uint32_t> columnSums_;   // a block row's column sums (update's scratch)
     GrayImage mask_;
     int cell_ = 0, compared_ = 0;
     int64_t lastUs_ = 0;
