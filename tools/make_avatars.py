@@ -10,11 +10,12 @@ Two heads, glTF 2.0 (metres, +y up, the face looking toward +z; x is the subject
 Each is built the same way: the face is a height field on a 2.5 mm grid over the front of the
 head's surface, with the eye openings cut out (rims moved onto ellipses) and the mouth as a slit (its two lips 0.6 mm
 apart, so the preparation sees them as separate edges); the rest of the head is a shell behind
-the face's rim; behind each opening a dark dish (the socket, the mouth's inside) so that no
+the face's rim; behind each opening a dark dish (the eye sockets, the mouth's inside) so that no
 background shows through, eyeballs (sclera, iris, pupil) and upper teeth. The 17 feature
 points are marker nodes named as in core/features.h, placed on face vertices. Materials are
 base colours only (given here in sRGB, stored linear as glTF asks): skin, lips, brows,
-hair, sclera, iris, pupil, mouth, teeth.
+hair, sclera, iris, pupil, mouth, teeth, and socket (the mouth's colour: its own material so
+that the firmware paints the closing lid over the sockets as over the eyeballs, docs/avatars.md).
 
 Deterministic: the same script writes the same bytes (docs: assets/avatars/README.md).
 """
@@ -359,7 +360,7 @@ def build(h):
     # Eye sockets, eyeballs, the mouth's inside and the upper teeth.
     for s in (-1, 1):
         ex = s * h.eye_x
-        dish(h, mesh, ex, h.eye_y, h.eye_ax + 3, h.eye_ay + 3, h.socket_depth, "mouth")
+        dish(h, mesh, ex, h.eye_y, h.eye_ax + 3, h.eye_ay + 3, h.socket_depth, "socket")
         R = h.eyeball_r
         c = (ex, h.eye_y, h.face_z(ex, h.eye_y) - R + h.eye_protrude)
 
@@ -491,7 +492,8 @@ MANNEQUIN = Head(
     ear_y=5, ear_z=-8, ear_r=(7, 27, 13),
     colours={"skin": (0.80, 0.56, 0.42), "lips": (0.62, 0.27, 0.24), "brows": (0.22, 0.13, 0.08),
              "hair": (0.16, 0.10, 0.06), "sclera": (0.92, 0.92, 0.88), "iris": (0.28, 0.18, 0.09),
-             "pupil": (0.02, 0.02, 0.02), "mouth": (0.16, 0.04, 0.04), "teeth": (0.90, 0.88, 0.82)},
+             "pupil": (0.02, 0.02, 0.02), "mouth": (0.16, 0.04, 0.04), "teeth": (0.90, 0.88, 0.82),
+             "socket": (0.16, 0.04, 0.04)},
 )
 
 CARTOON = Head(
@@ -506,7 +508,8 @@ CARTOON = Head(
     ear_y=0, ear_z=-5, ear_r=(9, 16, 14),
     colours={"skin": (0.95, 0.66, 0.50), "lips": (0.78, 0.33, 0.33), "brows": (0.25, 0.12, 0.10),
              "hair": (0.28, 0.13, 0.30), "sclera": (0.97, 0.97, 0.97), "iris": (0.10, 0.36, 0.55),
-             "pupil": (0.01, 0.01, 0.03), "mouth": (0.30, 0.06, 0.08), "teeth": (0.96, 0.96, 0.94)},
+             "pupil": (0.01, 0.01, 0.03), "mouth": (0.30, 0.06, 0.08), "teeth": (0.96, 0.96, 0.94),
+             "socket": (0.30, 0.06, 0.08)},
 )
 
 
