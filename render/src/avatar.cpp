@@ -407,24 +407,29 @@ void Avatar::releaseGl() {
     gl_.reset();
 }
 
-void Avatar::setLidUniforms(const Gl& g) const {
-    // The lid line follows the deformed upper lid; open, it stands a quarter of the opening
-    // higher, where the mesh's lid hides the eyeball anyway, so an open eye looks as the
-    // model does; closing, it comes down to the lid and the shadow under it darkens.
+void Avatar::setLidUniforms(const Gl& g, const FeatureDisplacements& dv) const {
+    // The lid line comes down with the eye's closure, the share of a shut eye the visitor's
+    // lids show (Retargeter::eyeClosure), not with the mesh's lid, which a large eye's RBF
+    // moves only part of its opening: open, it stands a quarter of the rest opening above the
+    // upper lid (higher with a raised lid), where the mesh hides the eyeball, so an open eye
+    // looks as the model does; shut, it meets the lower lid (at rest, or lowered), and the
+    // shadow under it darkens with the closure.
     std::array<float, 2> lidY{}, shadow{}, shadowMm{};
     std::array<float, 6> colour{};
     for (size_t e = 0; e < 2; ++e) {
         const int top = static_cast<int>(e == 0 ? Feature::REyeTop : Feature::LEyeTop);
-        const Vec3f& t = deformed_[size_t(features_.vertex[top])];
-        const Vec3f& b = deformed_[size_t(features_.vertex[top + 1])];
+        const float topY = face_.positions[size_t(features_.vertex[top])].y();
+        const float bottomY = face_.positions[size_t(features_.vertex[top + 1])].y();
         const float rest = restEyeOpening_[e];
-        const float open = std::clamp((b.y() - t.y()) / rest, 0.f, 1.f);
+        const float closure = retargeter_.eyeClosure(dv, static_cast<int>(e));
+        const float openY = topY + std::min(0.f, dv(top, 1)) - 0.25f * rest;
+        const float shutY = bottomY + std::max(0.f, dv(top + 1, 1));
         const Eigen::Vector4f c = prepared_->materials.empty()
                                       ? Eigen::Vector4f::Ones()
                                       : lookColour(prepared_->materials[lidMaterial_[e]], look_);
         const size_t s = (e == 0) == rightEyeFirst_ ? 0 : 1;  // the shader's eye (by x)
-        lidY[s] = t.y() - 0.25f * rest * open;
-        shadow[s] = 1 - open;
+        lidY[s] = openY + closure * (shutY - openY);
+        shadow[s] = closure;
         shadowMm[s] = std::max(0.5f, 0.15f * rest);
         for (int k = 0; k < 3; ++k) colour[3 * s + size_t(k)] = c[k] * lidTexel_[e][k];
     }
@@ -460,7 +465,7 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     glUniformMatrix4fv(g.u.modelView, 1, GL_FALSE, mats.headModelView.data());
     glUniform1i(g.u.texture, 0);
     glActiveTexture(GL_TEXTURE0);
-    setLidUniforms(g);
+    setLidUniforms(g, frame.dv);
     glBindVertexArray(g.vao);
     glBindBuffer(GL_ARRAY_BUFFER, g.dynamicVbo);
     glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(g.dynamic.size() * sizeof(float)),

@@ -1,9 +1,10 @@
 // GLSL ES 3.00 shaders of the avatar (also for the Pi's V3D): the glTF base colour of each
 // material (linear factor times the sRGB texture), per-pixel lighting in view space with a
 // key, a fill and a rim light and a sky/ground ambient. On an eyeball's material the lid is
-// painted: above a line that follows the upper lid down as the eye closes, the lid's colour,
-// and a shadow just below it, so a closed eye shows no sclera where the mesh's lids leave a
-// gap (at the corners).
+// painted: above a line that comes down from above the upper lid to the lower lid as the eye
+// closes (avatar.cpp, setLidUniforms), the lid's colour, and a shadow just below it, so a
+// closed eye shows no sclera where the mesh's lids leave a gap (at the corners, or the most
+// of a large eye whose lid the RBF moves only part of the way).
 namespace am::render {
 
 extern const char* const kAvatarVertexShader;

@@ -28,7 +28,14 @@ Retargeter::Retargeter(const RetargetParams& params, float avatarEyeDistanceMm,
                                                 : 1.f),
       mouthScale_(params.visitorMouthWidthMm > 0 ? avatarMouthWidthMm / params.visitorMouthWidthMm
                                                  : 1.f),
-      eyeOpeningMm_(eyeOpeningMm) {}
+      eyeOpeningMm_(eyeOpeningMm) {
+    for (int e = 0; e < 2; ++e) {
+        const int top = static_cast<int>(e == 0 ? Feature::REyeTop : Feature::LEyeTop);
+        const float travel = params_.visitorEyeOpeningMm * params_.gain[top] * eyeScale_;
+        closedEyeTravelMm_[size_t(e)] =
+            std::max(0.f, std::min({travel, params_.limitMm[top], eyeOpeningMm_[size_t(e)]}));
+    }
+}
 
 void Retargeter::apply(const std::array<Vec3, kFeatureCount>& visitorDv,
                        FeatureDisplacements& out) const {
@@ -43,6 +50,14 @@ void Retargeter::apply(const std::array<Vec3, kFeatureCount>& visitorDv,
         out.row(f) = d.transpose();
     }
     constrainOpenings(out, eyeOpeningMm_);
+}
+
+float Retargeter::eyeClosure(const FeatureDisplacements& dv, int eye) const {
+    const int top = static_cast<int>(eye == 0 ? Feature::REyeTop : Feature::LEyeTop);
+    const float travel = closedEyeTravelMm_[size_t(eye)];
+    if (!(travel > 1e-3f)) return 0.f;  // no travel (gain 0): the lids never move
+    const float share = (dv(top, 1) - dv(top + 1, 1)) / travel;  // y down: top down, bottom up
+    return share > 0 ? std::min(share, 1.f) : 0.f;               // (NaN: open)
 }
 
 namespace {

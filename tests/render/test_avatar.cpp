@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 
@@ -108,6 +109,49 @@ TEST(Avatar, EyeOpennessFollowsTheLids) {
     avatar->deform(dv, out);
     EXPECT_LT(eyeOpenness(*avatar, out, 0), 0.15f);
     EXPECT_NEAR(eyeOpenness(*avatar, out, 1), 1.f, 1e-4f);
+}
+
+// The painted lid follows the visitor's closure, not the avatar's mesh: a visitor's shut eye
+// (its upper lid down by RetargetParams::visitorEyeOpeningMm, the lower up a little) is a
+// shut eye on every shipped avatar, though the mannequin's and the cartoon's lids travel 6 of
+// their 10 and 30 mm; an open or raised lid is an open one, half-way half-way; each eye its
+// own; and the idle blink shuts them too.
+TEST(Avatar, EyeClosureIsTheVisitorsOnEveryAvatar) {
+    for (const char* name : {"builtin", "mannequin", "cartoon"}) {
+        AvatarOptions options;
+        options.motion.blinkIntervalS = 4;
+        auto a =
+            Avatar::loadPrepared(std::string(AM_SOURCE_DIR) + "/assets/avatars/" + name + ".bin",
+                                 AvatarLook{}, {}, options);
+        ASSERT_TRUE(a.ok()) << a.error();
+        const Retargeter& rt = (*a)->retargeter();
+        const float opening = (*a)->preparedAsset().eyeOpeningMm[0];
+        std::printf("%-9s rest opening %4.1f mm, a shut eye's lids come together by %.1f mm\n",
+                    name, opening, rt.closedEyeTravel(0));
+        EXPECT_LE(rt.closedEyeTravel(0), opening + 1e-4f) << name;
+        const auto closure = [&](float top, float bottom, int eye) {
+            auto dv = AvatarInput::zeroDv();
+            dv[static_cast<int>(Feature::REyeTop)] = Vec3(0, top, 0);
+            dv[static_cast<int>(Feature::REyeBottom)] = Vec3(0, bottom, 0);
+            FeatureDisplacements out;
+            rt.apply(dv, out);
+            return rt.eyeClosure(out, eye);
+        };
+        EXPECT_EQ(closure(7, -0.5f, 0), 1.f) << name;
+        EXPECT_EQ(closure(7, 0, 0), 1.f) << name;
+        EXPECT_EQ(closure(7, -0.5f, 1), 0.f) << name;  // the left eye stays open
+        EXPECT_EQ(closure(0, 0, 0), 0.f) << name;
+        EXPECT_EQ(closure(-1.5f, 0, 0), 0.f) << name;  // a raised lid
+        EXPECT_GT(closure(3, 0, 0), 0.4f) << name;
+        EXPECT_LT(closure(3, 0, 0), 0.8f) << name;
+        float blink = 0;
+        AvatarInput idle;
+        for (double t = 0; t < 12; t += 0.01) {
+            idle.timeS = t;
+            blink = std::max(blink, rt.eyeClosure((*a)->animate(idle).dv, 0));
+        }
+        EXPECT_GT(blink, 0.999f) << name;  // (sampled every 10 ms)
+    }
 }
 
 // The lid is painted over the eyeballs' materials, found at load: the built-in head's sclera,

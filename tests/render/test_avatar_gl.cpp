@@ -9,9 +9,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <span>
 
 #include "alloc_counter.h"
 #include "avatar_demo.h"
@@ -239,6 +241,51 @@ int scleraPixels(const RgbImage& img, int x0 = 90, int x1 = 230) {
     return n;
 }
 
+// Where each eye of `avatar` lies in a kW x kH picture with the head straight: the box from
+// its outer to its inner corner and from its rest upper to its rest lower lid, projected as
+// draw() projects them (pixels, top row first).
+struct EyeBox {
+    int x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+};
+std::array<EyeBox, 2> eyeBoxes(const Avatar& avatar) {
+    const AvatarMatrices m = avatar.matrices(AvatarFrame{}, static_cast<float>(kW) / kH);
+    const auto pixel = [&](Feature f) {
+        const Vec3f& p = avatar.faceMesh().positions[avatar.features().vertex[int(f)]];
+        const Eigen::Vector4f c = m.projection * m.headModelView * p.homogeneous();
+        return Eigen::Vector2f((c.x() / c.w() + 1) * 0.5f * kW, (1 - c.y() / c.w()) * 0.5f * kH);
+    };
+    std::array<EyeBox, 2> boxes;
+    for (int e = 0; e < 2; ++e) {
+        const int first = e == 0 ? int(Feature::REyeOuter) : int(Feature::LEyeOuter);
+        const Eigen::Vector2f outer = pixel(Feature(first)), inner = pixel(Feature(first + 1));
+        const Eigen::Vector2f top = pixel(Feature(first + 2)), bottom = pixel(Feature(first + 3));
+        boxes[size_t(e)] = {static_cast<int>(std::lround(std::min(outer.x(), inner.x()))),
+                            static_cast<int>(std::lround(std::max(outer.x(), inner.x()))),
+                            static_cast<int>(std::lround(top.y())),
+                            static_cast<int>(std::lround(bottom.y()))};
+    }
+    return boxes;
+}
+
+// Pixels of the eye boxes that show an eyeball rather than a lid: sclera (bright and nearly
+// grey) or a blue iris (no redder than blue) anywhere in the box, and in its middle half
+// (where the iris and pupil are; the mannequin's dark sockets show at the corners) a dark
+// iris or pupil (no channel above 90). A lit lid is none of these: skin, redder than blue.
+int eyeballPixels(const RgbImage& img, std::span<const EyeBox> boxes) {
+    int n = 0;
+    for (const EyeBox& b : boxes) {
+        const int quarter = (b.x1 - b.x0) / 4;
+        for (int y = std::max(0, b.y0); y <= std::min(kH - 1, b.y1); ++y)
+            for (int x = std::max(0, b.x0); x <= std::min(kW - 1, b.x1); ++x) {
+                const uint8_t* p = img.row(y) + 3 * x;
+                const int lo = std::min({p[0], p[1], p[2]}), hi = std::max({p[0], p[1], p[2]});
+                const bool middle = x >= b.x0 + quarter && x <= b.x1 - quarter;
+                n += (lo > 150 && hi - lo < 50) || p[2] >= p[0] || (middle && hi <= 90);
+            }
+    }
+    return n;
+}
+
 // Besides the goldens: closed, the eyes show no sclera (the lid painted over the eyeball
 // covers what the mesh's lids leave open at the corners), and one eye closed leaves the
 // other open.
@@ -255,10 +302,14 @@ TEST(AvatarGolden, MatchesGoldenImages) {
         const RgbImage img = h.draw(**avatar, expression(name));
         ASSERT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR)) << name;
         ASSERT_TRUE(savePng(outDir + "/avatar_" + name + ".png", img).ok());
+        const int eyeball = eyeballPixels(img, eyeBoxes(**avatar));
+        std::printf("%-24s eyeball pixels %d\n", name.c_str(), eyeball);
         if (name == "neutral") {
             EXPECT_GT(scleraPixels(img), 100);
+            EXPECT_GT(eyeball, 100);
         } else if (name == "eyes_closed") {
             EXPECT_EQ(scleraPixels(img), 0);
+            EXPECT_EQ(eyeball, 0);
         }
         const std::string golden = kGoldenDir + "/avatar_" + name + ".png";
         if (update) {
@@ -321,7 +372,13 @@ TEST(AvatarGolden, ShippedAvatarsMatchGoldenImages) {
             const double c = coverage(img, AvatarLook{}.background);
             EXPECT_GT(c, 0.25) << stem;  // a head fills a good part of the picture...
             EXPECT_LT(c, 0.85) << stem;  // ...with background around it
+            const int eyeball = eyeballPixels(img, eyeBoxes(**avatar));
+            std::printf("%-24s eyeball pixels %d\n", stem.c_str(), eyeball);
+            if (name == "eyes_closed") {
+                EXPECT_EQ(eyeball, 0) << stem;
+            }
             if (name == "neutral") {
+                EXPECT_GT(eyeball, 100) << stem;
                 neutralImg = img;
             } else {
                 // Somewhere the expression changes the picture by more than the golden
@@ -340,6 +397,14 @@ TEST(AvatarGolden, ShippedAvatarsMatchGoldenImages) {
             }
             expectMatchesGolden(img, golden, stem, "");
         }
+        // A wink: the right eye (its box first) shut, the left open.
+        AvatarInput wink = expression("eyes_closed");
+        wink.dv[static_cast<int>(Feature::LEyeTop)].setZero();
+        wink.dv[static_cast<int>(Feature::LEyeBottom)].setZero();
+        const RgbImage img = h.draw(**avatar, wink);
+        const std::array<EyeBox, 2> boxes = eyeBoxes(**avatar);
+        EXPECT_EQ(eyeballPixels(img, std::span(boxes).first(1)), 0) << avatarName;
+        EXPECT_GT(eyeballPixels(img, std::span(boxes).last(1)), 50) << avatarName;
     }
 }
 

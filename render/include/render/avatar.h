@@ -194,7 +194,7 @@ private:
     float eyeSplitX_ = 0;
     bool rightEyeFirst_ = true;
     void findEyeballs();
-    void setLidUniforms(const Gl& g) const;
+    void setLidUniforms(const Gl& g, const FeatureDisplacements& dv) const;
     Status initGl(Gl& g);
 };
 

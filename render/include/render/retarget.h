@@ -19,6 +19,10 @@ struct RetargetParams {
     std::array<float, kFeatureCount> limitMm = defaultLimits();  // 0 .. 25, avatar mm
     float visitorEyeDistanceMm = 63.f;  // between the eye centres; 40 .. 90
     float visitorMouthWidthMm = 50.f;   // corner to corner at rest; 30 .. 80
+    // How far a visitor's lids come together as the eye shuts (eye_top's travel down plus
+    // eye_bottom's up, visitor mm), from which Retargeter::eyeClosure() reads a shut eye: a
+    // typical adult's, as the tests' closed eye (not measured on the tracker's dv); 4 .. 15
+    float visitorEyeOpeningMm = 7.f;
     // The mirror convention (see avatar.h): true draws the avatar as the visitor's mirror
     // image, like the mirrored camera inset.
     bool mirror = true;
@@ -53,6 +57,16 @@ public:
     // limit, then constrainOpenings(). No allocation.
     void apply(const std::array<Vec3, kFeatureCount>& visitorDv, FeatureDisplacements& out) const;
 
+    // How far eye `eye` (0 right, 1 left) is shut in avatar dv `dv` (apply()'s out, or the
+    // idle blink's): 0 open .. 1 shut, the lids' coming together (eye_top down, eye_bottom
+    // up) over closedEyeTravel(). A visitor's shut eye gives 1 on any avatar, however far its
+    // mesh's lids can travel; a raised lid gives 0.
+    float eyeClosure(const FeatureDisplacements& dv, int eye) const;
+    // The lids' coming together, avatar mm, that a visitor's shut eye (visitorEyeOpeningMm)
+    // gives after retargeting: scaled and limited as eye_top is, and at most the avatar's
+    // rest opening (constrainOpenings()).
+    float closedEyeTravel(int eye) const { return closedEyeTravelMm_[size_t(eye)]; }
+
     const RetargetParams& params() const { return params_; }
     float eyeScale() const { return eyeScale_; }
     float mouthScale() const { return mouthScale_; }
@@ -62,6 +76,7 @@ private:
     float eyeScale_ = 1;
     float mouthScale_ = 1;
     std::array<float, 2> eyeOpeningMm_{1e9f, 1e9f};
+    std::array<float, 2> closedEyeTravelMm_{};
 };
 
 // The avatar's eye distance (between the means of each eye's four points) and mouth width
