@@ -8,7 +8,9 @@ file(GLOB AM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*
 foreach(source ${AM_BENCH_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
+  # tests/common's scenes and helpers, and vision's internals (the stages measured one by one).
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/common
+                             ${PROJECT_SOURCE_DIR}/vision/src)
   target_link_libraries(${name} PRIVATE am_core am_vision_training am_hal am_render
                         benchmark::benchmark_main ${AM_TEST_OPENCV})
   target_compile_definitions(${name} PRIVATE

@@ -16,9 +16,9 @@
 
 #include "clip_frames.h"
 #include "core/image_io.h"
+#include "motion_map.h"
 #include "vision/face_detector.h"
 #include "vision/landmarks.h"
-#include "vision/motion_map.h"
 
 #ifdef AM_HAVE_OPENCV
 #include <opencv2/core/utility.hpp>

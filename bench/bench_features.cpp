@@ -1,4 +1,4 @@
-// Time per frame of the feature points (vision/feature_tracker.h): the brightness-matched
+// Time per frame of the feature points (vision/src/feature_tracker.h): the brightness-matched
 // copy of the frame and its pyramid, LK of the 17 points from the last frame (and from the
 // first while near it), back-projection, stabilisation, dv and smoothing, at 640x480 on the
 // textured cylinder of bench_head_pose (face box 117 px, outer eye corners 75 px apart),
@@ -8,8 +8,8 @@
 #include <benchmark/benchmark.h>
 
 #include "cylinder_scene.h"
-#include "vision/feature_tracker.h"
-#include "vision/head_pose.h"
+#include "feature_tracker.h"
+#include "head_pose.h"
 
 namespace {
 

@@ -6,7 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include "cylinder_scene.h"
-#include "vision/head_pose.h"
+#include "head_pose.h"
 
 namespace {
 

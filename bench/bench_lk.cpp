@@ -1,4 +1,4 @@
-// Sparse pyramidal LK: ours (vision/lk.h) against OpenCV's calcOpticalFlowPyrLK, single thread.
+// Sparse pyramidal LK: ours (vision/src/lk.h) against OpenCV's calcOpticalFlowPyrLK, single thread.
 //
 // Frames: the data has no 640x480 face clip, so the twelve BU ssm9 frames of
 // tests/data/bu_ssm9_frames (320x240, real head motion) are upscaled 2x with bilinear
@@ -30,9 +30,9 @@
 #include <vector>
 
 #include "core/image_io.h"
+#include "lk.h"
+#include "pyramid.h"
 #include "test_data.h"
-#include "vision/lk.h"
-#include "vision/pyramid.h"
 
 namespace {
 

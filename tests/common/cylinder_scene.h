@@ -10,7 +10,7 @@
 #include "core/features.h"
 #include "core/image.h"
 #include "core/pose.h"
-#include "vision/pyramid.h"
+#include "pyramid.h"
 #include "vision/track_result.h"
 
 namespace am::test {

@@ -15,10 +15,10 @@
 #include <vector>
 
 #include "clip_frames.h"
+#include "motion_map.h"
 #include "test_data.h"
 #include "vision/face_detector.h"
 #include "vision/landmarks.h"
-#include "vision/motion_map.h"
 
 namespace am::test {
 namespace {

@@ -1,4 +1,4 @@
-// The feature-point tracker (vision/feature_tracker.h) on the synthetic camera's scenarios,
+// The feature-point tracker (vision/src/feature_tracker.h) on the synthetic camera's scenarios,
 // against their exact truth: issue 6's expression figures. The head tracker and the feature
 // points start on the first frame from the truth's points (what a perfect detector gives),
 // so these figures are those of tracking and of the head-motion removal; detection is
@@ -21,12 +21,12 @@
 #include "../../hal/src/synthetic/scenario.h"
 #include "core/features.h"
 #include "core/image_io.h"
+#include "feature_tracker.h"
+#include "head_pose.h"
+#include "pyramid.h"
 #include "render/synthetic_head.h"
 #include "synthetic_truth.h"
 #include "test_data.h"
-#include "vision/feature_tracker.h"
-#include "vision/head_pose.h"
-#include "vision/pyramid.h"
 
 namespace am::test {
 namespace {

@@ -1,4 +1,4 @@
-// The head-pose tracker (vision/head_pose.h) on the synthetic camera's scenarios
+// The head-pose tracker (vision/src/head_pose.h) on the synthetic camera's scenarios
 // (tests/data/synthetic), against their exact truth: issue 5's accuracy figures. The
 // tracker is started on the first frame from the face box a detector would give (the box
 // of the face's landmarks, built from the truth's feature points), so these figures are
@@ -21,9 +21,9 @@
 
 #include "core/features.h"
 #include "core/pose.h"
+#include "head_pose.h"
+#include "pyramid.h"
 #include "synthetic_truth.h"
-#include "vision/head_pose.h"
-#include "vision/pyramid.h"
 
 namespace am::test {
 namespace {

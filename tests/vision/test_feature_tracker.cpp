@@ -1,4 +1,4 @@
-// The feature-point tracker's own behaviour (vision/feature_tracker.h) on the CPU-rendered
+// The feature-point tracker's own behaviour (vision/src/feature_tracker.h) on the CPU-rendered
 // cylinder scene: the back-projection's arithmetic against a known image shift, the
 // re-finding of a point that cannot be tracked, bad starts, the One Euro filter, and no
 // allocation per frame. Accuracy on a face (expressions, leak under head rotation, jitter)
@@ -11,9 +11,9 @@
 
 #include "alloc_counter.h"
 #include "cylinder_scene.h"
+#include "feature_tracker.h"
+#include "head_pose.h"
 #include "jacobian.h"
-#include "vision/feature_tracker.h"
-#include "vision/head_pose.h"
 
 namespace am::vision {
 namespace {

@@ -12,8 +12,8 @@
 
 #include "alloc_counter.h"
 #include "cylinder_scene.h"
+#include "head_pose.h"
 #include "jacobian.h"
-#include "vision/head_pose.h"
 
 namespace am::vision {
 namespace {

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <random>
 
+#include "head_pose.h"
 #include "landmark_pose.h"
-#include "vision/head_pose.h"
 
 namespace am::vision {
 namespace {

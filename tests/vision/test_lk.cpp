@@ -1,4 +1,4 @@
-// Sparse pyramidal LK (vision/lk.h) on analytic images with exact known motion, on failure
+// Sparse pyramidal LK (vision/src/lk.h) on analytic images with exact known motion, on failure
 // cases, and against OpenCV's calcOpticalFlowPyrLK on a real face clip.
 #include <gtest/gtest.h>
 
@@ -15,9 +15,9 @@
 
 #include "alloc_counter.h"
 #include "core/image_io.h"
+#include "lk.h"
+#include "pyramid.h"
 #include "test_data.h"
-#include "vision/lk.h"
-#include "vision/pyramid.h"
 
 #ifdef AM_HAVE_OPENCV
 #include <opencv2/imgproc.hpp>

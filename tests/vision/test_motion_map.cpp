@@ -1,4 +1,4 @@
-// The motion map (vision/motion_map.h), a grey video's region prior in SEARCH: a still picture
+// The motion map (vision/src/motion_map.h), a grey video's region prior in SEARCH: a still picture
 // with sensor noise does not move, a textured patch that moves 2 px a frame does, and nothing
 // beside it; a gap in time or a new frame size starts the map again; once it has held a
 // frame it does not allocate.
@@ -10,7 +10,7 @@
 #include <random>
 
 #include "alloc_counter.h"
-#include "vision/motion_map.h"
+#include "motion_map.h"
 
 namespace am::vision {
 namespace {

@@ -1,4 +1,5 @@
-// Pyramid, Scharr gradients and fixed-point sampling (vision/pyramid.h, vision/flow_sample.h).
+// Pyramid, Scharr gradients and fixed-point sampling (vision/src/pyramid.h,
+// vision/src/flow_sample.h).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,8 +8,8 @@
 #include <random>
 #include <vector>
 
-#include "vision/flow_sample.h"
-#include "vision/pyramid.h"
+#include "flow_sample.h"
+#include "pyramid.h"
 
 #ifdef AM_HAVE_OPENCV
 #include <opencv2/imgproc.hpp>

@@ -5,13 +5,13 @@
 #include <cmath>
 #include <limits>
 
+#include "feature_tracker.h"
+#include "head_pose.h"
 #include "landmark_pose.h"
+#include "lk.h"
+#include "pyramid.h"
 #include "vision/face_detector.h"
-#include "vision/feature_tracker.h"
-#include "vision/head_pose.h"
 #include "vision/landmarks.h"
-#include "vision/lk.h"
-#include "vision/pyramid.h"
 #include "vision/tracker.h"
 
 namespace am::vision {

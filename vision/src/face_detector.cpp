@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "motion_map.h"
 #include "param_table.h"
 
 namespace am::vision {

@@ -1,4 +1,4 @@
-#include "vision/feature_tracker.h"
+#include "feature_tracker.h"
 
 #include <Eigen/Cholesky>
 #include <algorithm>

@@ -1,5 +1,5 @@
 // Fixed-point bilinear sampling (conventions in flow_sample.h).
-#include "vision/flow_sample.h"
+#include "flow_sample.h"
 
 #include <algorithm>
 #include <cmath>

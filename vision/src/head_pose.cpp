@@ -1,11 +1,11 @@
-#include "vision/head_pose.h"
+#include "head_pose.h"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 
+#include "flow_sample.h"
 #include "landmark_pose.h"
-#include "vision/flow_sample.h"
 
 namespace am::vision {
 namespace {

@@ -1,7 +1,8 @@
-// The ranges of HeadPoseParams (head_pose.h), apart from the tracker so that tuning the
-// tracker and changing a range do not touch the same file.
+// The ranges of HeadPoseParams (vision/head_pose_params.h), apart from the tracker so that tuning
+// the tracker and changing a range do not touch the same file.
+#include "vision/head_pose_params.h"
+
 #include "param_table.h"
-#include "vision/head_pose.h"
 
 namespace am::vision {
 namespace {

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "head_pose.h"
 #include "param_table.h"
-#include "vision/head_pose.h"
 
 namespace am::vision {
 namespace {

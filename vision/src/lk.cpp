@@ -11,7 +11,7 @@
 // its loop vectoriser would leave a scalar tail; no intrinsics, so x86-64 (SSE2) and aarch64
 // (NEON) run the same integer operations and give the same results. The only floating point
 // is the 2x2 solve per iteration, written so that no contraction into FMA can change it.
-#include "vision/lk.h"
+#include "lk.h"
 
 #include <algorithm>
 #include <array>

@@ -10,7 +10,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "vision/lk.h"
+#include "lk.h"
 
 namespace am::vision {
 namespace {

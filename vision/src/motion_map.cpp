@@ -1,4 +1,4 @@
-#include "vision/motion_map.h"
+#include "motion_map.h"
 
 #include <algorithm>
 #include <array>

@@ -1,5 +1,5 @@
 // Image pyramid and Scharr gradients: integer, row-wise loops GCC vectorises (uint16 lanes).
-#include "vision/pyramid.h"
+#include "pyramid.h"
 
 #include <algorithm>
 #include <string>

@@ -4,8 +4,13 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <span>
 
+#include "feature_tracker.h"
+#include "head_pose.h"
 #include "landmark_pose.h"
+#include "motion_map.h"
+#include "pyramid.h"
 
 namespace am::vision {
 namespace {
@@ -56,6 +61,72 @@ Box frontalStartBox(const Shape68& shape, const Box& box) {
 
 }  // namespace
 
+// Everything the tracker holds between frames, allocated once by create(); process()
+// allocates nothing once warmed up.
+class Tracker::Impl {
+public:
+    Impl(const TrackerParams& params, FaceDetector detector, LandmarkDetector landmarks);
+
+    const TrackResult& process(const YuvView& frame, uint64_t sequence);
+    void requestReinit() { reinit_ = true; }
+    const TrackerParams& params() const { return params_; }
+    void setFocalPx(double focalPx);
+
+private:
+    void search(const YuvView& frame);
+    // Adds the frame's luma to the motion map.
+    void updateMotion(const YuvView& frame);
+    // Starts the head on the first of `found` whose landmarks settle (a colour frame's, see
+    // maxStartDrift), else on the first whose one fit verifies; false when none does.
+    bool startOn(const YuvView& frame, std::span<const Detection> found, bool colour);
+    // The fit to start from in `box` when one settles there (TrackerParams::maxStartDrift),
+    // left in `out`; false when none does.
+    bool settledFit(GrayView grey, const Box& box, Shape68& out);
+    void track(int64_t timestampUs);
+    // The takeover check (TrackerParams::takeoverCheckMs) of a tracked frame.
+    void checkTakeover(const YuvView& frame);
+    bool startHead(GrayView grey, Box& box, bool fitted);
+    // The landmark check of re-registration (TrackerParams, tracker.h); false when the two disagree
+    // wildly.
+    bool checkLandmarks(GrayView grey, int64_t timestampUs);
+    const Pyramid& current() const { return pyramids_[cur_]; }
+    // The face box of the tracked head: the initial box moved and scaled with the head's
+    // projected centre and depth.
+    Box projectedBox() const;
+    // The detector's box narrowed to the face's skin at cheek height (see the definition).
+    Box fitToSkin(const Box& box, int frameWidth) const;
+
+    TrackerParams params_;
+    FaceDetector detector_;
+    LandmarkDetector landmarks_;
+    MotionMap motion_;  // where a colourless SEARCH video moves
+    FeatureTracker features_;
+    Shape68 shape_{};      // the last landmark check's fit
+    Pyramid pyramids_[2];  // this frame's and the last one's (feature LK runs between them)
+    int cur_ = 0;
+    int64_t lastUs_ = 0;
+    PyramidParams pyramidParams_;
+    HeadPoseTracker head_;
+    Box initBox_;
+    Vec3 initT_ = Vec3::Zero();
+    TrackResult result_;
+    uint64_t framesInSearch_ = 0;
+    int64_t lastLandmarkUs_ = 0;
+    int wildDisagreements_ = 0;
+    int disagreements_ = 0;  // landmark checks running beyond keyframeReleaseDeg, one way
+    int disagreeSide_ = 0;   // the way: the landmarks' yaw above (1) or below (-1) the model's
+    bool landmarksValid_ = false;
+    Mat3 landmarkOffset_ = Mat3::Identity();  // the landmarks' pose times this is the model's frame
+    bool reinit_ = false;
+    // The takeover's candidate: where it was last seen and since when (-1: none).
+    Box takeoverBox_;
+    int64_t takeoverSinceUs_ = -1;
+    int64_t lastTakeoverCheckUs_ = 0;
+    Shape68 candidateShape_{};
+    Shape68 firstShape_{}, trialShape_{}, refitShape_{};  // settledFit's
+    bool firstFitted_ = false;  // firstShape_ is the last settledFit's fit in the box itself
+};
+
 Result<std::unique_ptr<Tracker>> Tracker::create(const std::string& assetsDir,
                                                  const TrackerParams& params) {
     if (Status st = validate(params); !st) return Error{st.error()};
@@ -65,10 +136,26 @@ Result<std::unique_ptr<Tracker>> Tracker::create(const std::string& assetsDir,
     auto landmarks = LandmarkDetector::load(assetsDir + "/landmarks.bin");
     if (!landmarks) return Error{"tracker: " + landmarks.error()};
     return std::unique_ptr<Tracker>(
-        new Tracker(params, std::move(*detector), std::move(*landmarks)));
+        new Tracker(std::make_unique<Impl>(params, std::move(*detector), std::move(*landmarks))));
 }
 
-Tracker::Tracker(const TrackerParams& params, FaceDetector detector, LandmarkDetector landmarks)
+Tracker::Tracker(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Tracker::~Tracker() = default;
+
+const TrackResult& Tracker::process(const YuvView& frame, uint64_t sequence) {
+    return impl_->process(frame, sequence);
+}
+void Tracker::requestReinit() {
+    impl_->requestReinit();
+}
+const TrackerParams& Tracker::params() const {
+    return impl_->params();
+}
+void Tracker::setFocalPx(double focalPx) {
+    impl_->setFocalPx(focalPx);
+}
+
+Tracker::Impl::Impl(const TrackerParams& params, FaceDetector detector, LandmarkDetector landmarks)
     : params_(params),
       detector_(std::move(detector)),
       landmarks_(std::move(landmarks)),
@@ -78,12 +165,12 @@ Tracker::Tracker(const TrackerParams& params, FaceDetector detector, LandmarkDet
     pyramidParams_.gradients = true;
 }
 
-void Tracker::setFocalPx(double focalPx) {
+void Tracker::Impl::setFocalPx(double focalPx) {
     params_.focalPx = focalPx;
     head_ = HeadPoseTracker(headPoseParams(params_));
 }
 
-const TrackResult& Tracker::process(const YuvView& frame, uint64_t sequence) {
+const TrackResult& Tracker::Impl::process(const YuvView& frame, uint64_t sequence) {
     if (reinit_) {
         reinit_ = false;
         head_.reset();
@@ -118,7 +205,7 @@ const TrackResult& Tracker::process(const YuvView& frame, uint64_t sequence) {
     return result_;
 }
 
-void Tracker::search(const YuvView& frame) {
+void Tracker::Impl::search(const YuvView& frame) {
     result_.state = TrackState::Search;
     // Every SEARCH frame goes into the motion map (a grey frame's blobs).
     updateMotion(frame);
@@ -136,14 +223,14 @@ void Tracker::search(const YuvView& frame) {
         result_.confidence = 0;
 }
 
-void Tracker::updateMotion(const YuvView& frame) {
+void Tracker::Impl::updateMotion(const YuvView& frame) {
     // At the skin mask's resolution.
     const int maxCells = std::max(1, params_.detector.maskMaxWidth);
     motion_.update(frame.y, std::max(1, (frame.y.width() + maxCells - 1) / maxCells),
                    frame.timestampUs);
 }
 
-bool Tracker::settledFit(GrayView grey, const Box& box, Shape68& out) {
+bool Tracker::Impl::settledFit(GrayView grey, const Box& box, Shape68& out) {
     const auto settled = [&](const Shape68& shape, float drift) {
         return drift <= params_.maxStartDrift && centreInside(shapeBox(shape), box) &&
                eyeContrast(grey, shape) >= params_.minEyeContrast;
@@ -186,7 +273,7 @@ bool Tracker::settledFit(GrayView grey, const Box& box, Shape68& out) {
     return found;
 }
 
-bool Tracker::startOn(const YuvView& frame, std::span<const Detection> found, bool colour) {
+bool Tracker::Impl::startOn(const YuvView& frame, std::span<const Detection> found, bool colour) {
     // The candidates best first. In a colour frame, the first whose landmarks settle on it
     // (settledFit) is a face; the skin model and the eigenfaces also let chins, necks and
     // walls through, whose fits keep wandering. Where none settles (a face turned beyond the
@@ -246,7 +333,7 @@ bool sameFace(const Box& a, const Box& b) {
 
 }  // namespace
 
-void Tracker::checkTakeover(const YuvView& frame) {
+void Tracker::Impl::checkTakeover(const YuvView& frame) {
     const int64_t t = frame.timestampUs;
     if (params_.takeoverCheckMs <= 0 ||
         t - lastTakeoverCheckUs_ < static_cast<int64_t>(params_.takeoverCheckMs) * 1000)
@@ -297,7 +384,7 @@ void Tracker::checkTakeover(const YuvView& frame) {
 // starts turned), on the cylinder placed by them; nearer frontal, frontal on the landmarks'
 // midline (frontalStartBox); without landmarks, frontal in the box. `box` becomes the face box
 // the tracked box moves from.
-bool Tracker::startHead(GrayView grey, Box& box, bool fitted) {
+bool Tracker::Impl::startHead(GrayView grey, Box& box, bool fitted) {
     if (fitted) {
         const Box face = shapeBox(shape_);
         const bool inside = face.x >= 0 && face.y >= 0 && face.x + face.w <= grey.width() &&
@@ -330,7 +417,7 @@ bool Tracker::startHead(GrayView grey, Box& box, bool fitted) {
     return static_cast<bool>(head_.init(current(), box));
 }
 
-void Tracker::track(int64_t timestampUs) {
+void Tracker::Impl::track(int64_t timestampUs) {
     const PoseUpdate update = head_.track(current());
     if (!update.tracked) {
         head_.reset();
@@ -381,7 +468,7 @@ Box projectedMeanFaceBox(const Pose& meanFace, double f, double cx, double cy) {
 
 }  // namespace
 
-bool Tracker::checkLandmarks(GrayView grey, int64_t timestampUs) {
+bool Tracker::Impl::checkLandmarks(GrayView grey, int64_t timestampUs) {
     if (timestampUs - lastLandmarkUs_ < static_cast<int64_t>(params_.landmarkIntervalMs) * 1000)
         return true;
     lastLandmarkUs_ = timestampUs;
@@ -444,7 +531,7 @@ bool Tracker::checkLandmarks(GrayView grey, int64_t timestampUs) {
 // the box centre over the cheek rows (35-65 % of the height) gives the face's width and
 // centre; the box keeps its vertical centre and aspect. Boxes whose skin is not found, or
 // spans under half or over the whole box, are kept as they are.
-Box Tracker::fitToSkin(const Box& box, int frameWidth) const {
+Box Tracker::Impl::fitToSkin(const Box& box, int frameWidth) const {
     const GrayImage& mask = detector_.skinMask();
     if (mask.empty() || box.w <= 0) return box;
     const int cell = std::max(1, frameWidth / mask.width());
@@ -473,7 +560,7 @@ Box Tracker::fitToSkin(const Box& box, int frameWidth) const {
     return Box{centres[n / 2] - w / 2, box.y + (box.h - h) / 2, w, h};
 }
 
-Box Tracker::projectedBox() const {
+Box Tracker::Impl::projectedBox() const {
     const Vec3& T = head_.pose().T;
     const Vec3& T0 = initT_;
     if (T.z() <= 1 || T0.z() <= 1) return initBox_;

@@ -26,12 +26,13 @@
 #include "core/result.h"
 #include "vision/eigenface.h"
 #include "vision/landmarks.h"
-#include "vision/motion_map.h"
 #include "vision/skin.h"
 #include "vision/track_result.h"
 #include "vision/yuv.h"
 
 namespace am::vision {
+
+class MotionMap;  // motion_map.h in vision/src: where a grey video moves
 
 struct DetectorParams {
     // Skin mask width at most this many cells (chroma decimated by an integer step). 40..640.

@@ -24,7 +24,7 @@ struct Box {
 struct FeaturePoint {
     float x = 0, y = 0;  // image pixels
     // Expression displacement in the head frame, in mm of a face whose outer eye corners are
-    // 90 mm apart (feature_tracker.h), no z part.
+    // 90 mm apart (vision/src/feature_tracker.h), no z part.
     Vec3 dv = Vec3::Zero();
     float confidence = 0;  // 0: not tracked; 0.25: re-found from its neighbours; else 0.3..1
 };

@@ -10,22 +10,19 @@
 // landmarks are fitted again and re-register the model when the two disagree. When registration
 // fails the frame is LOST with the reason, and the next frame is back in SEARCH with the detector.
 // On the frame the head tracker starts, the 68 landmarks are fitted in the face box and the 17
-// feature points start from them (METHOD.md section 4, feature_tracker.h); from then on they are
-// tracked each frame after the pose, and their dv is the expression. A face whose landmarks cannot
-// be fitted is still tracked, its feature points with confidence 0.
+// feature points start from them (METHOD.md section 4, vision/src/feature_tracker.h); from then on
+// they are tracked each frame after the pose, and their dv is the expression. A face whose
+// landmarks cannot be fitted is still tracked, its feature points with confidence 0.
 #pragma once
 
 #include <cstdint>
 #include <memory>
-#include <span>
 #include <string>
 
 #include "core/result.h"
 #include "vision/face_detector.h"
-#include "vision/feature_tracker.h"
-#include "vision/head_pose.h"
-#include "vision/landmarks.h"
-#include "vision/pyramid.h"
+#include "vision/feature_tracker_params.h"
+#include "vision/head_pose_params.h"
 #include "vision/track_result.h"
 #include "vision/yuv.h"
 
@@ -109,72 +106,27 @@ public:
     // the parameter (validate()).
     static Result<std::unique_ptr<Tracker>> create(const std::string& assetsDir,
                                                    const TrackerParams& params);
+    ~Tracker();
+    Tracker(const Tracker&) = delete;
+    Tracker& operator=(const Tracker&) = delete;
 
     const TrackResult& process(const YuvView& frame, uint64_t sequence);
 
     // The button: forget the face and take its template again, from the next frame the
     // detector finds it in (the detector runs on that next frame).
-    void requestReinit() { reinit_ = true; }
-    const TrackerParams& params() const { return params_; }
+    void requestReinit();
+    const TrackerParams& params() const;
     // The camera's focal length, when the camera knows it better than the config (before
     // the first frame: it re-makes the head tracker's buffers).
     void setFocalPx(double focalPx);
 
 private:
-    Tracker(const TrackerParams& params, FaceDetector detector, LandmarkDetector landmarks);
+    // The detector, landmarks, head and feature trackers, pyramids and the state between
+    // frames (tracker.cpp), allocated once by create().
+    class Impl;
+    explicit Tracker(std::unique_ptr<Impl> impl);
 
-    void search(const YuvView& frame);
-    // Adds the frame's luma to the motion map.
-    void updateMotion(const YuvView& frame);
-    // Starts the head on the first of `found` whose landmarks settle (a colour frame's, see
-    // maxStartDrift), else on the first whose one fit verifies; false when none does.
-    bool startOn(const YuvView& frame, std::span<const Detection> found, bool colour);
-    // The fit to start from in `box` when one settles there (TrackerParams::maxStartDrift),
-    // left in `out`; false when none does.
-    bool settledFit(GrayView grey, const Box& box, Shape68& out);
-    void track(int64_t timestampUs);
-    // The takeover check (TrackerParams::takeoverCheckMs) of a tracked frame.
-    void checkTakeover(const YuvView& frame);
-    bool startHead(GrayView grey, Box& box, bool fitted);
-    // The landmark check of re-registration (above); false when the two disagree wildly.
-    bool checkLandmarks(GrayView grey, int64_t timestampUs);
-    const Pyramid& current() const { return pyramids_[cur_]; }
-    // The face box of the tracked head: the initial box moved and scaled with the head's
-    // projected centre and depth.
-    Box projectedBox() const;
-    // The detector's box narrowed to the face's skin at cheek height (see tracker.cpp).
-    Box fitToSkin(const Box& box, int frameWidth) const;
-
-    TrackerParams params_;
-    FaceDetector detector_;
-    LandmarkDetector landmarks_;
-    MotionMap motion_;  // where a colourless SEARCH video moves
-    FeatureTracker features_;
-    Shape68 shape_{};
-    Pyramid pyramids_[2];  // this frame's and the last one's (feature LK runs between them)
-    int cur_ = 0;
-    int64_t lastUs_ = 0;
-    PyramidParams pyramidParams_;
-    HeadPoseTracker head_;
-    Box initBox_;
-    Vec3 initT_ = Vec3::Zero();
-    TrackResult result_;
-    uint64_t framesInSearch_ = 0;
-    int64_t lastLandmarkUs_ = 0;
-    int wildDisagreements_ = 0;
-    int disagreements_ = 0;  // landmark checks running beyond keyframeReleaseDeg, one way
-    int disagreeSide_ = 0;   // the way: the landmarks' yaw above (1) or below (-1) the model's
-    bool landmarksValid_ = false;
-    Mat3 landmarkOffset_ = Mat3::Identity();  // the landmarks' pose times this is the model's frame
-                                              // // shape_ holds the last landmark check's fit
-    bool reinit_ = false;
-    // The takeover's candidate: where it was last seen and since when (-1: none).
-    Box takeoverBox_;
-    int64_t takeoverSinceUs_ = -1;
-    int64_t lastTakeoverCheckUs_ = 0;
-    Shape68 candidateShape_{};
-    Shape68 firstShape_{}, trialShape_{}, refitShape_{};  // settledFit's
-    bool firstFitted_ = false;  // firstShape_ is the last settledFit's fit in the box itself
+    std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace am::vision

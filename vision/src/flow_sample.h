@@ -18,7 +18,7 @@
 #include <span>
 
 #include "core/image.h"
-#include "vision/pyramid.h"
+#include "pyramid.h"
 
 namespace am::vision {
 
