@@ -42,11 +42,13 @@ foreach(backend libcamera v4l2 gpiod kms)
   endif()
 endforeach()
 
-# The synthetic camera (src/synthetic/): the one hal backend that draws, with render's
-# textured head, on its own surfaceless EGL context.
+# The synthetic camera (src/synthetic/): the one hal backend that draws, a face photo fitted
+# to a textured head (synthetic_head.cpp, built on render's mesh, RBF and GL helpers), on its
+# own surfaceless EGL context.
 option(AM_WITH_SYNTHETIC "synthetic camera backend (a rendered head following a scenario)" ON)
 if(AM_WITH_SYNTHETIC)
-  target_sources(am_hal PRIVATE src/synthetic/scenario.cpp src/synthetic/synthetic_camera.cpp)
+  target_sources(am_hal PRIVATE src/synthetic/scenario.cpp src/synthetic/synthetic_camera.cpp
+                                src/synthetic/synthetic_head.cpp)
   target_link_libraries(am_hal PRIVATE am_render PkgConfig::TOMLPP)
   target_compile_definitions(am_hal PRIVATE AM_HAVE_SYNTHETIC
     AM_SOURCE_ASSETS_DIR="${AM_SOURCE_ASSETS_DIR}" AM_INSTALL_ASSETS_DIR="${AM_INSTALL_ASSETS_DIR}")

@@ -18,13 +18,13 @@
 #include <string>
 #include <vector>
 
-#include "../../hal/src/synthetic/scenario.h"
 #include "core/features.h"
 #include "core/image_io.h"
 #include "feature_tracker.h"
 #include "head_pose.h"
 #include "pyramid.h"
-#include "render/synthetic_head.h"
+#include "synthetic/scenario.h"
+#include "synthetic/synthetic_head.h"
 #include "synthetic_truth.h"
 #include "test_data.h"
 
@@ -49,23 +49,23 @@ ExpressionTruth expressionTruth(const std::string& name, size_t frames) {
     auto sc = hal::loadScenario(dataPath("synthetic/" + name + ".toml"));
     if (!sc) return t.error = sc.error(), t;
     auto photo = loadRgb(sc->texture);
-    auto pts = render::loadPts(sc->landmarks);
+    auto pts = hal::loadPts(sc->landmarks);
     if (!photo || !pts) return t.error = "photo or landmarks", t;
     auto head =
-        render::SyntheticHead::build(std::string(AM_SOURCE_DIR) + "/assets/avatar", *photo, *pts);
+        hal::SyntheticHead::build(std::string(AM_SOURCE_DIR) + "/assets/avatar", *photo, *pts);
     if (!head) return t.error = head.error(), t;
     const auto neutral = head->featurePoints({});
     t.eyeDistMm =
         (neutral[idx(Feature::LEyeOuter)] - neutral[idx(Feature::REyeOuter)]).head<2>().norm();
-    render::HeadExpression open;
+    hal::HeadExpression open;
     open.mouthOpen = 1;
     t.mouthOpenDv =
         head->featurePoints(open)[idx(Feature::LipBottom)] - neutral[idx(Feature::LipBottom)];
     for (size_t n = 0; n < frames; ++n) {
         const hal::ScenarioState st = sc->at(static_cast<double>(n) / sc->fps);
-        const render::HeadExpression e{static_cast<float>(st.mouthOpen),
-                                       static_cast<float>(st.smile), static_cast<float>(st.browsUp),
-                                       static_cast<float>(st.eyesClosed)};
+        const hal::HeadExpression e{static_cast<float>(st.mouthOpen), static_cast<float>(st.smile),
+                                    static_cast<float>(st.browsUp),
+                                    static_cast<float>(st.eyesClosed)};
         const auto p = head->featurePoints(e);
         std::array<Vec3, kF> d;
         for (size_t k = 0; k < kF; ++k) d[k] = p[k] - neutral[k];

@@ -1,7 +1,7 @@
-// The synthetic camera (hal synthetic:SCENARIO.toml) and its head (render/synthetic_head.h):
-// the fit to the photo, the truth's geometry against the pinhole model, and rendered frames
-// (Mesa llvmpipe on the host) against the photo and the truth. Renders are left in
-// <build>/test-scratch/synthetic_*/ for inspection.
+// The synthetic camera (hal synthetic:SCENARIO.toml) and its head
+// (hal/src/synthetic/synthetic_head.h): the fit to the photo, the truth's geometry against the
+// pinhole model, and rendered frames (Mesa llvmpipe on the host) against the photo and the truth.
+// Renders are left in <build>/test-scratch/synthetic_*/ for inspection.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,10 +14,10 @@
 #include "core/image_io.h"
 #include "hal/camera.h"
 #include "process.h"
-#include "render/synthetic_head.h"
+#include "synthetic/synthetic_head.h"
 #include "test_data.h"
 
-namespace am::render {
+namespace am::hal {
 namespace {
 
 const std::string kAssets = std::string(AM_SOURCE_DIR) + "/assets/avatar";
@@ -543,4 +543,4 @@ TEST(SyntheticCamera, ProgramWritesTruthWithTheTrackColumns) {
 }
 
 }  // namespace
-}  // namespace am::render
+}  // namespace am::hal

@@ -1,4 +1,4 @@
-// The synthetic camera: a face photo rendered as a textured 3D head (render/synthetic_head.h)
+// The synthetic camera: a face photo rendered as a textured 3D head (synthetic_head.h)
 // following a scripted track (scenario.h), offscreen, with the exact truth written as CSV.
 //
 //   synthetic:SCENARIO.toml[?pace=consumer|realtime&loop=0|1&stall_at=F&stall_ms=MS
@@ -37,9 +37,9 @@
 #include "core/image_io.h"
 #include "hal/frame_pool.h"
 #include "headless/egl_context.h"
-#include "render/synthetic_head.h"
 #include "sim_timeline.h"
 #include "synthetic/scenario.h"
+#include "synthetic/synthetic_head.h"
 
 namespace am::hal {
 namespace {
@@ -84,12 +84,12 @@ public:
                 if (!photo)
                     return fail("camera " + uri_ + ": " + what + ": texture: " + photo.error());
                 heads[i].photo = std::move(*photo);
-                auto pts = render::loadPts(landmarks);
+                auto pts = loadPts(landmarks);
                 if (!pts)
                     return fail("camera " + uri_ + ": " + what + ": landmarks: " + pts.error());
-                auto head = render::SyntheticHead::build(assetsDir_, heads[i].photo, *pts);
+                auto head = SyntheticHead::build(assetsDir_, heads[i].photo, *pts);
                 if (!head) return fail("camera " + uri_ + ": " + head.error());
-                heads[i].head = std::make_unique<render::SyntheticHead>(std::move(*head));
+                heads[i].head = std::make_unique<SyntheticHead>(std::move(*head));
             }
             heads_ = std::move(heads);
             pool_.configure(PixelFormat::I420, sc_.width, sc_.height,
@@ -197,7 +197,7 @@ private:
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
             return fail("resolve framebuffer incomplete");
         for (Head& head : heads_) {
-            auto renderer = render::SyntheticHeadRenderer::create(*head.head, head.photo);
+            auto renderer = SyntheticHeadRenderer::create(*head.head, head.photo);
             if (!renderer) return Error{renderer.error()};
             head.renderer = std::move(*renderer);
         }
@@ -212,7 +212,7 @@ private:
         for (size_t i = 0; i < heads_.size(); ++i) {
             const Head& head = heads_[i];
             if (!head.present) continue;
-            render::SyntheticHeadRenderer::View view;
+            SyntheticHeadRenderer::View view;
             view.pose = head.pose;
             view.expression = head.expression;
             view.light = head.light;
@@ -287,11 +287,11 @@ private:
     // The first head, then the visitors; each frame's pose of each one present.
     struct Head {
         RgbImage photo;
-        std::unique_ptr<render::SyntheticHead> head;
-        std::unique_ptr<render::SyntheticHeadRenderer> renderer;
+        std::unique_ptr<SyntheticHead> head;
+        std::unique_ptr<SyntheticHeadRenderer> renderer;
         bool present = false;
         Pose pose;
-        render::HeadExpression expression;
+        HeadExpression expression;
         float light = 1;
     };
     std::vector<Head> heads_;

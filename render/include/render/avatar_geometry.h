@@ -2,8 +2,9 @@
 // frame, mm): the back of the head (a shell grown from the face mesh's outer edge around to
 // the back pole, so it meets the face without a gap and never crosses it), the ears, a hair
 // shell cut at a hairline plane, the neck, the eyeballs and the mouth interior. Built for the
-// synthetic camera's head (synthetic_head.h) and for `avatar-tool export-builtin-glb`, which
-// writes the built-in avatar's glTF; public for the tests.
+// synthetic camera's head (hal/src/synthetic/synthetic_head.h) and for
+// `avatar-tool export-builtin-glb`, which writes the built-in avatar's glTF; public for the
+// tests and for the synthetic camera.
 #pragma once
 
 #include <Eigen/Core>

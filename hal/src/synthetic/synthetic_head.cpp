@@ -1,4 +1,4 @@
-#include "render/synthetic_head.h"
+#include "synthetic/synthetic_head.h"
 
 #include <GLES3/gl3.h>
 
@@ -14,7 +14,31 @@
 #include "render/gl_util.h"
 #include "render/kmeans.h"
 
-namespace am::render {
+namespace am::hal {
+
+// The head is made of render's pieces: its mesh and face map, the avatar's head parts and
+// regions, the RBF, and the GL helpers.
+using render::avatarRegions;
+using render::buildHeadParts;
+using render::buildProgram;
+using render::computeNormals;
+using render::FeatureDisplacements;
+using render::glErrors;
+using render::HeadParts;
+using render::kInnerLipLoop;
+using render::KMeansResult;
+using render::loadFeatureMap;
+using render::loadObjMesh;
+using render::Mesh;
+using render::openEyesAndMouth;
+using render::Part;
+using render::PartVertex;
+using render::RbfDeformer;
+using render::RbfParams;
+using render::removeTrianglesInside;
+using render::Vec2f;
+using render::Vec3f;
+
 namespace {
 
 using Vec2 = Eigen::Vector2d;
@@ -605,4 +629,4 @@ Status SyntheticHeadRenderer::draw(const View& view) {
     return {};
 }
 
-}  // namespace am::render
+}  // namespace am::hal

@@ -1,4 +1,4 @@
-// A real face photo as a textured 3D head, for the synthetic camera (hal/src/synthetic/):
+// A real face photo as a textured 3D head, for the synthetic camera (synthetic_camera.cpp):
 // the MediaPipe canonical face fitted to the photo's 68 iBUG landmarks, a generated back of
 // the head, ears, neck and mouth interior, expressions as RBF vertex displacements, and the
 // exact 2D projection of the 17 feature points (the truth the tracker is scored against).
@@ -35,7 +35,7 @@
 #include "render/mesh.h"
 #include "render/rbf.h"
 
-namespace am::render {
+namespace am::hal {
 
 inline constexpr float kInterPupilMm = 63.f;
 inline constexpr float kPivotBehindNoseMm = 90.f;
@@ -74,12 +74,12 @@ public:
 
     // Face vertices (model frame) for an expression, into `out` (face().vertexCount() long).
     // No allocation.
-    void deform(const HeadExpression& e, std::span<Vec3f> out) const;
+    void deform(const HeadExpression& e, std::span<render::Vec3f> out) const;
 
     // Model frame -> head frame: p_head = p_model - origin().
-    const Vec3f& origin() const { return origin_; }
-    const Mesh& face() const { return face_; }  // rest, model frame, uvs in [0,1]
-    const HeadParts& parts() const { return parts_; }
+    const render::Vec3f& origin() const { return origin_; }
+    const render::Mesh& face() const { return face_; }  // rest, model frame, uvs in [0,1]
+    const render::HeadParts& parts() const { return parts_; }
     const std::array<float, 3>& skin() const { return skin_; }  // linear 0..1 RGB
     const std::array<float, 3>& hair() const { return hair_; }
     // RMS and max distance (photo pixels) between the fitted landmarks and the photo's.
@@ -94,12 +94,12 @@ public:
     int ibugVertex(int i) const { return ibug_[static_cast<size_t>(i)]; }
 
 private:
-    Mesh face_;
-    FeatureMap controls_;
+    render::Mesh face_;
+    render::FeatureMap controls_;
     std::array<int, 68> ibug_{};
-    RbfDeformer rbf_;
-    HeadParts parts_;
-    Vec3f origin_ = Vec3f::Zero();
+    render::RbfDeformer rbf_;
+    render::HeadParts parts_;
+    render::Vec3f origin_ = render::Vec3f::Zero();
     std::array<float, 2> eyeOpeningMm_{};
     std::array<float, 3> skin_{};
     std::array<float, 3> hair_{};
@@ -146,9 +146,9 @@ private:
     int faceIndexCount_ = 0, partsIndexCount_ = 0;
     std::vector<Vertex> faceVertices_;  // face + back-of-head shell, rewritten per frame
     std::vector<uint32_t> drawIndices_;
-    std::vector<Vec3f> deformed_, positions_, normals_;
+    std::vector<render::Vec3f> deformed_, positions_, normals_;
     int uMvp_ = -1, uRot_ = -1, uLight_ = -1, uSkin_ = -1, uHair_ = -1, uPhoto_ = -1;
     int uBackLight_ = -1;
 };
 
-}  // namespace am::render
+}  // namespace am::hal
