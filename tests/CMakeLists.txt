@@ -9,7 +9,8 @@ function(am_test_module name)
   endif()
   add_executable(test_${name} ${sources} common/alloc_counter.cpp)
   target_include_directories(test_${name} PRIVATE common)
-  # The module's internals, for the tests that reach them (instead of ../../<module>/src paths).
+  # The modules' internals (<module>/src), for the tests that reach them: "v4l2/v4l2_camera.h",
+  # "head_pose.h".
   if(name MATCHES "^(vision|integration)$")
     target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/vision/src)
   endif()

@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "../../hal/src/gpiod/debouncer.h"
+#include "gpiod/debouncer.h"
 
 namespace am::hal {
 namespace {

@@ -12,9 +12,9 @@
 #include <string>
 #include <thread>
 
-#include "../../hal/src/file/clip_reader.h"
 #include "core/clock.h"
 #include "core/image_io.h"
+#include "file/clip_reader.h"
 #include "hal/camera.h"
 #include "test_data.h"
 

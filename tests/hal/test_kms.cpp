@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "../../hal/src/kms/kms_output.h"
-#include "../../hal/src/kms/kms_scanout.h"
 #include "hal/display.h"
+#include "kms/kms_output.h"
+#include "kms/kms_scanout.h"
 #include "recorded/kms_devices.h"
 #include "recorded/mirror_process.h"
 

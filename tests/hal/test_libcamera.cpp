@@ -7,8 +7,8 @@
 #include <cstdlib>
 #include <vector>
 
-#include "../../hal/src/libcamera/frame_layout.h"
 #include "hal/camera.h"
+#include "libcamera/frame_layout.h"
 #include "recorded/mirror_process.h"
 
 namespace am::hal {

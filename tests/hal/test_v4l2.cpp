@@ -17,10 +17,10 @@
 #include <thread>
 #include <vector>
 
-#include "../../hal/src/v4l2/v4l2_camera.h"
 #include "hal/camera.h"
 #include "recorded/mirror_process.h"
 #include "recorded/v4l2_devices.h"
+#include "v4l2/v4l2_camera.h"
 
 namespace am::hal {
 namespace {

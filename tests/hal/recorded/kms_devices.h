@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "../../../hal/src/kms/kms_io.h"
+#include "kms/kms_io.h"
 
 namespace am::hal::recorded {
 
