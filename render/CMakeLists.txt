@@ -4,11 +4,11 @@ add_library(am_render ${AM_RENDER_SOURCES})
 target_include_directories(am_render PUBLIC include)
 target_link_libraries(am_render PUBLIC am_core Eigen3::Eigen PkgConfig::GLES)
 
-# --- avatar mesh loader (render engineer): Debian libtinyobjloader-dev ships a CMake config.
+# --- avatar mesh loader (.obj): Debian libtinyobjloader-dev ships a CMake config.
 find_package(tinyobjloader CONFIG REQUIRED)
 target_link_libraries(am_render PRIVATE tinyobjloader::tinyobjloader)
 
-# --- glTF 2.0 loader (issue 20): Debian libtinygltf-dev's header, compiled into this library
+# --- glTF 2.0 loader: Debian libtinygltf-dev's header, compiled into this library
 # (render/src/gltf_model.cpp defines TINYGLTF_IMPLEMENTATION) with its file access and image
 # decoding replaced, so Debian's libtinygltf.so (built with the defaults) is not linked.
 # tinygltf needs nlohmann/json and stb_image, both Debian packages.

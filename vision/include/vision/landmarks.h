@@ -1,4 +1,4 @@
-// Facial landmarks at detection (METHOD.md section 4, issue 6 point 1): the 68 iBUG points
+// Facial landmarks at detection (METHOD.md section 4): the 68 iBUG points
 // of one face inside its face box, from which the 17 feature points of core/features.h are
 // taken (kFeatureFromIbug68).
 //
