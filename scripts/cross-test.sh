@@ -25,8 +25,9 @@ fi
 
 start=$SECONDS
 cmake --preset aarch64 -DAM_WERROR=ON >/dev/null
-# The executables whose tests the aarch64 preset runs (test_render and test_integration
-# hold only GL-labelled tests, which it leaves out).
+# The executables whose tests the aarch64 preset runs. test_integration holds only GL-labelled
+# tests, which it leaves out; test_render's CPU-only tests (label "render": meshes, RBF,
+# glTF, prepared avatars) are left to the host's release and ASan runs, to keep CI's time.
 cmake --build --preset aarch64 --target avatar-mirror avatar-tool test_core test_vision test_hal \
   test_app test_tools fuzz_config fuzz_y4m fuzz_uri fuzz_status fuzz_gltf fuzz_avatar_asset
 built=$SECONDS
