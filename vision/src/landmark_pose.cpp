@@ -121,6 +121,18 @@ Status poseFromLandmarks(const Shape68& shape, double focalPx, double cx, double
         if (!p.allFinite()) return fail("landmark pose: a landmark is not a number");
     const double eyes = (shape[kLEyeOuter] - shape[kREyeOuter]).cast<double>().norm();
     if (!(eyes >= 4)) return fail("landmark pose: the eyes are less than 4 px apart");
+    if (!fitLandmarkPose(shape, focalPx, cx, cy, out, params, start))
+        return fail("landmark pose: the mean face does not fit the landmarks (RMS " +
+                    std::to_string(out.rmsPx / eyes) + " of the eye distance)");
+    return {};
+}
+
+bool fitLandmarkPose(const Shape68& shape, double focalPx, double cx, double cy,
+                     LandmarkPose& out, const LandmarkPoseParams& params, const Pose* start) {
+    for (const Eigen::Vector2f& p : shape)
+        if (!p.allFinite()) return false;
+    const double eyes = (shape[kLEyeOuter] - shape[kREyeOuter]).cast<double>().norm();
+    if (!(eyes >= 4)) return false;
     const double huber = params.huberPx * eyes;
 
     Pose best;
@@ -155,14 +167,12 @@ Status poseFromLandmarks(const Shape68& shape, double focalPx, double cx, double
             tryFrom(p);
         }
     }
-    if (!(bestRms <= params.maxRmsShare * eyes))
-        return fail("landmark pose: the mean face does not fit the landmarks (RMS " +
-                    std::to_string(bestRms / eyes) + " of the eye distance)");
-    out.pose = best;
-    out.face = Pose{best.R, best.toCamera(kMeanFaceCentreMm)};
     out.rmsPx = bestRms;
     out.eyeDistancePx = eyes;
-    return {};
+    if (!(bestRms <= params.maxRmsShare * eyes)) return false;
+    out.pose = best;
+    out.face = Pose{best.R, best.toCamera(kMeanFaceCentreMm)};
+    return true;
 }
 
 }  // namespace am::vision

@@ -484,7 +484,7 @@ bool Tracker::Impl::checkLandmarks(GrayView grey, int64_t timestampUs) {
         return true;
     if (!landmarks_.fit(grey, box, shape_)) return true;
     LandmarkPose lp;
-    if (!poseFromLandmarks(shape_, f, cx, cy, lp, {}, &meanFace)) return true;
+    if (!fitLandmarkPose(shape_, f, cx, cy, lp, {}, &meanFace)) return true;
     landmarksValid_ = true;
     const Mat3 byLandmarksR = lp.pose.R * landmarkOffset_;
     const double disagreeDeg = logSO3(byLandmarksR * head.R.transpose()).norm() * 180 / M_PI;
@@ -507,8 +507,12 @@ bool Tracker::Impl::checkLandmarks(GrayView grey, int64_t timestampUs) {
         return true;
     }
     // A fit still on its way to the cascade's frontal mean neither pulls nor counts as a
-    // disagreement (tested only here: a refit costs as much as the fit).
-    if (!(landmarks_.fixedPointDrift(grey, shape_, refitShape_) <= params_.reregisterMaxDrift))
+    // disagreement (tested only here: a refit costs as much as the fit). A fit whose own box
+    // is not a face box inside the picture is not refitted (a failed fit writes its error).
+    const Box own = shapeBox(shape_);
+    if (own.w < 8 || own.h < 8 || own.x < 0 || own.y < 0 || own.x + own.w > grey.width() ||
+        own.y + own.h > grey.height() ||
+        !(landmarks_.fixedPointDrift(grey, shape_, refitShape_) <= params_.reregisterMaxDrift))
         return true;
     // The start's key frame holds the model near the start pose; when the landmarks keep
     // disagreeing, that hold is what keeps the model from following them.
