@@ -127,8 +127,8 @@ Status poseFromLandmarks(const Shape68& shape, double focalPx, double cx, double
     return {};
 }
 
-bool fitLandmarkPose(const Shape68& shape, double focalPx, double cx, double cy,
-                     LandmarkPose& out, const LandmarkPoseParams& params, const Pose* start) {
+bool fitLandmarkPose(const Shape68& shape, double focalPx, double cx, double cy, LandmarkPose& out,
+                     const LandmarkPoseParams& params, const Pose* start) {
     for (const Eigen::Vector2f& p : shape)
         if (!p.allFinite()) return false;
     const double eyes = (shape[kLEyeOuter] - shape[kREyeOuter]).cast<double>().norm();

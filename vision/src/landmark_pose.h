@@ -58,8 +58,7 @@ Status poseFromLandmarks(const Shape68& shape, double focalPx, double cx, double
 // The same fit without the message, for per-frame use: false where poseFromLandmarks fails
 // (out.rmsPx then holds the best start's RMS), and nothing allocated either way. The
 // parameters are taken as they are (validate() them once).
-bool fitLandmarkPose(const Shape68& shape, double focalPx, double cx, double cy,
-                     LandmarkPose& out, const LandmarkPoseParams& params = {},
-                     const Pose* start = nullptr);
+bool fitLandmarkPose(const Shape68& shape, double focalPx, double cx, double cy, LandmarkPose& out,
+                     const LandmarkPoseParams& params = {}, const Pose* start = nullptr);
 
 }  // namespace am::vision
