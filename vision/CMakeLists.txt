@@ -17,7 +17,10 @@ add_library(am_vision ${AM_VISION_SOURCES})
 target_include_directories(am_vision PUBLIC include PRIVATE src)
 target_link_libraries(am_vision PUBLIC am_core Eigen3::Eigen)
 # Hot loops: let GCC vectorise at -O2 too, and say what it did with AM_VEC_REPORT=ON.
-target_compile_options(am_vision PRIVATE -O3)
+# -fno-trapping-math: nothing here unmasks floating-point exceptions, so a comparison or a
+# conversion may run on every lane (the samplers' clamps, flow_sample.cpp); it changes no
+# result (no reassociation, unlike -ffast-math).
+target_compile_options(am_vision PRIVATE -O3 -fno-trapping-math)
 option(AM_VEC_REPORT "Print GCC's vectorisation report for vision/" OFF)
 if(AM_VEC_REPORT)
   target_compile_options(am_vision PRIVATE -fopt-info-vec-optimized)

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -237,6 +238,53 @@ TEST(SampleTest, IntensityAndGradientsMatchExactBilinear) {
     std::vector<int16_t> I2(pts.size());
     EXPECT_EQ(sampleIntensity(pyr.level(0), pts, I2, valid), 500);
     for (size_t i = 0; i < pts.size(); ++i) ASSERT_EQ(I2[i], I[i]);
+}
+
+// The samplers compute their taps a chunk at a time in float (flow_sample.cpp): every
+// sample, across chunk boundaries, is the one bilinearTap's double taps give, and a position
+// far outside or NaN is a flagged border sample, not a read out of bounds.
+TEST(SampleTest, ChunkedTapsAreBilinearTapsBitForBit) {
+    const GrayImage img = randomImage(64, 48, 17);
+    Pyramid pyr;
+    ASSERT_TRUE(pyr.build(img.view(), {.maxLevel = 0, .gradients = true}).ok());
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<float> dx(-2, 65), dy(-2, 49);
+    std::vector<Vec2f> pts(1000);
+    for (auto& p : pts) p = Vec2f(dx(rng), dy(rng));
+    // Exact 1/512 steps (rounding ties) and the edges of the image.
+    for (int k = 0; k < 64; ++k) pts.push_back(Vec2f(10 + k / 512.0f, 47 - k / 512.0f));
+    const size_t exact = pts.size();
+    pts.push_back(Vec2f(1e9f, 5));
+    pts.push_back(Vec2f(-1e9f, -1e9f));
+    pts.push_back(Vec2f(std::numeric_limits<float>::quiet_NaN(), 5));
+    std::vector<int16_t> I(pts.size()), gx(pts.size()), gy(pts.size()), I2(pts.size());
+    std::vector<uint8_t> valid(pts.size()), valid2(pts.size());
+    const int n =
+        sampleIntensityGradients(pyr.level(0), pyr.gradX(0), pyr.gradY(0), pts, I, gx, gy, valid);
+    EXPECT_EQ(sampleIntensity(pyr.level(0), pts, I2, valid2), n);
+    int inside = 0;
+    for (size_t i = 0; i < exact; ++i) {
+        const BilinearTap t = bilinearTap(pts[i].x(), pts[i].y());
+        const bool in = t.x >= 0 && t.y >= 0 && t.x + 1 < 64 && t.y + 1 < 48;
+        ASSERT_EQ(valid[i], in) << i;
+        ASSERT_EQ(valid2[i], in) << i;
+        if (!in) continue;
+        ++inside;
+        const auto at = [&t](auto&& f) {
+            return t.w00 * f(t.x, t.y) + t.w01 * f(t.x + 1, t.y) + t.w10 * f(t.x, t.y + 1) +
+                   t.w11 * f(t.x + 1, t.y + 1);
+        };
+        ASSERT_EQ(I[i], (at([&](int u, int v) { return int(img(u, v)); }) + 4) >> 3) << i;
+        ASSERT_EQ(I2[i], I[i]) << i;
+        ASSERT_EQ(gx[i], (at([&](int u, int v) { return int(pyr.gradX(0)(u, v)); }) + 128) >> 8);
+        ASSERT_EQ(gy[i], (at([&](int u, int v) { return int(pyr.gradY(0)(u, v)); }) + 128) >> 8);
+    }
+    EXPECT_EQ(n, inside);
+    EXPECT_GT(inside, 900);
+    for (size_t i = exact; i < pts.size(); ++i) {
+        EXPECT_EQ(valid[i], 0) << i;
+        EXPECT_EQ(valid2[i], 0) << i;
+    }
 }
 
 TEST(SampleTest, PatchEqualsPointSamplesIncludingTheBorder) {

@@ -71,25 +71,90 @@ inline int interp(const ImageView<const T>& img, const Corners& c, const Bilinea
 
 }  // namespace
 
+namespace {
+
+// Taps are computed a chunk of positions at a time, one array per field, in a loop without
+// branches that the compiler vectorises; the gathers that use them come after.
+constexpr int kTapChunk = 64;
+
+struct TapChunk {
+    alignas(32) int32_t x[kTapChunk], y[kTapChunk];
+    alignas(32) int32_t w00[kTapChunk], w01[kTapChunk], w10[kTapChunk], w11[kTapChunk];
+};
+
+// In float: p * 256 is exact and p * 256 + 0.5 too while |p| < 2^14 (its ulp is then at most
+// 0.5), so these taps are bilinearTap's, bit for bit. Positions beyond that (or NaN) are
+// clamped to +-2^14 pixels, outside every image: their taps are flagged and clamped anyway.
+inline int32_t fixedFloor(float p) {
+    constexpr float kLimit = 16384.0f;
+    p = p > -kLimit ? p : -kLimit;  // NaN goes to -kLimit
+    p = p < kLimit ? p : kLimit;
+    const float v = p * static_cast<float>(kSubpixelOne) + 0.5f;
+    const int32_t i = static_cast<int32_t>(v);
+    return i - (static_cast<float>(i) > v);
+}
+
+void computeTaps(const Vec2f* pts, int n, TapChunk& c) {
+    for (int i = 0; i < n; ++i) {
+        const int32_t fx = fixedFloor(pts[i].x()), fy = fixedFloor(pts[i].y());
+        c.x[i] = fx >> kSubpixelBits;
+        c.y[i] = fy >> kSubpixelBits;
+        const int32_t ax = fx & (kSubpixelOne - 1), ay = fy & (kSubpixelOne - 1);
+        const int32_t bx = kSubpixelOne - ax, by = kSubpixelOne - ay;
+        int32_t w00 = (bx * by + 128) >> 8, w01 = (ax * by + 128) >> 8, w10 = (bx * ay + 128) >> 8,
+                w11 = (ax * ay + 128) >> 8;
+        // bilinearTapFixed's rule: the rounding remainder to the largest, the first of equals.
+        const int32_t rest = kSubpixelOne - (w00 + w01 + w10 + w11);
+        const int32_t top = std::max(std::max(w00, w01), std::max(w10, w11));
+        const int32_t to00 = w00 == top, to01 = !to00 & (w01 == top);
+        const int32_t to10 = !to00 & !to01 & (w10 == top), to11 = !to00 & !to01 & !to10;
+        c.w00[i] = w00 + to00 * rest;
+        c.w01[i] = w01 + to01 * rest;
+        c.w10[i] = w10 + to10 * rest;
+        c.w11[i] = w11 + to11 * rest;
+    }
+}
+
+inline BilinearTap tapAt(const TapChunk& c, int i) {
+    BilinearTap t;
+    t.x = c.x[i];
+    t.y = c.y[i];
+    t.w00 = static_cast<uint16_t>(c.w00[i]);
+    t.w01 = static_cast<uint16_t>(c.w01[i]);
+    t.w10 = static_cast<uint16_t>(c.w10[i]);
+    t.w11 = static_cast<uint16_t>(c.w11[i]);
+    return t;
+}
+
+}  // namespace
+
 int sampleIntensity(GrayView image, std::span<const Vec2f> pts, std::span<int16_t> outI,
                     std::span<uint8_t> valid) {
     if (image.empty() || outI.size() < pts.size() || valid.size() < pts.size()) return 0;
     const int cols = image.width(), rows = image.height();
     const std::ptrdiff_t stride = image.stride();
+    const int n = static_cast<int>(pts.size());
+    TapChunk taps;
     int count = 0;
-    for (size_t i = 0; i < pts.size(); ++i) {
-        const BilinearTap t = bilinearTap(pts[i].x(), pts[i].y());
-        if (t.x >= 0 && t.y >= 0 && t.x + 1 < cols && t.y + 1 < rows) {
-            const uint8_t* p = image.row(t.y) + t.x;
-            outI[i] = static_cast<int16_t>(
-                (t.w00 * p[0] + t.w01 * p[1] + t.w10 * p[stride] + t.w11 * p[stride + 1] + 4) >> 3);
-            valid[i] = 1;
-            ++count;
-            continue;
+    for (int start = 0; start < n; start += kTapChunk) {
+        const int m = std::min(kTapChunk, n - start);
+        computeTaps(pts.data() + start, m, taps);
+        for (int k = 0; k < m; ++k) {
+            const BilinearTap t = tapAt(taps, k);
+            const size_t i = static_cast<size_t>(start + k);
+            if (t.x >= 0 && t.y >= 0 && t.x + 1 < cols && t.y + 1 < rows) {
+                const uint8_t* p = image.row(t.y) + t.x;
+                outI[i] = static_cast<int16_t>(
+                    (t.w00 * p[0] + t.w01 * p[1] + t.w10 * p[stride] + t.w11 * p[stride + 1] + 4) >>
+                    3);
+                valid[i] = 1;
+                ++count;
+                continue;
+            }
+            const Corners c = corners(t, cols, rows);
+            outI[i] = static_cast<int16_t>((interp(image, c, t) + 4) >> 3);
+            valid[i] = 0;
         }
-        const Corners c = corners(t, cols, rows);
-        outI[i] = static_cast<int16_t>((interp(image, c, t) + 4) >> 3);
-        valid[i] = 0;
     }
     return count;
 }
@@ -97,33 +162,40 @@ int sampleIntensity(GrayView image, std::span<const Vec2f> pts, std::span<int16_
 int sampleIntensityGradients(GrayView image, GradView gx, GradView gy, std::span<const Vec2f> pts,
                              std::span<int16_t> outI, std::span<int16_t> outGx,
                              std::span<int16_t> outGy, std::span<uint8_t> valid) {
-    const size_t n = pts.size();
+    const size_t total = pts.size();
     if (image.empty() || gx.width() != image.width() || gx.height() != image.height() ||
-        gy.width() != image.width() || gy.height() != image.height() || outI.size() < n ||
-        outGx.size() < n || outGy.size() < n || valid.size() < n)
+        gy.width() != image.width() || gy.height() != image.height() || outI.size() < total ||
+        outGx.size() < total || outGy.size() < total || valid.size() < total)
         return 0;
     const int cols = image.width(), rows = image.height();
     const std::ptrdiff_t sI = image.stride(), sX = gx.stride(), sY = gy.stride();
+    const int n = static_cast<int>(total);
+    TapChunk taps;
     int count = 0;
-    for (size_t i = 0; i < n; ++i) {
-        const BilinearTap t = bilinearTap(pts[i].x(), pts[i].y());
-        if (t.x >= 0 && t.y >= 0 && t.x + 1 < cols && t.y + 1 < rows) {
-            // Inside: the 2x2 neighbourhood without clamping (the same sums as interp).
-            const auto at = [&t](const auto* p, std::ptrdiff_t stride) {
-                return t.w00 * p[0] + t.w01 * p[1] + t.w10 * p[stride] + t.w11 * p[stride + 1];
-            };
-            outI[i] = static_cast<int16_t>((at(image.row(t.y) + t.x, sI) + 4) >> 3);
-            outGx[i] = static_cast<int16_t>((at(gx.row(t.y) + t.x, sX) + 128) >> 8);
-            outGy[i] = static_cast<int16_t>((at(gy.row(t.y) + t.x, sY) + 128) >> 8);
-            valid[i] = 1;
-            ++count;
-            continue;
+    for (int start = 0; start < n; start += kTapChunk) {
+        const int m = std::min(kTapChunk, n - start);
+        computeTaps(pts.data() + start, m, taps);
+        for (int k = 0; k < m; ++k) {
+            const BilinearTap t = tapAt(taps, k);
+            const size_t i = static_cast<size_t>(start + k);
+            if (t.x >= 0 && t.y >= 0 && t.x + 1 < cols && t.y + 1 < rows) {
+                // Inside: the 2x2 neighbourhood without clamping (the same sums as interp).
+                const auto at = [&t](const auto* p, std::ptrdiff_t stride) {
+                    return t.w00 * p[0] + t.w01 * p[1] + t.w10 * p[stride] + t.w11 * p[stride + 1];
+                };
+                outI[i] = static_cast<int16_t>((at(image.row(t.y) + t.x, sI) + 4) >> 3);
+                outGx[i] = static_cast<int16_t>((at(gx.row(t.y) + t.x, sX) + 128) >> 8);
+                outGy[i] = static_cast<int16_t>((at(gy.row(t.y) + t.x, sY) + 128) >> 8);
+                valid[i] = 1;
+                ++count;
+                continue;
+            }
+            const Corners c = corners(t, cols, rows);
+            outI[i] = static_cast<int16_t>((interp(image, c, t) + 4) >> 3);
+            outGx[i] = static_cast<int16_t>((interp(gx, c, t) + 128) >> 8);
+            outGy[i] = static_cast<int16_t>((interp(gy, c, t) + 128) >> 8);
+            valid[i] = 0;
         }
-        const Corners c = corners(t, cols, rows);
-        outI[i] = static_cast<int16_t>((interp(image, c, t) + 4) >> 3);
-        outGx[i] = static_cast<int16_t>((interp(gx, c, t) + 128) >> 8);
-        outGy[i] = static_cast<int16_t>((interp(gy, c, t) + 128) >> 8);
-        valid[i] = 0;
     }
     return count;
 }
