@@ -15,10 +15,12 @@
 #include <vector>
 
 #include "clip_frames.h"
+#include "core/image_io.h"
 #include "motion_map.h"
 #include "test_data.h"
 #include "vision/face_detector.h"
 #include "vision/landmarks.h"
+#include "vision/yuv.h"
 
 namespace am::test {
 namespace {
@@ -177,6 +179,37 @@ TEST_F(GreyVideo, AStillScanPutsTheNearestVerifiedFaceFirst) {
         // Measured: 2 detections (the face and the window pane) both ways.
         ASSERT_GE(n, 1);
         EXPECT_TRUE(isTheFace(out[0].box, t)) << (mirrored ? "mirrored" : "as filmed");
+    }
+}
+
+// An eye, the nose and a nostril make a small face to the eigenfaces and the cascade alike.
+// With the basis trained without the clips' people, the still scan of frame 3 of savage's
+// grey copy (scripts/accuracy.sh --variants; where a SEARCH that has seen no motion yet scans
+// the whole frame) verifies such a window, 52 px wide, and not his 182 px face: the faces
+// grown around the verified windows (DetectorParams::grayGrowFactor) find the face it is a
+// part of, and it comes first.
+TEST_F(GreyVideo, AStillScanFindsTheFaceAVerifiedPartBelongsTo) {
+    auto rgb = loadRgb(dataPath("independent_clips/savage_grey_frame3.png"));
+    ASSERT_TRUE(rgb.ok()) << rgb.error();
+    vision::Yuv420Image grey;
+    vision::rgbToYuv420(*rgb, grey);
+    const std::vector<TruthFace> truth = truthFaces(dataPath("independent_clips/savage_truth.csv"));
+    ASSERT_GE(truth.size(), 4u);
+    for (const float grow : {0.0f, vision::DetectorParams{}.grayGrowFactor}) {
+        vision::DetectorParams params;
+        params.grayGrowFactor = grow;
+        auto det = vision::FaceDetector::load(
+            kAssets + "/skin_ht.bin", dataPath("held_out/eigenfaces_without_clip_people.bin"),
+            params);
+        ASSERT_TRUE(det.ok()) << det.error();
+        std::array<Detection, 4> out;
+        const int n = det->detect(grey.view(), out, &landmarks_);
+        ASSERT_GE(n, 1);
+        std::printf(
+            "grey savage frame 3, held-out basis, grow %.1f: %d detections, first %d,%d "
+            "%dx%d\n",
+            grow, n, out[0].box.x, out[0].box.y, out[0].box.w, out[0].box.h);
+        EXPECT_EQ(isTheFace(out[0].box, truth[3]), grow > 0) << "grow " << grow;
     }
 }
 

@@ -1,6 +1,7 @@
 #include "vision/face_detector.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 
@@ -39,6 +40,7 @@ constexpr ParamRange<DP> kDetectorRanges[] = {
     {"grayMaxVerified", &DP::grayMaxVerified, 1, 1000},
     {"grayMaxDrift", &DP::grayMaxDrift, 0, 1},
     {"grayMinEyeContrast", &DP::grayMinEyeContrast, -1, 1},
+    {"grayGrowFactor", &DP::grayGrowFactor, 0, 4},
     {"motionCloseRadius", &DP::motionCloseRadius, 0, 8},
     {"maxFacesPerBlob", &DP::maxFacesPerBlob, 1, 8},
     {"nmsIou", &DP::nmsIou, 0, 1},
@@ -237,6 +239,12 @@ void FaceDetector::prepareLuma(const YuvView& frame) {
     integral_.compute(luma_.view());
 }
 
+void FaceDetector::sortWidestFirst() {
+    std::sort(kept_.begin(), kept_.end(), [](const Candidate& a, const Candidate& c) {
+        return a.box.w != c.box.w ? a.box.w > c.box.w : a.score > c.score;
+    });
+}
+
 bool FaceDetector::scoreWindow(const BoxF& box, float& score) {
     ++windowsScored_;
     const int size = eigen_.size();
@@ -286,12 +294,16 @@ bool FaceDetector::achromatic(const YuvView& frame) const {
     return total > 0 && coloured * 100 < total;
 }
 
-void FaceDetector::searchBlob(const BoxF& b, float minW, int maxWindows, bool wholeFrame) {
+void FaceDetector::searchBlob(const BoxF& b, float minW, int maxWindows, bool wholeFrame,
+                              float grow) {
     candidates_.clear();
     const float imgW = static_cast<float>(integral_.width()),
                 imgH = static_cast<float>(integral_.height());
     const float wRef = std::min(b.w, b.h / params_.faceAspect);
-    const float wMax = wholeFrame ? wRef * 0.9f : wRef * params_.maxFaceFraction;
+    const float wFrame = 0.9f * std::min(imgW, imgH / params_.faceAspect);
+    const float wMax = wholeFrame ? wRef * 0.9f
+                       : grow > 0 ? std::min(grow * wRef, wFrame)
+                                  : wRef * params_.maxFaceFraction;
     const float wMin = std::max(minW, wholeFrame ? 0.0f : wRef * params_.minFaceFraction);
     if (wMax < minW) return;
     const float maxDrop = wholeFrame ? 1e9f : params_.maxDrop;
@@ -304,15 +316,18 @@ void FaceDetector::searchBlob(const BoxF& b, float minW, int maxWindows, bool wh
         y0 = b.y - 0.15f * h;
         const float x1 = b.x + b.w - 0.85f * w;
         const float y1 = std::min(b.y + b.h - 0.85f * h, b.y + maxDrop * w);
+        // A window wider than the blob is centred on it; a grown one (the blob a part of
+        // the face) is also moved by up to a fifth of its size each way.
+        const float slide = grow > 0 ? 0.2f : 0.0f;
         if (x1 < x0) {
-            x0 = b.x + 0.5f * (b.w - w);
-            nx = 1;
+            x0 = b.x + 0.5f * (b.w - w) - slide * w;
+            nx = static_cast<int>(2 * slide * w / step) + 1;
         } else {
             nx = static_cast<int>((x1 - x0) / step) + 1;
         }
         if (y1 < y0) {
-            y0 = b.y + 0.5f * (b.h - h);
-            ny = 1;
+            y0 = b.y + 0.5f * (b.h - h) - slide * h;
+            ny = static_cast<int>(2 * slide * h / step) + 1;
         } else {
             ny = static_cast<int>((y1 - y0) / step) + 1;
         }
@@ -347,6 +362,16 @@ void FaceDetector::searchBlob(const BoxF& b, float minW, int maxWindows, bool wh
     std::sort(candidates_.begin(), candidates_.end(),
               [](const Candidate& a, const Candidate& c) { return a.score > c.score; });
     const size_t blobStart = kept_.size();
+    if (grow > 0) {
+        // The best window of each scale (candidates_ is sorted best first).
+        for (const Candidate& c : candidates_) {
+            bool seen = false;
+            for (size_t i = blobStart; i < kept_.size(); ++i)
+                seen = seen || kept_[i].box.w == c.box.w;
+            if (!seen) kept_.push_back(c);
+        }
+        return;
+    }
     const int keep = std::max(1, wholeFrame ? params_.grayMaxVerified : params_.maxFacesPerBlob);
     for (const Candidate& c : candidates_) {
         if (static_cast<int>(kept_.size() - blobStart) >= keep) break;
@@ -354,10 +379,11 @@ void FaceDetector::searchBlob(const BoxF& b, float minW, int maxWindows, bool wh
     }
 }
 
-void FaceDetector::verifyGrey(GrayView luma, LandmarkDetector& verifier) {
+void FaceDetector::verifyGrey(GrayView luma, LandmarkDetector& verifier, size_t from) {
     const float ls = static_cast<float>(lumaScale_);
-    size_t n = 0;
-    for (const Candidate& c : kept_) {
+    size_t n = from;
+    for (size_t k = from; k < kept_.size(); ++k) {
+        const Candidate c = kept_[k];
         const Box box{static_cast<int>(std::lround(c.box.x * ls)),
                       static_cast<int>(std::lround(c.box.y * ls)),
                       static_cast<int>(std::lround(c.box.w * ls)),
@@ -369,6 +395,20 @@ void FaceDetector::verifyGrey(GrayView luma, LandmarkDetector& verifier) {
         kept_[n++] = Candidate{BoxF{face.x / ls, face.y / ls, face.w / ls, face.h / ls}, c.score};
     }
     kept_.resize(n);
+}
+
+void FaceDetector::growGrey(GrayView luma, LandmarkDetector& verifier, float minW) {
+    if (!(params_.grayGrowFactor > 0) || kept_.empty()) return;
+    sortWidestFirst();
+    std::array<BoxF, kGrowAround> around;
+    const size_t n = std::min(around.size(), kept_.size());
+    for (size_t i = 0; i < n; ++i) around[i] = kept_[i].box;
+    for (size_t i = 0; i < n; ++i) {
+        const size_t from = kept_.size();
+        searchBlob(around[i], minW, std::max(1, params_.maxWindowsPerBlob), false,
+                   params_.grayGrowFactor);
+        verifyGrey(luma, verifier, from);
+    }
 }
 
 bool FaceDetector::useMotion(const MotionMap& motion) {
@@ -439,6 +479,7 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, Landmar
                         static_cast<float>(integral_.height())},
                    minW, std::max(1, params_.grayMaxWindows), true);
         verifyGrey(frame.y, *verifier);
+        growGrey(frame.y, *verifier, minW);
     }
     for (const Box& fb : blobBoxes_)
         searchBlob(BoxF{fb.x / ls, fb.y / ls, fb.w / ls, fb.h / ls}, minW,
@@ -449,9 +490,7 @@ int FaceDetector::detect(const YuvView& frame, std::span<Detection> out, Landmar
     // them (see grayFallback): the nearest visitor, the widest, comes first, as a takeover
     // would decide a second later.
     if (grey)
-        std::sort(kept_.begin(), kept_.end(), [](const Candidate& a, const Candidate& c) {
-            return a.box.w != c.box.w ? a.box.w > c.box.w : a.score > c.score;
-        });
+        sortWidestFirst();
     else
         std::sort(kept_.begin(), kept_.end(),
                   [](const Candidate& a, const Candidate& c) { return a.score > c.score; });

@@ -96,6 +96,12 @@ struct DetectorParams {
     int grayMaxVerified = 256;
     float grayMaxDrift = 0.01f;
     float grayMinEyeContrast = 0.05f;
+    // A verified grey window can be a part of a face: an eye, the nose and a nostril make a
+    // small face to the eigenfaces and to the cascade alike. Around each of the widest
+    // verified windows (kGrowAround), the best window of each scale from its own width up to
+    // grayGrowFactor times it is verified too, and the widest verified face comes first.
+    // 0 (off) or 1..4.
+    float grayGrowFactor = 3.0f;
     // In a colourless video the moving regions (MotionMap) are the blobs. A turning head
     // moves at its outline and its features, not across its smooth cheeks: a close of this
     // radius (mask cells) joins those parts into one blob the size of the face. 0..8.
@@ -182,10 +188,18 @@ private:
     // The motion map's blobs as the frame's blobs; false when nothing moves.
     bool useMotion(const MotionMap& motion);
     bool achromatic(const YuvView& frame) const;
-    void searchBlob(const BoxF& b, float minW, int maxWindows, bool wholeFrame);
-    // Keeps the grey frame's windows in kept_ whose landmarks verify (grayFallback).
-    void verifyGrey(GrayView luma, LandmarkDetector& verifier);
+    // The blob's windows into kept_. grow > 0: the windows of a face that may be larger
+    // than b (up to grow times), the best of each scale kept.
+    void searchBlob(const BoxF& b, float minW, int maxWindows, bool wholeFrame, float grow = 0);
+    // Grows the widest verified grey windows (grayGrowFactor).
+    void growGrey(GrayView luma, LandmarkDetector& verifier, float minW);
+    // Keeps the grey frame's windows in kept_ (from `from` on) whose landmarks verify
+    // (grayFallback).
+    void verifyGrey(GrayView luma, LandmarkDetector& verifier, size_t from = 0);
     bool scoreWindow(const BoxF& box, float& score);
+    // kept_ widest first (the nearest face), equal widths by score.
+    void sortWidestFirst();
+    static constexpr size_t kGrowAround = 4;
     static float iou(const BoxF& a, const BoxF& b);
     // c's centre inside k, or IoU above nmsIou.
     bool overlaps(const BoxF& c, const BoxF& k) const;
