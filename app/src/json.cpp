@@ -56,8 +56,8 @@ bool convert(const Json& in, JsonValue& out, int depth) {
         case Json::value_t::object:
             out.type = JsonValue::Type::Object;
             for (auto it = in.begin(); it != in.end(); ++it) {
-                out.object.emplace_back(it.key(), JsonValue{});
-                if (!convert(it.value(), out.object.back().second, depth + 1)) return false;
+                out.object.push_back(JsonMember{it.key(), JsonValue{}});
+                if (!convert(it.value(), out.object.back().value, depth + 1)) return false;
             }
             return true;
         case Json::value_t::binary:

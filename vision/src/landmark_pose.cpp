@@ -62,7 +62,6 @@ const std::array<Eigen::Vector3f, 68> kMeanFace68 = {{
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 constexpr int kFirstInnerPoint = 17;  // iBUG 0..16 are the jaw contour
 constexpr int kChin = 8;              // the one jaw point that stays put as the head turns
 constexpr int kREyeOuter = 36, kLEyeOuter = 45;

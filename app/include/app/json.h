@@ -5,12 +5,13 @@
 
 #include <string>
 #include <string_view>
-#include <utility>
 #include <vector>
 
 #include "core/result.h"
 
 namespace am::app {
+
+struct JsonMember;
 
 struct JsonValue {
     enum class Type { Null, Bool, Number, String, Array, Object };
@@ -19,13 +20,20 @@ struct JsonValue {
     double number = 0;
     std::string string;
     std::vector<JsonValue> array;
-    std::vector<std::pair<std::string, JsonValue>> object;  // in the document's order
+    std::vector<JsonMember> object;  // in the document's order
 
     // The member `key` of an object (nullptr when absent or not an object). A dotted path
     // ("latency_ms.track.p95") walks nested objects.
     const JsonValue* find(std::string_view path) const;
     bool isNumber() const { return type == Type::Number; }
     bool isString() const { return type == Type::String; }
+};
+
+// An object's member. A struct of its own, not std::pair: a pair holding the JsonValue being
+// defined is an incomplete type to clang's std::vector.
+struct JsonMember {
+    std::string key;
+    JsonValue value;
 };
 
 // The whole text must be one JSON value (whitespace around it allowed); errors say where.

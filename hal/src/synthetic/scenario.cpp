@@ -186,7 +186,8 @@ Result<Scenario> parseScenario(const std::string& text, const std::string& sourc
     for (const auto& [k, node] : root) {
         const std::string key(k.str());
         const std::string at = where(source, node) + ": key '" + key + "'";
-        auto str = [&](std::string& out) { return readPath(node, at, out); };
+        const toml::node& value = node;
+        auto str = [&](std::string& out) { return readPath(value, at, out); };
         Status s;
         double v = 0;
         if (key == "texture")
