@@ -2,65 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <unordered_map>
 
 #include "core/input_file.h"
 #include "render/kmeans.h"
 #include "render/retarget.h"
+#include "weld.h"
 
 namespace am::render {
 namespace {
 
 constexpr size_t kMaxFeatureJsonBytes = 64 * 1024;
-
-// Vertices that share a position, merged: weld[v] is v's welded vertex.
-struct Welded {
-    std::vector<Vec3f> positions;
-    std::vector<int> weld;
-    std::vector<uint32_t> triangles;  // over the welded vertices, degenerate ones dropped
-};
-
-Welded weldVertices(std::span<const Vec3f> positions, std::span<const AvatarAssetDraw> draws) {
-    struct Key {
-        uint32_t x, y, z;
-        bool operator==(const Key&) const = default;
-    };
-    struct Hash {
-        size_t operator()(const Key& k) const {
-            return (size_t{k.x} * 0x9E3779B1u) ^ (size_t{k.y} * 0x85EBCA77u) ^
-                   (size_t{k.z} * 0xC2B2AE3Du);
-        }
-    };
-    auto bits = [](float f) {
-        if (f == 0.f) f = 0.f;  // -0 and +0 are one position
-        uint32_t u;
-        std::memcpy(&u, &f, 4);
-        return u;
-    };
-    Welded w;
-    w.weld.resize(positions.size());
-    std::unordered_map<Key, int, Hash> seen;
-    seen.reserve(positions.size());
-    for (size_t v = 0; v < positions.size(); ++v) {
-        const Vec3f& p = positions[v];
-        const Key k{bits(p.x()), bits(p.y()), bits(p.z())};
-        auto [it, added] = seen.try_emplace(k, static_cast<int>(w.positions.size()));
-        if (added) w.positions.push_back(p);
-        w.weld[v] = it->second;
-    }
-    for (const AvatarAssetDraw& d : draws)
-        for (size_t t = 0; t + 2 < d.indices.size(); t += 3) {
-            const uint32_t a = uint32_t(w.weld[d.indices[t]]),
-                           b = uint32_t(w.weld[d.indices[t + 1]]),
-                           c = uint32_t(w.weld[d.indices[t + 2]]);
-            if (a == b || b == c || a == c) continue;
-            w.triangles.insert(w.triangles.end(), {a, b, c});
-        }
-    return w;
-}
 
 // The box around an opening's feature points, widened by a quarter of its width.
 struct Box {
@@ -119,23 +72,13 @@ FeatureMap weldedFeatures(const FeatureMap& map, const Welded& w) {
 // away from their features. Each of those vertices gets the region of its nearest centroid.
 KMeansResult faceRegions(const Welded& w, const FeatureMap& wf, float controlWeight) {
     const int n = static_cast<int>(w.positions.size());
-    std::vector<int> parent(static_cast<size_t>(n));
-    for (int v = 0; v < n; ++v) parent[size_t(v)] = v;
-    auto root = [&](int v) {
-        while (parent[size_t(v)] != v) v = parent[size_t(v)] = parent[size_t(parent[size_t(v)])];
-        return v;
-    };
-    for (size_t t = 0; t + 2 < w.triangles.size(); t += 3)
-        for (size_t k = 1; k < 3; ++k) {
-            const int a = root(int(w.triangles[t])), b = root(int(w.triangles[t + k]));
-            if (a != b) parent[size_t(a)] = b;
-        }
+    const std::vector<int> part = connectedParts(w);
     std::vector<char> face(size_t(n), 0);
-    for (int f : wf.vertex) face[size_t(root(f))] = 1;
+    for (int f : wf.vertex) face[size_t(part[size_t(f)])] = 1;
     std::vector<int> local(size_t(n), -1);
     std::vector<Vec3f> points;
     for (int v = 0; v < n; ++v)
-        if (face[size_t(root(v))]) {
+        if (face[size_t(part[size_t(v)])]) {
             local[size_t(v)] = static_cast<int>(points.size());
             points.push_back(w.positions[size_t(v)]);
         }
@@ -231,8 +174,7 @@ Result<FeatureMap> loadFeatureJson(const std::string& path, int vertexCount) {
     return parseFeatureJson(*text, path, vertexCount);
 }
 
-Result<AvatarAsset> prepareAvatar(const GltfModel& model, const FeatureMap& features,
-                                  const PrepareOptions& options, PrepareReport* report) {
+Result<AvatarAsset> avatarMesh(const GltfModel& model) {
     AvatarAsset a;
     // Vertices of all primitives, one draw per material.
     std::vector<int> drawOfMaterial(model.materials.size(), -1);
@@ -256,8 +198,6 @@ Result<AvatarAsset> prepareAvatar(const GltfModel& model, const FeatureMap& feat
     if (static_cast<uint32_t>(n) > kAvatarAssetMaxVertices)
         return fail("prepare: " + std::to_string(n) + " vertices, more than an avatar may have (" +
                     std::to_string(kAvatarAssetMaxVertices) + ")");
-    for (int v : features.vertex)
-        if (v < 0 || v >= n) return fail("prepare: a feature vertex is out of range");
     for (const GltfMaterial& m : model.materials) {
         constexpr std::array<std::string_view, kAvatarLookColours> kLooks = {"", "skin", "hair",
                                                                              "eyes", "lips"};
@@ -277,6 +217,17 @@ Result<AvatarAsset> prepareAvatar(const GltfModel& model, const FeatureMap& feat
     if (a.materials.size() > kAvatarAssetMaxMaterials)
         return fail("prepare: " + std::to_string(a.materials.size()) + " materials, more than " +
                     std::to_string(kAvatarAssetMaxMaterials));
+    return a;
+}
+
+Result<AvatarAsset> prepareAvatar(const GltfModel& model, const FeatureMap& features,
+                                  const PrepareOptions& options, PrepareReport* report) {
+    auto mesh = avatarMesh(model);
+    if (!mesh) return Error{mesh.error()};
+    AvatarAsset a = std::move(*mesh);
+    const int n = a.vertexCount();
+    for (int v : features.vertex)
+        if (v < 0 || v >= n) return fail("prepare: a feature vertex is out of range");
     a.features = features;
 
     // Regions and weights over the welded mesh.

@@ -68,6 +68,12 @@ struct PrepareReport {
     float amplification = 0;
 };
 
+// The model's vertices (head frame), draws, materials and textures as an asset, without
+// feature points, regions or weights: what prepareAvatar() starts from, and what the
+// frontal picture of the landmark way of finding the features is drawn from
+// (avatar_frontal.h).
+Result<AvatarAsset> avatarMesh(const GltfModel& model);
+
 // Builds the asset. Vertices of all primitives that share a position are welded for the
 // regions and the distances along the mesh (glTF splits vertices at UV and normal seams),
 // and each gets its welded vertex's region and row of W.
