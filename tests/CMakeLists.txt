@@ -65,7 +65,8 @@ target_link_libraries(am_avatar_demo PUBLIC am_render)
 
 am_test_module(core am_core)
 am_test_module(vision am_vision_training ${AM_TEST_OPENCV})
-am_test_module(render am_render am_hal am_avatar_demo am_builtin_glb PkgConfig::STB)
+am_test_module(render am_render am_hal am_avatar_demo am_builtin_glb am_landmark_features
+               PkgConfig::STB)
 am_test_module(hal am_hal)
 # The app tests write glTF heads (common/head_glb.h: stb_image_write and the tools' .glb
 # writer).

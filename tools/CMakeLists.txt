@@ -4,7 +4,9 @@ file(GLOB AM_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cp
 add_executable(avatar-tool ${AM_TOOL_SOURCES})
 target_include_directories(avatar-tool PRIVATE src)
 add_subdirectory(builtin)
-target_link_libraries(avatar-tool PRIVATE am_core am_vision_training am_render am_builtin_glb)
+add_subdirectory(landmark_features)
+target_link_libraries(avatar-tool PRIVATE am_core am_vision_training am_render am_builtin_glb
+                      am_landmark_features)
 target_compile_definitions(avatar-tool PRIVATE AM_INSTALL_ASSETS_DIR="${AM_INSTALL_ASSETS_DIR}")
 install(TARGETS avatar-tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(AM_BUILD_BENCH)
