@@ -226,7 +226,7 @@ float mean(const std::array<float, kFeatureCount>& e) {
 // Measured: the built-in head 8.4 mm mean (9.4 % of its 88.9 mm between the outer eye corners),
 // worst 15.0 mm (a brow's outer end); the mannequin 9.0 mm (9.5 % of 95.0 mm), worst 23.6 mm
 // (a brow's outer end again: its brows are shorter than a person's). The eyes of both come out
-// high (the built-in head's by 9-12 mm: the cascade takes the lower edge of its dark brow band
+// high (the built-in head's by 5-12 mm: the cascade takes the lower edge of its dark brow band
 // for the lids). Held to 12 % and 30 %, a vertex or two of slack on the mannequin's 2.5 mm grid.
 TEST(LandmarkFeatures, NearHumanAvatarsLandNearTheirMarkerNodes) {
     for (const char* name : {"builtin", "mannequin"}) {
@@ -239,9 +239,9 @@ TEST(LandmarkFeatures, NearHumanAvatarsLandNearTheirMarkerNodes) {
     }
 }
 
-// The cartoon's 35 x 30 mm eye openings: the cascade fits a person's eyes inside them (its
-// lids' points 30 mm off the nodes), both lid points of the right eye take one rim vertex, and
-// the tool refuses; its marker nodes stay the way to prepare it.
+// The cartoon's 35 x 30 mm eye openings: the cascade fits a person's eyes inside them, both lid
+// points of the right eye take one vertex of the upper rim (the lower one 30 mm off its node),
+// and the tool refuses; its marker nodes stay the way to prepare it.
 TEST(LandmarkFeatures, TheCartoonsLargeEyesDefeatTheCascade) {
     const Found f = findOnShipped("cartoon");
     ASSERT_FALSE(f.status.ok());

@@ -5,9 +5,9 @@
 // each point's frontal ray cast back onto the mesh.
 //
 // The face detector is not used: its skin table and eigenfaces are trained on photos, and on
-// the shipped heads' pictures it finds the built-in head only (the mannequin's face is
-// rejected by its eigenface distance, and loosened, its box starts at the hairline; its grey
-// path finds neither the mannequin nor the cartoon). The picture shows the head alone, so
+// the shipped heads' pictures it finds the built-in head only (the mannequin's distance from
+// face space is above the detector's bound, and loosened, its box starts at the hairline; its
+// grey path finds neither the mannequin nor the cartoon). The picture shows the head alone, so
 // where the face can be is known.
 #pragma once
 
