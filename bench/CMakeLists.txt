@@ -24,7 +24,7 @@ foreach(source ${AM_BENCH_SOURCES})
   if(name STREQUAL "bench_avatar_asset")
     # Writes its glTF input with tests/common/glb_fixtures.h (stb_image_write and the tools'
     # .glb writer).
-    target_link_libraries(${name} PRIVATE PkgConfig::STB am_builtin_glb)
+    target_link_libraries(${name} PRIVATE PkgConfig::STB am_builtin_glb am_landmark_features)
   endif()
   if(name STREQUAL "bench_landmarks" AND DLIB_FOUND AND AM_DLIB_SHAPE_MODEL)
     # DLIB_LDFLAGS, not an imported target: that would drop the absolute BLAS/LAPACK paths.

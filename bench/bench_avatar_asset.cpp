@@ -11,8 +11,10 @@
 #include <filesystem>
 
 #include "head_glb.h"
+#include "landmark_features.h"
 #include "render/avatar_asset.h"
 #include "render/avatar_prepare.h"
+#include "vision/landmarks.h"
 
 namespace am::render {
 namespace {
@@ -89,6 +91,33 @@ void BM_PrepareShippedAvatar(benchmark::State& state) {
 BENCHMARK(BM_PrepareShippedAvatar)
     ->Arg(0)
     ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+
+// The same prepare with the feature points found by the landmark fit on the frontal picture
+// (prepare-avatar on a model that names none; tools/landmark_features): arg 0 the mannequin,
+// 2 the built-in head (the cartoon's large eyes are refused by that way).
+void BM_PrepareShippedAvatarByLandmarks(benchmark::State& state) {
+    const std::string path =
+        std::string(AM_SOURCE_DIR) + "/assets/avatars/" + shippedAvatar(state.range(0)) + ".glb";
+    vision::LandmarkDetector landmarks =
+        orDie(vision::LandmarkDetector::load(std::string(AM_SOURCE_DIR) + "/assets/landmarks.bin"));
+    int vertices = 0;
+    for (auto _ : state) {
+        GltfModel model = orDie(loadGltf(path));
+        const AvatarAsset mesh = orDie(avatarMesh(model));
+        tool::LandmarkFeatures found = tool::frontalPicture(mesh);
+        if (const Status s = tool::fitLandmarks(mesh, landmarks, path, found); !s)
+            return state.SkipWithError(s.error().c_str());
+        AvatarAsset a = orDie(prepareAvatar(model, found.features));
+        vertices = a.vertexCount();
+        benchmark::DoNotOptimize(a.weights.data());
+    }
+    state.counters["vertices"] = vertices;
+}
+BENCHMARK(BM_PrepareShippedAvatarByLandmarks)
+    ->Arg(0)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
