@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "render/gl_util.h"
 
@@ -78,6 +79,21 @@ Eigen::Vector4f lookColour(const AvatarAssetMaterial& m, const AvatarLook& look)
             m.baseColor[2] * ratio(want.b, base.b), m.baseColor[3]};
 }
 
+// DeformOn::VertexShader's weight texture (avatar_shaders.cpp): a vertex's row of W in
+// kWeightTexels RGBA32F texels, kWeightVerticesPerRow vertices to a row (1,280 texels wide,
+// within GLES 3.0's least GL_MAX_TEXTURE_SIZE of 2,048; 40 rows for 10,000 vertices).
+constexpr int kWeightTexels = (kFeatureCount + 3) / 4;
+constexpr int kWeightVerticesPerRow = 256;
+
+// The vertex shader's source for `on`: the version line and the defines it reads.
+std::string vertexShaderSource(DeformOn on) {
+    std::string s = "#version 300 es\n";
+    if (on == DeformOn::VertexShader)
+        s += "#define DEFORM_IN_SHADER 1\n#define WEIGHT_TEXELS " + std::to_string(kWeightTexels) +
+             "\n#define WEIGHT_VERTICES_PER_ROW " + std::to_string(kWeightVerticesPerRow) + "\n";
+    return s + kAvatarVertexShader;
+}
+
 // Deterministic 0..1 noise of an integer (blink timing jitter).
 float hash01(long k) {
     const double x = std::sin(static_cast<double>(k) * 12.9898 + 78.233) * 43758.5453;
@@ -86,12 +102,14 @@ float hash01(long k) {
 
 }  // namespace
 
-// Dynamic positions + normals (dynamicVbo), static UVs and indices, one index range and
-// texture per material.
+// Positions + normals (vertexVbo: dynamic with DeformOn::Cpu, else static, the rest mesh),
+// static UVs and indices, one index range and texture per material; the weight texture with
+// DeformOn::VertexShader.
 struct Avatar::Gl {
     GLuint program = 0;
-    GLuint vao = 0, dynamicVbo = 0, uvVbo = 0, ibo = 0;
-    std::vector<float> dynamic;  // position + normal per vertex
+    GLuint vao = 0, vertexVbo = 0, uvVbo = 0, ibo = 0;
+    GLuint weightTexture = 0;
+    std::vector<float> vertices;  // position + normal per vertex
     struct Draw {
         GLsizei first = 0, count = 0;
         uint32_t material = 0;
@@ -102,6 +120,7 @@ struct Avatar::Gl {
     struct {
         GLint modelView, proj, colour, hasTexture, texture;
         GLint eyeball, eyeSplitX, lidY, lidShadow, lidShadowMm, lidColour;
+        GLint weights, dv;
     } u{};
 };
 
@@ -214,6 +233,21 @@ void Avatar::deformAvatar(const FeatureDisplacements& dv, std::span<Vec3f> out) 
     rbf_.deform(dv, out.first(std::min(out.size(), face_.positions.size())));
 }
 
+void Avatar::deformVertices(const FeatureDisplacements& dv, std::span<float> vertices) {
+    // D = W * dv, then each normal turned by its computed normal's change.
+    rbf_.deform(dv, deformed_);
+    computeNormals(deformed_, drawIndices_, normals_);
+    const std::vector<Vec3f>& fileNormals = prepared_->normals;
+    const size_t n = std::min(deformed_.size(), vertices.size() / 6);
+    for (size_t v = 0; v < n; ++v) {
+        Vec3f nrm = fileNormals[v] + normals_[v] - restComputedNormals_[v];
+        const float len = nrm.norm();
+        nrm = len > 1e-6f ? Vec3f(nrm / len) : fileNormals[v];
+        std::copy_n(deformed_[v].data(), 3, &vertices[6 * v]);
+        std::copy_n(nrm.data(), 3, &vertices[6 * v + 3]);
+    }
+}
+
 void Avatar::deform(const std::array<Vec3, kFeatureCount>& visitorDv, std::span<Vec3f> out) const {
     FeatureDisplacements dv;
     retargeter_.apply(visitorDv, dv);
@@ -307,7 +341,9 @@ AvatarMatrices Avatar::matrices(const AvatarFrame& frame, float aspect) const {
 }
 
 Status Avatar::initGl(Gl& g) {
-    auto program = buildProgram("avatar", kAvatarVertexShader, kAvatarFragmentShader);
+    const bool inShader = options_.deformOn == DeformOn::VertexShader;
+    const std::string vertexSource = vertexShaderSource(options_.deformOn);
+    auto program = buildProgram("avatar", vertexSource.c_str(), kAvatarFragmentShader);
     if (!program) return fail("avatar: " + program.error());
     g.program = *program;
     g.u.modelView = glGetUniformLocation(g.program, "uModelView");
@@ -321,6 +357,8 @@ Status Avatar::initGl(Gl& g) {
     g.u.lidShadow = glGetUniformLocation(g.program, "uLidShadow");
     g.u.lidShadowMm = glGetUniformLocation(g.program, "uLidShadowMm");
     g.u.lidColour = glGetUniformLocation(g.program, "uLidColour");
+    g.u.weights = glGetUniformLocation(g.program, "uWeights");
+    g.u.dv = glGetUniformLocation(g.program, "uDv");
     const AvatarAsset& p = *prepared_;
 
     // Textures are stored decoded: upload and build mipmaps, nothing to decode.
@@ -340,6 +378,38 @@ Status Avatar::initGl(Gl& g) {
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
     }
     glBindTexture(GL_TEXTURE_2D, 0);
+
+    const size_t n = deformed_.size();
+    if (inShader) {
+        // W, row v of it in texels [kWeightTexels * (v % per row), +kWeightTexels) of row
+        // v / per row, zero-padded. Float textures filter only with NEAREST (and a texture
+        // whose filter wants mipmaps it lacks reads as zero).
+        const size_t rows =
+            std::max<size_t>(1, (n + kWeightVerticesPerRow - 1) / kWeightVerticesPerRow);
+        const size_t width = size_t(kWeightTexels) * kWeightVerticesPerRow;
+        GLint maxSize = 0;
+        glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxSize);
+        if (rows > size_t(maxSize) || width > size_t(maxSize))
+            return fail("avatar: " + std::to_string(n) + " vertices need a " +
+                        std::to_string(width) + " x " + std::to_string(rows) +
+                        " weight texture; GL_MAX_TEXTURE_SIZE is " + std::to_string(maxSize));
+        std::vector<float> texels(width * rows * 4, 0.f);
+        const RbfDeformer::Weights& W = rbf_.weights();
+        for (size_t v = 0; v < n; ++v) {
+            float* row = &texels[((v / kWeightVerticesPerRow) * width +
+                                  (v % kWeightVerticesPerRow) * kWeightTexels) *
+                                 4];
+            for (int f = 0; f < kFeatureCount; ++f) row[f] = W(Eigen::Index(v), f);
+        }
+        glGenTextures(1, &g.weightTexture);
+        glBindTexture(GL_TEXTURE_2D, g.weightTexture);
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, static_cast<GLsizei>(width),
+                     static_cast<GLsizei>(rows), 0, GL_RGBA, GL_FLOAT, texels.data());
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+        glBindTexture(GL_TEXTURE_2D, 0);
+    }
     GLsizei first = 0;
     for (const AvatarAssetDraw& d : p.draws) {
         const AvatarAssetMaterial& m = p.materials[d.material];
@@ -352,13 +422,20 @@ Status Avatar::initGl(Gl& g) {
         first += draw.count;
     }
 
-    g.dynamic.assign(deformed_.size() * 6, 0.f);
+    // DeformOn::Cpu fills the vertices every frame; the vertex shader moves the rest mesh.
+    g.vertices.assign(n * 6, 0.f);
+    if (inShader)
+        for (size_t v = 0; v < n; ++v) {
+            std::copy_n(face_.positions[v].data(), 3, &g.vertices[6 * v]);
+            std::copy_n(prepared_->normals[v].data(), 3, &g.vertices[6 * v + 3]);
+        }
     glGenVertexArrays(1, &g.vao);
     glBindVertexArray(g.vao);
-    glGenBuffers(1, &g.dynamicVbo);
-    glBindBuffer(GL_ARRAY_BUFFER, g.dynamicVbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(g.dynamic.size() * sizeof(float)),
-                 nullptr, GL_DYNAMIC_DRAW);
+    glGenBuffers(1, &g.vertexVbo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.vertexVbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(g.vertices.size() * sizeof(float)),
+                 inShader ? g.vertices.data() : nullptr,
+                 inShader ? GL_STATIC_DRAW : GL_DYNAMIC_DRAW);
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
     glEnableVertexAttribArray(1);
@@ -398,8 +475,9 @@ Status Avatar::initGl() {
 void Avatar::releaseGl() {
     if (!gl_) return;
     Gl& g = *gl_;
-    const GLuint buffers[] = {g.dynamicVbo, g.uvVbo, g.ibo};
+    const GLuint buffers[] = {g.vertexVbo, g.uvVbo, g.ibo};
     glDeleteBuffers(3, buffers);
+    if (g.weightTexture) glDeleteTextures(1, &g.weightTexture);
     if (!g.textures.empty())
         glDeleteTextures(static_cast<GLsizei>(g.textures.size()), g.textures.data());
     glDeleteVertexArrays(1, &g.vao);
@@ -445,17 +523,8 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     Gl& g = *gl_;
     const AvatarFrame frame = animate(input);
 
-    // CPU: D = W * dv, then each normal turned by its computed normal's change.
-    rbf_.deform(frame.dv, deformed_);
-    computeNormals(deformed_, drawIndices_, normals_);
-    const std::vector<Vec3f>& fileNormals = prepared_->normals;
-    for (size_t v = 0; v < deformed_.size(); ++v) {
-        Vec3f nrm = fileNormals[v] + normals_[v] - restComputedNormals_[v];
-        const float len = nrm.norm();
-        nrm = len > 1e-6f ? Vec3f(nrm / len) : fileNormals[v];
-        std::copy_n(deformed_[v].data(), 3, &g.dynamic[6 * v]);
-        std::copy_n(nrm.data(), 3, &g.dynamic[6 * v + 3]);
-    }
+    const bool inShader = g.weightTexture != 0;
+    if (!inShader) deformVertices(frame.dv, g.vertices);
     const AvatarMatrices mats = matrices(frame, static_cast<float>(w) / static_cast<float>(h));
 
     beginDraw(look_.background, viewportX, viewportY, w, h, mats.mirrored);
@@ -467,9 +536,21 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     glActiveTexture(GL_TEXTURE0);
     setLidUniforms(g, frame.dv);
     glBindVertexArray(g.vao);
-    glBindBuffer(GL_ARRAY_BUFFER, g.dynamicVbo);
-    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(g.dynamic.size() * sizeof(float)),
-                    g.dynamic.data());
+    if (inShader) {
+        std::array<float, 3 * kFeatureCount> dv{};  // row-major: one vec3 per feature
+        for (int f = 0; f < kFeatureCount; ++f)
+            for (int c = 0; c < 3; ++c) dv[size_t(3 * f + c)] = frame.dv(f, c);
+        glUniform3fv(g.u.dv, kFeatureCount, dv.data());
+        glUniform1i(g.u.weights, 1);
+        glActiveTexture(GL_TEXTURE1);
+        glBindTexture(GL_TEXTURE_2D, g.weightTexture);
+        glActiveTexture(GL_TEXTURE0);
+    } else {
+        glBindBuffer(GL_ARRAY_BUFFER, g.vertexVbo);
+        glBufferSubData(GL_ARRAY_BUFFER, 0,
+                        static_cast<GLsizeiptr>(g.vertices.size() * sizeof(float)),
+                        g.vertices.data());
+    }
     // One draw call per material.
     for (const Gl::Draw& d : g.draws) {
         const Eigen::Vector4f c = lookColour(prepared_->materials[d.material], look_);
@@ -483,6 +564,11 @@ void Avatar::draw(const AvatarInput& input, int viewportX, int viewportY, int w,
     }
 
     glBindTexture(GL_TEXTURE_2D, 0);
+    if (inShader) {
+        glActiveTexture(GL_TEXTURE1);
+        glBindTexture(GL_TEXTURE_2D, 0);
+        glActiveTexture(GL_TEXTURE0);
+    }
     endDraw();
 }
 

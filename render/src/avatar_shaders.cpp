@@ -10,20 +10,40 @@ namespace am::render {
 extern const char* const kAvatarVertexShader;
 extern const char* const kAvatarFragmentShader;
 
-const char* const kAvatarVertexShader = R"(#version 300 es
+// Without its #version line: avatar.cpp puts "#version 300 es" and, for
+// DeformOn::VertexShader, "#define DEFORM_IN_SHADER" and the weight texture's layout
+// (WEIGHT_TEXELS, WEIGHT_VERTICES_PER_ROW) in front. The weight texture holds each vertex's
+// row of W (17 floats) in WEIGHT_TEXELS RGBA32F texels, WEIGHT_VERTICES_PER_ROW vertices to a
+// row; gl_VertexID is the vertex's index in the buffers (glDrawElements, no base vertex).
+const char* const kAvatarVertexShader = R"(
 layout(location = 0) in vec3 aPos;
 layout(location = 1) in vec3 aNormal;
 layout(location = 2) in vec2 aUv;
 uniform mat4 uModelView;
 uniform mat4 uProj;
+#ifdef DEFORM_IN_SHADER
+uniform highp sampler2D uWeights;
+uniform vec3 uDv[17];  // avatar mm, head frame, core/features.h order
+#endif
 out vec3 vViewPos;
 out vec3 vNormal;
 out vec2 vUv;
 out vec3 vHeadPos;
 void main() {
-    vec4 p = uModelView * vec4(aPos, 1.0);
+    vec3 pos = aPos;
+#ifdef DEFORM_IN_SHADER
+    ivec2 t = ivec2((gl_VertexID % WEIGHT_VERTICES_PER_ROW) * WEIGHT_TEXELS,
+                    gl_VertexID / WEIGHT_VERTICES_PER_ROW);
+    for (int k = 0; k < 4; ++k) {
+        vec4 w = texelFetch(uWeights, t + ivec2(k, 0), 0);
+        pos += w.x * uDv[4 * k] + w.y * uDv[4 * k + 1] + w.z * uDv[4 * k + 2] +
+               w.w * uDv[4 * k + 3];
+    }
+    pos += texelFetch(uWeights, t + ivec2(4, 0), 0).x * uDv[16];
+#endif
+    vec4 p = uModelView * vec4(pos, 1.0);
     vViewPos = p.xyz;
-    vHeadPos = aPos;
+    vHeadPos = pos;
     vNormal = mat3(uModelView) * aNormal;
     vUv = aUv;
     gl_Position = uProj * p;

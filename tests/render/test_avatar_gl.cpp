@@ -540,6 +540,67 @@ TEST(AvatarGl, IdleAvatarBreathesAndBlinks) {
     EXPECT_LT(psnr(frames[1], frames[2]), 45.0);
 }
 
+// Largest difference of any pixel's channel between two pictures of the same size.
+int maxPixelDiff(const RgbImage& a, const RgbImage& b) {
+    int worst = 0;
+    for (size_t i = 0; i < a.pixels.size(); ++i)
+        worst = std::max(worst, std::abs(a.pixels[i] - b.pixels[i]));
+    return worst;
+}
+
+// DeformOn::VertexShader draws what DeformOn::Cpu draws: per shipped avatar and expression
+// the two pictures' face crops agree to at least kShaderAgreeDb (measured: 40.8 to 47.3 dB;
+// the shader keeps the file's normals, avatar.h DeformOn, so the two differ in shading where
+// the mesh bends), and each expression's CPU picture differs from the neutral one by
+// kShaderMinMoveDb more than that (measured: 17.8 to 29.9 dB), so a shader that ignores dv,
+// and so draws the neutral face, fails. The cartoon's smile is left out: its small mouth
+// moves too few pixels (38.6 dB against neutral) to tell.
+constexpr double kShaderAgreeDb = 39.0;
+constexpr double kShaderMinMoveDb = 3.0;
+
+TEST(AvatarGl, VertexShaderDeformationMatchesTheCpu) {
+    Headless h;
+    OPEN_HEADLESS_OR_SKIP(h, "avatar_shader_deform");
+    const std::string out = std::string(AM_BINARY_DIR) + "/test-scratch/avatar_shader_deform";
+    for (const char* name : {"builtin", "cartoon"}) {
+        const std::string path = std::string(AM_SOURCE_DIR) + "/assets/avatars/" + name + ".bin";
+        AvatarOptions shaderOptions;
+        shaderOptions.deformOn = DeformOn::VertexShader;
+        auto cpu = Avatar::loadPrepared(path, AvatarLook{}, RetargetParams{});
+        auto shader = Avatar::loadPrepared(path, AvatarLook{}, RetargetParams{}, shaderOptions);
+        ASSERT_TRUE(cpu.ok()) << cpu.error();
+        ASSERT_TRUE(shader.ok()) << shader.error();
+        ASSERT_TRUE((*cpu)->initGl().ok());
+        const Status s = (*shader)->initGl();
+        ASSERT_TRUE(s.ok()) << s.error();
+        const RgbImage neutralCpu = h.draw(**cpu, neutral());
+        const RgbImage neutralShader = h.draw(**shader, neutral());
+        EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+        EXPECT_GE(psnr(faceCrop(neutralCpu), faceCrop(neutralShader)), kShaderAgreeDb) << name;
+        for (const char* e : {"smile", "mouth_open", "brows_raised", "eyes_closed"}) {
+            if (std::string(name) == "cartoon" && std::string(e) == "smile") continue;
+            const AvatarInput in = expression(e);
+            const RgbImage a = h.draw(**cpu, in);
+            glBindFramebuffer(GL_FRAMEBUFFER, h.display().framebuffer());
+            const long before = test::allocations();
+            (*shader)->draw(in, 0, 0, kW, kH);
+            EXPECT_EQ(test::allocations() - before, 0) << name << " " << e;
+            const RgbImage b = h.readBack();
+            const std::string label = std::string(name) + "_" + e;
+            (void)savePng(out + "/" + label + "_cpu.png", a);
+            (void)savePng(out + "/" + label + "_shader.png", b);
+            const double agree = psnr(faceCrop(a), faceCrop(b));
+            const double moved = psnr(faceCrop(a), faceCrop(neutralCpu));
+            std::printf(
+                "%-24s shader against CPU: face %.1f dB, whole %.1f dB, max pixel difference "
+                "%d; CPU against neutral: face %.1f dB\n",
+                label.c_str(), agree, psnr(a, b), maxPixelDiff(a, b), moved);
+            EXPECT_GE(agree, kShaderAgreeDb) << label;
+            EXPECT_LT(moved, kShaderAgreeDb - kShaderMinMoveDb) << label << ": too small to tell";
+        }
+    }
+}
+
 TEST(AvatarDemo, RendersTheScriptHeadless) {
     // The demo clip: test-scratch/avatar_demo/out.y4m (and a PNG every 4th frame), 2 fps of
     // the scripted loop.

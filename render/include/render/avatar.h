@@ -3,9 +3,9 @@
 // visitor's feature displacements through its RBF weights (rbf.h) and drawn with GLES 3 into
 // the current context.
 //
-// Threads and context: loadPrepared() and deform() need no GL; initGl(), draw() and
-// releaseGl() must run on the thread whose EGL context is current (the display's), the same
-// context every time.
+// Threads and context: loadPrepared(), deform() and deformVertices() need no GL; initGl(),
+// draw() and releaseGl() must run on the thread whose EGL context is current (the
+// display's), the same context every time.
 //
 // MIRROR CONVENTION (RetargetParams::mirror, default true): the avatar is drawn as the
 // visitor's mirror image, exactly as the mirrored camera inset shows the visitor. The face is
@@ -59,8 +59,20 @@ struct AvatarMotion {
     float presenceFadeS = 0.4f;   // cross-fade between idle and tracking; 0 .. 2
 };
 
+// Where a frame's deformation D = W * dv runs (docs/avatars.md, "Drawing on the board").
+enum class DeformOn {
+    // The CPU deforms the positions, computes the normals of the deformed mesh and uploads
+    // both in one buffer per frame.
+    Cpu,
+    // The vertex shader: W in an RGBA32F texture read with texelFetch by gl_VertexID, dv as
+    // a uniform array, positions, normals and UVs in static buffers. The normals are the
+    // file's, not turned by the deformation: the CPU does no per-vertex work.
+    VertexShader,
+};
+
 struct AvatarOptions {
     RbfParams rbf;
+    DeformOn deformOn = DeformOn::Cpu;
     AvatarMotion motion;
     float regionControlWeight = 100.f;  // see avatarRegions()
 };
@@ -116,10 +128,11 @@ public:
 
     // Draws one frame into the given viewport of the currently bound framebuffer (the
     // caller binds the display's framebuffer(); its multisampling is the display's): animates
-    // (idle motion, fades), deforms on the CPU (retarget, D = W * dv), recomputes normals,
-    // uploads the vertices, clears the viewport (scissored) to look.background and draws with
-    // depth test and per-pixel lighting. Leaves glViewport at the given rectangle, scissor,
-    // depth test, culling and blending disabled, no program, VAO or array buffer bound.
+    // (idle motion, fades), retargets, deforms (AvatarOptions::deformOn: on the CPU, D = W *
+    // dv, normals recomputed, the vertices uploaded; or in the vertex shader, dv set as
+    // uniforms), clears the viewport (scissored) to look.background and draws with depth test
+    // and per-pixel lighting, one draw call per material. Leaves glViewport at the given rectangle,
+    // scissor, depth test, culling and blending disabled, no program, VAO or array buffer bound.
     // Allocates nothing. Does nothing before initGl().
     void draw(const AvatarInput& input, int viewportX, int viewportY, int w, int h);
 
@@ -128,6 +141,11 @@ public:
     void deform(const std::array<Vec3, kFeatureCount>& visitorDv, std::span<Vec3f> out) const;
     // The same from avatar displacements (after retargeting).
     void deformAvatar(const FeatureDisplacements& dv, std::span<Vec3f> out) const;
+    // What draw() does on the CPU per frame with DeformOn::Cpu: the deformed positions and
+    // their normals (the file's normal turned by the change of the normal computed over the
+    // mesh), interleaved, 6 floats per vertex (faceMesh() order) into `vertices` (6 x
+    // faceMesh().vertexCount()). Allocates nothing.
+    void deformVertices(const FeatureDisplacements& dv, std::span<float> vertices);
     // Pose and avatar dv of one frame (idle motion, presence fade); advances the fade state.
     AvatarFrame animate(const AvatarInput& input);
 
