@@ -21,8 +21,8 @@ foreach(source ${AM_BENCH_SOURCES})
   if(OpenCV_FOUND)
     target_compile_definitions(${name} PRIVATE AM_HAVE_OPENCV)
   endif()
-  if(name STREQUAL "bench_avatar_asset")
-    # Writes its glTF input with tests/common/glb_fixtures.h (stb_image_write and the tools'
+  if(name MATCHES "^bench_avatar(_asset)?$")
+    # Write their glTF input with tests/common/glb_fixtures.h (stb_image_write and the tools'
     # .glb writer).
     target_link_libraries(${name} PRIVATE PkgConfig::STB am_builtin_glb am_landmark_features)
   endif()
