@@ -12,3 +12,10 @@ install(TARGETS avatar-tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(AM_BUILD_BENCH)
   add_subdirectory(dlib_labels)
 endif()
+
+# avatar-deform-loop: the CPU deformation in a loop, for counting its aarch64 instructions
+# under qemu (scripts/count-deform-instructions.sh). Generates its 10,000-vertex head with
+# tests/common/head_glb.h. Not installed.
+add_executable(avatar-deform-loop deform_loop/deform_loop.cpp)
+target_include_directories(avatar-deform-loop PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
+target_link_libraries(avatar-deform-loop PRIVATE am_core am_render am_builtin_glb PkgConfig::STB)
