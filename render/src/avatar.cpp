@@ -237,14 +237,23 @@ void Avatar::deformVertices(const FeatureDisplacements& dv, std::span<float> ver
     // D = W * dv, then each normal turned by its computed normal's change.
     rbf_.deform(dv, deformed_);
     computeNormals(deformed_, drawIndices_, normals_);
-    const std::vector<Vec3f>& fileNormals = prepared_->normals;
+    // Locals, so that the stores to `vertices` do not make the compiler reload the members.
+    const Vec3f* file = prepared_->normals.data();
+    const Vec3f* computed = normals_.data();
+    const Vec3f* restComputed = restComputedNormals_.data();
+    const Vec3f* pos = deformed_.data();
+    float* out = vertices.data();
     const size_t n = std::min(deformed_.size(), vertices.size() / 6);
-    for (size_t v = 0; v < n; ++v) {
-        Vec3f nrm = fileNormals[v] + normals_[v] - restComputedNormals_[v];
+    for (size_t v = 0; v < n; ++v, out += 6) {
+        Vec3f nrm = file[v] + computed[v] - restComputed[v];
         const float len = nrm.norm();
-        nrm = len > 1e-6f ? Vec3f(nrm / len) : fileNormals[v];
-        std::copy_n(deformed_[v].data(), 3, &vertices[6 * v]);
-        std::copy_n(nrm.data(), 3, &vertices[6 * v + 3]);
+        nrm = len > 1e-6f ? Vec3f(nrm / len) : file[v];
+        out[0] = pos[v].x();
+        out[1] = pos[v].y();
+        out[2] = pos[v].z();
+        out[3] = nrm.x();
+        out[4] = nrm.y();
+        out[5] = nrm.z();
     }
 }
 

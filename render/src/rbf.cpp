@@ -277,13 +277,24 @@ RbfDeformer RbfDeformer::fromWeights(std::vector<Vec3f> rest, Weights w, std::ve
 }
 
 void RbfDeformer::deform(const FeatureDisplacements& dv, std::span<Vec3f> out) const {
-    const int n = std::min<int>(static_cast<int>(out.size()), vertexCount());
-    const Eigen::Matrix<float, 3, kFeatureCount> dvT = dv.transpose();
-    for (int v = 0; v < n; ++v) {
-        if (rigid_[size_t(v)])
-            out[v] = rest_[v];
-        else
-            out[v].noalias() = rest_[v] + dvT * w_.row(v).transpose();
+    const size_t n = std::min(out.size(), rest_.size());
+    // Each feature's dv as four lanes (x, y, z, 0), so that a vertex is 17 vector
+    // multiply-adds by its weights; locals, so that the stores to `out` do not make the
+    // compiler reload the members every vertex.
+    std::array<Eigen::Vector4f, kFeatureCount> d;
+    for (int f = 0; f < kFeatureCount; ++f) d[size_t(f)] << dv(f, 0), dv(f, 1), dv(f, 2), 0.f;
+    const Vec3f* rest = rest_.data();
+    const uint8_t* rigid = rigid_.data();
+    const float* w = w_.data();  // row-major, kFeatureCount a vertex
+    Vec3f* o = out.data();
+    for (size_t v = 0; v < n; ++v, w += kFeatureCount) {
+        if (rigid[v]) {
+            o[v] = rest[v];
+            continue;
+        }
+        Eigen::Vector4f acc = d[0] * w[0];
+        for (int f = 1; f < kFeatureCount; ++f) acc += d[size_t(f)] * w[f];
+        o[v] = rest[v] + acc.head<3>();
     }
 }
 
