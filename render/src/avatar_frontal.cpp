@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "raster.h"
 #include "weld.h"
 
 namespace am::render {
@@ -24,32 +25,6 @@ constexpr float kGamma = 2.2f;
 constexpr float kVisibleToleranceMm = 1.5f;
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
-
-// Calls fn(x, y, b) for each pixel centre inside the triangle q (picture pixels), with b its
-// barycentric coordinates.
-template <class Fn>
-void rasterise(const Vec2f (&q)[3], int width, int height, Fn&& fn) {
-    const float area =
-        (q[1] - q[0]).x() * (q[2] - q[0]).y() - (q[1] - q[0]).y() * (q[2] - q[0]).x();
-    if (!(std::abs(area) > 1e-9f)) return;
-    const float xs[3] = {q[0].x(), q[1].x(), q[2].x()}, ys[3] = {q[0].y(), q[1].y(), q[2].y()};
-    const int x0 = std::max(0, int(std::ceil(std::min({xs[0], xs[1], xs[2]}))));
-    const int x1 = std::min(width - 1, int(std::floor(std::max({xs[0], xs[1], xs[2]}))));
-    const int y0 = std::max(0, int(std::ceil(std::min({ys[0], ys[1], ys[2]}))));
-    const int y1 = std::min(height - 1, int(std::floor(std::max({ys[0], ys[1], ys[2]}))));
-    for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x) {
-            const Vec2f p{float(x), float(y)};
-            float b[3];
-            for (int k = 0; k < 3; ++k) {
-                const Vec2f& e0 = q[(k + 1) % 3];
-                const Vec2f& e1 = q[(k + 2) % 3];
-                b[k] = ((e1 - e0).x() * (p - e0).y() - (e1 - e0).y() * (p - e0).x()) / area;
-            }
-            if (b[0] < 0 || b[1] < 0 || b[2] < 0) continue;
-            fn(x, y, b);
-        }
-}
 
 // sRGB texture (rows top first, (0, 0) the top left corner), bilinear and repeating, as linear
 // RGB.
@@ -157,7 +132,7 @@ RgbImage drawFrontal(const AvatarAsset& mesh, const FrontalView& view) {
             const uint32_t ids[3] = {d.indices[t], d.indices[t + 1], d.indices[t + 2]};
             Vec2f q[3];
             for (int k = 0; k < 3; ++k) q[k] = view.toPixel(mesh.positions[ids[k]]);
-            rasterise(q, img.width, img.height, [&](int x, int y, const float* b) {
+            rasterise(q, img.width, img.height, 0.0f, [&](int x, int y, const float* b) {
                 float z = 0;
                 for (int k = 0; k < 3; ++k) z += b[k] * mesh.positions[ids[k]].z();
                 const size_t at = size_t(y) * size_t(img.width) + size_t(x);
@@ -210,7 +185,7 @@ Result<std::vector<FrontalHit>> castFrontal(const AvatarAsset& mesh, const Front
         const Tri tri = triangle(w, t);
         if (!frontFacing(tri)) continue;
         const Vec2f q[3] = {view.toPixel(tri.p[0]), view.toPixel(tri.p[1]), view.toPixel(tri.p[2])};
-        rasterise(q, width, height, [&](int x, int y, const float* b) {
+        rasterise(q, width, height, 0.0f, [&](int x, int y, const float* b) {
             const float z = b[0] * tri.p[0].z() + b[1] * tri.p[1].z() + b[2] * tri.p[2].z();
             float& d = depth[size_t(y) * size_t(width) + size_t(x)];
             d = std::min(d, z);

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/input_file.h"
+#include "raster.h"
 #include "render/kmeans.h"
 #include "render/retarget.h"
 #include "weld.h"
@@ -325,41 +326,23 @@ RgbImage drawRegions(const AvatarAsset& a, int width, int height) {
             const uint32_t ids[3] = {d.indices[t], d.indices[t + 1], d.indices[t + 2]};
             Vec2f q[3];
             for (int k = 0; k < 3; ++k) q[k] = toPixel(a.positions[ids[k]]);
-            const float area =
-                (q[1] - q[0]).x() * (q[2] - q[0]).y() - (q[1] - q[0]).y() * (q[2] - q[0]).x();
-            if (std::abs(area) < 1e-9f) continue;
-            const int x0 = std::max(0, int(std::floor(std::min({q[0].x(), q[1].x(), q[2].x()}))));
-            const int x1 =
-                std::min(width - 1, int(std::ceil(std::max({q[0].x(), q[1].x(), q[2].x()}))));
-            const int y0 = std::max(0, int(std::floor(std::min({q[0].y(), q[1].y(), q[2].y()}))));
-            const int y1 =
-                std::min(height - 1, int(std::ceil(std::max({q[0].y(), q[1].y(), q[2].y()}))));
-            for (int y = y0; y <= y1; ++y)
-                for (int x = x0; x <= x1; ++x) {
-                    const Vec2f p(float(x) + 0.5f, float(y) + 0.5f);
-                    float b[3];
-                    for (int k = 0; k < 3; ++k) {
-                        const Vec2f& e0 = q[(k + 1) % 3];
-                        const Vec2f& e1 = q[(k + 2) % 3];
-                        b[k] = ((e1 - e0).x() * (p - e0).y() - (e1 - e0).y() * (p - e0).x()) / area;
-                    }
-                    if (b[0] < 0 || b[1] < 0 || b[2] < 0) continue;
-                    float z = 0;
-                    Vec3f nrm = Vec3f::Zero();
-                    for (int k = 0; k < 3; ++k) {
-                        z += b[k] * a.positions[ids[k]].z();
-                        nrm += b[k] * a.normals[ids[k]];
-                    }
-                    const size_t at = size_t(y) * size_t(width) + size_t(x);
-                    if (z >= depth[at]) continue;
-                    depth[at] = z;
-                    // The nearest corner's region; lit from the viewer (-z).
-                    const int k = b[0] >= b[1] && b[0] >= b[2] ? 0 : (b[1] >= b[2] ? 1 : 2);
-                    const uint8_t* c = palette[a.regions[ids[k]] % kGroupCount];
-                    const float light = 0.35f + 0.65f * std::clamp(-nrm.normalized().z(), 0.f, 1.f);
-                    for (int ch = 0; ch < 3; ++ch)
-                        img.pixels[3 * at + size_t(ch)] = static_cast<uint8_t>(c[ch] * light);
+            rasterise(q, width, height, 0.5f, [&](int x, int y, const float* b) {
+                float z = 0;
+                Vec3f nrm = Vec3f::Zero();
+                for (int k = 0; k < 3; ++k) {
+                    z += b[k] * a.positions[ids[k]].z();
+                    nrm += b[k] * a.normals[ids[k]];
                 }
+                const size_t at = size_t(y) * size_t(width) + size_t(x);
+                if (z >= depth[at]) return;
+                depth[at] = z;
+                // The nearest corner's region; lit from the viewer (-z).
+                const int k = b[0] >= b[1] && b[0] >= b[2] ? 0 : (b[1] >= b[2] ? 1 : 2);
+                const uint8_t* c = palette[a.regions[ids[k]] % kGroupCount];
+                const float light = 0.35f + 0.65f * std::clamp(-nrm.normalized().z(), 0.f, 1.f);
+                for (int ch = 0; ch < 3; ++ch)
+                    img.pixels[3 * at + size_t(ch)] = static_cast<uint8_t>(c[ch] * light);
+            });
         }
     auto plot = [&](int x, int y, const uint8_t* c) {
         if (x < 0 || y < 0 || x >= width || y >= height) return;

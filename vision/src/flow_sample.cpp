@@ -49,12 +49,10 @@ namespace {
 
 struct Corners {
     int x0, x1, y0, y1;
-    bool inside;
 };
 
 inline Corners corners(const BilinearTap& t, int cols, int rows) {
     Corners c;
-    c.inside = t.x >= 0 && t.y >= 0 && t.x + 1 < cols && t.y + 1 < rows;
     c.x0 = clampi(t.x, 0, cols - 1);
     c.x1 = clampi(t.x + 1, 0, cols - 1);
     c.y0 = clampi(t.y, 0, rows - 1);
@@ -128,6 +126,8 @@ inline BilinearTap tapAt(const TapChunk& c, int i) {
 
 }  // namespace
 
+// Each sampler writes its chunk loop out: through one loop taking a lambda, GCC kept less in
+// registers and 4096 samples took 10 % longer (bench_lk sample_ours).
 int sampleIntensity(GrayView image, std::span<const Vec2f> pts, std::span<int16_t> outI,
                     std::span<uint8_t> valid) {
     if (image.empty() || outI.size() < pts.size() || valid.size() < pts.size()) return 0;
